@@ -1,0 +1,88 @@
+cmake_minimum_required(VERSION 3.25)
+project(VoxelESVIO VERSION 0.1.0 LANGUAGES C CXX)
+
+# Reference implementation of Voxel-ESVIO (event-based stereo VIO with a voxel map) and the
+# simulator that tests it. See README.md and docs/ARCHITECTURE.md.
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(ESVIO_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(ESVIO_BUILD_BENCH "Build the Google Benchmark binaries" ON)
+option(ESVIO_BUILD_TOOLS "Build the command-line tools" ON)
+option(ESVIO_SANITIZE "Build everything with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+
+if(ESVIO_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+
+# Warnings on for our own targets only (third-party headers are SYSTEM includes).
+function(esvio_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
+endfunction()
+
+# esvio_library(NAME <name> SOURCES ... DEPS ...): one library per module folder, installed and
+# exported as VoxelESVIO::<name>. Headers are included as "estimator/<module>/<file>.h".
+set(ESVIO_EXPORTED_TARGETS "" CACHE INTERNAL "")
+function(esvio_library)
+  cmake_parse_arguments(ARG "" "NAME" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(esvio_${ARG_NAME} ${ARG_SOURCES})
+  add_library(VoxelESVIO::${ARG_NAME} ALIAS esvio_${ARG_NAME})
+  set_target_properties(esvio_${ARG_NAME} PROPERTIES EXPORT_NAME ${ARG_NAME} POSITION_INDEPENDENT_CODE ON)
+  target_include_directories(esvio_${ARG_NAME} PUBLIC
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/voxel_esvio>)
+  target_link_libraries(esvio_${ARG_NAME} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+  esvio_warnings(esvio_${ARG_NAME})
+  set(ESVIO_EXPORTED_TARGETS ${ESVIO_EXPORTED_TARGETS} esvio_${ARG_NAME} CACHE INTERNAL "")
+endfunction()
+
+add_subdirectory(estimator)
+if(EXISTS ${PROJECT_SOURCE_DIR}/simulator/CMakeLists.txt)
+  add_subdirectory(simulator)
+endif()
+if(ESVIO_BUILD_TOOLS)
+  add_subdirectory(tools)
+endif()
+
+if(ESVIO_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(ESVIO_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()
+
+# ---- install / export: find_package(VoxelESVIO) from another project ----
+install(TARGETS ${ESVIO_EXPORTED_TARGETS} EXPORT VoxelESVIOTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY estimator DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/voxel_esvio
+  FILES_MATCHING PATTERN "*.h")
+install(EXPORT VoxelESVIOTargets NAMESPACE VoxelESVIO::
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/VoxelESVIO)
+configure_package_config_file(cmake/VoxelESVIOConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/VoxelESVIOConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/VoxelESVIO)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/VoxelESVIOConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/VoxelESVIOConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/VoxelESVIOConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/VoxelESVIO)

@@ -1,0 +1,1 @@
+#include "estimator/io/trajectory_io.h"

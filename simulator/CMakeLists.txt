@@ -1,0 +1,6 @@
+# The simulator links only estimator/core-level types, never the estimator's filter.
+foreach(module render motion events sim)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()

@@ -1,0 +1,27 @@
+include(GoogleTest)
+
+# esvio_test(NAME <name> SOURCES ... DEPS ...): one GoogleTest binary; every TEST becomes its own
+# ctest entry so `ctest -j` runs them in parallel. Tests write only below ESVIO_TEST_TMP_DIR (in the
+# build folder) and read shared reference data from ESVIO_SHARED_DATA_DIR when it exists.
+function(esvio_test)
+  cmake_parse_arguments(ARG "" "NAME" "SOURCES;DEPS" ${ARGN})
+  add_executable(${ARG_NAME} ${ARG_SOURCES})
+  target_link_libraries(${ARG_NAME} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gmock GTest::gtest_main)
+  target_include_directories(${ARG_NAME} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_definitions(${ARG_NAME} PRIVATE
+    ESVIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    ESVIO_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
+    ESVIO_TEST_TMP_DIR="${PROJECT_BINARY_DIR}/test_tmp"
+    ESVIO_TOOLS_DIR="${PROJECT_BINARY_DIR}/tools")
+  esvio_warnings(${ARG_NAME})
+  gtest_discover_tests(${ARG_NAME} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+    PROPERTIES TIMEOUT 900)
+endfunction()
+
+# One folder per module; a folder joins once it has a CMakeLists.txt.
+file(GLOB ESVIO_TEST_DIRS LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(dir ${ESVIO_TEST_DIRS})
+  if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()

@@ -1,0 +1,1 @@
+#include "estimator/core/camera.h"
