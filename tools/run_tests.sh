@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Installs the dependencies, builds the project twice (Release, and Release with
+# AddressSanitizer + UndefinedBehaviorSanitizer) and runs the whole test suite in each, in parallel.
+# Everything is written below build/. Exit status is non-zero if anything fails.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash tools/install_deps.sh
+jobs=$(nproc)
+
+echo "== Release build =="
+cmake -S . -B build/release -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build build/release -j"$jobs"
+(cd build/release && ctest -j"$jobs" --output-on-failure --timeout 900)
+
+echo "== AddressSanitizer + UndefinedBehaviorSanitizer build =="
+cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=Release -DESVIO_SANITIZE=ON -DESVIO_BUILD_BENCH=OFF >/dev/null
+cmake --build build/asan -j"$jobs"
+(cd build/asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
+  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest -j"$jobs" --output-on-failure --timeout 1200)
