@@ -1,0 +1,93 @@
+#pragma once
+// Per-pixel event generation from log intensity, as an ideal DVS pixel plus the non-idealities
+// that are properties of the pixel itself (threshold mismatch, threshold noise, refractory period,
+// photoreceptor bandwidth). Background noise lives in NoiseInjector.
+//
+// Model (ESIM, Rebecq et al. 2018; v2e, Hu et al. 2021): L = log(eps + I). Each pixel keeps a
+// reference level L_ref. Between two renders at t0 and t1 the log intensity is taken as linear in
+// time; every time it crosses L_ref + C+ (or L_ref - C-), an event of polarity +1 (-1) is emitted at
+// the interpolated crossing time and L_ref moves to the crossed level. A large change gives several
+// events in one interval. Invariant after every step: L_ref - C- < L(t1) < L_ref + C+.
+#include <opencv2/core.hpp>
+
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "estimator/core/events.h"
+
+namespace esvio::sim {
+
+struct EventGeneratorOptions {
+  double C_pos = 0.2;                 ///< nominal ON contrast threshold (log units)
+  double C_neg = 0.2;                 ///< nominal OFF contrast threshold (log units)
+  double threshold_mismatch = 0.0;    ///< std of the frozen per-pixel thresholds (log units)
+  double threshold_noise = 0.0;       ///< std of a fresh per-event threshold perturbation
+  double min_threshold = 0.01;        ///< thresholds are clamped to at least this
+  double refractory_period = 0.0;     ///< s; crossings closer than this to the last event are lost
+  double log_eps = 1e-3;              ///< eps in L = log(eps + I), I linear in [0, 1]
+  /// Photoreceptor low-pass cut-off [Hz] at full intensity I = 1; it scales with intensity
+  /// (fc(I) = lowpass_cutoff_hz * max(I, 0.05)), as in v2e. 0 disables the filter.
+  double lowpass_cutoff_hz = 0.0;
+  uint64_t seed = 1;
+
+  /// Empty when valid, else "field: reason".
+  std::string validate() const;
+};
+
+class EventGenerator {
+ public:
+  EventGenerator(int width, int height, const EventGeneratorOptions& options);
+
+  /// Starts (or restarts) the pixels at intensity image I (CV_32FC1, linear, width x height) at
+  /// time t: the references are set to the current log intensity, no events.
+  void reset(const cv::Mat& intensity, double t);
+
+  /// Advances to the render at time t > last time and appends the events in (t_last, t] to
+  /// `out`, sorted by time (ties by pixel index, so the order is deterministic).
+  /// Throws std::invalid_argument for a wrong image size/type or non-increasing t.
+  void step(const cv::Mat& intensity, double t, core::EventArray* out);
+
+  double time() const { return t_; }
+  bool initialized() const { return initialized_; }
+  /// Frozen per-pixel thresholds (CV_64FC1), for tests and for integrating events back.
+  const cv::Mat& thresholdPos() const { return C_pos_; }
+  const cv::Mat& thresholdNeg() const { return C_neg_; }
+  /// The log intensity the pixels currently see (after the low-pass filter), CV_64FC1.
+  const cv::Mat& logIntensity() const { return L_; }
+  const cv::Mat& reference() const { return L_ref_; }
+
+ private:
+  void checkImage(const cv::Mat& intensity) const;
+  double drawThreshold(double frozen);
+
+  int width_, height_;
+  EventGeneratorOptions opt_;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> normal_{0.0, 1.0};
+  cv::Mat C_pos_, C_neg_;      ///< frozen thresholds
+  cv::Mat cur_pos_, cur_neg_;  ///< thresholds for the next crossing (frozen + per-event noise)
+  cv::Mat L_;              ///< log intensity at t_ (filtered)
+  cv::Mat L_ref_;          ///< reference levels
+  std::vector<double> t_last_event_;
+  double t_ = 0.0;
+  bool initialized_ = false;
+
+  struct Pending {
+    double t;
+    uint32_t pixel;
+    int8_t p;
+  };
+  std::vector<Pending> pending_;  ///< reused buffer for one step's events
+};
+
+}  // namespace esvio::sim
+
+namespace esvio::sim {
+/// Per-pixel non-idealities of the named noise presets (see noisePreset() in noise_model.h for
+/// what each imitates): "clean" ideal pixels; "default" 3 % threshold mismatch, 0.1 ms refractory;
+/// "noisy" 5 % mismatch, 2 % per-event noise, 1 ms refractory, 300 Hz photoreceptor cut-off;
+/// "extreme" 8 % / 4 %, 2 ms, 100 Hz. Thresholds stay at C = 0.2. False for an unknown name.
+bool eventGeneratorPreset(const std::string& name, EventGeneratorOptions* out);
+}  // namespace esvio::sim

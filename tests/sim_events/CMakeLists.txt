@@ -1,0 +1,3 @@
+esvio_test(NAME test_sim_events
+  SOURCES test_event_generator.cpp test_noise_model.cpp
+  DEPS VoxelESVIO::sim_events)
