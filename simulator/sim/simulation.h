@@ -1,0 +1,93 @@
+#pragma once
+// The Simulation facade: scene + rig + trajectory + noise -> a time-ordered stream of stereo
+// events (with ground-truth labels) and IMU samples, pulled by the consumer one render interval at
+// a time. The dataset writer (dataset_writer.h) and in-process estimators consume the same stream.
+//
+// Per interval (t_k, t_k+1]: both cameras are rendered at t_k+1 (they share render times), each
+// camera's EventGenerator turns the change of log intensity into events, its NoiseInjector adds
+// labelled noise, and the IMU samples with stamps in (t_k, t_k+1] are attached. The next interval
+// is chosen by the AdaptiveSampler from the log-intensity rate of the last interval and a bound on
+// the image speed of any scene point (see maxPixelSpeed in simulation.cpp).
+//
+// Clocks: events are stamped in the camera clock t_cam = tau - timeshift_cam_imu for a render at
+// true time tau (Kalibr: t_imu = t_cam + timeshift); the IMU and ground truth are in the IMU clock.
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "estimator/core/events.h"
+#include "estimator/core/imu.h"
+#include "estimator/core/rig.h"
+#include "simulator/events/adaptive_sampler.h"
+#include "simulator/events/event_generator.h"
+#include "simulator/events/noise_model.h"
+#include "simulator/motion/imu_synthesizer.h"
+#include "simulator/motion/se3_spline.h"
+#include "simulator/render/renderer.h"
+
+namespace esvio::sim {
+
+struct SimulationOptions {
+  core::RigCalibration rig;
+  double t_start = 0.0;   ///< s, IMU clock; must lie in the trajectory's range
+  double duration = 10.0; ///< s
+  EventGeneratorOptions events;
+  NoiseOptions noise;
+  AdaptiveSamplingOptions sampling;
+  ImuSynthOptions imu;
+  render::RendererOptions render;
+  /// Seed of everything random; per-camera and per-source streams are derived from it.
+  uint64_t seed = 1;
+
+  std::string validate() const;
+};
+
+/// One render interval of the stream.
+struct SimPacket {
+  double t_begin = 0.0, t_end = 0.0;       ///< IMU clock, (t_begin, t_end]
+  std::array<core::EventArray, 2> events;  ///< left, right; camera clock, sorted
+  std::array<std::vector<uint8_t>, 2> labels;  ///< one EventLabel per event
+  std::vector<core::ImuSample> imu;        ///< stamps in (t_begin, t_end]
+  std::vector<ImuBias> imu_bias;           ///< ground-truth bias per IMU sample
+  /// The renders at t_end (linear intensity, depth), for previews and ground truth.
+  std::array<render::RenderResult, 2> render;
+};
+
+class Simulation {
+ public:
+  /// `trajectory` is T_ItoW of the IMU/body over time (W = the scene's world frame, z up).
+  /// The scene must outlive the Simulation only until the constructor returns (meshes are
+  /// uploaded). Throws std::invalid_argument naming a bad option, or if the trajectory does not
+  /// cover [t_start, t_start + duration].
+  Simulation(const SimulationOptions& options, const render::Scene& scene, Se3Spline trajectory);
+  ~Simulation();
+
+  /// Produces the next interval; false once t_start + duration is reached.
+  bool next(SimPacket* packet);
+
+  double time() const { return t_; }
+  double tEnd() const { return t_end_; }
+  const Se3Spline& trajectory() const { return traj_; }
+  const SimulationOptions& options() const { return opt_; }
+  /// Pose of camera i (OpenCV axes) in the world at true time tau.
+  core::Pose cameraPose(int i, double tau) const;
+
+ private:
+  double maxPixelSpeed(double tau, const std::array<render::RenderResult, 2>& last) const;
+
+  SimulationOptions opt_;
+  Se3Spline traj_;
+  std::shared_ptr<render::GlContext> gl_;
+  std::unique_ptr<render::Renderer> renderer_;
+  std::array<std::unique_ptr<EventGenerator>, 2> gen_;
+  std::array<std::unique_ptr<NoiseInjector>, 2> noise_;
+  AdaptiveSampler sampler_;
+  ImuSynthResult imu_;
+  size_t imu_next_ = 0;
+  std::array<render::RenderResult, 2> last_;
+  double t_ = 0.0, t_end_ = 0.0;
+  double last_log_rate_ = 0.0;
+};
+
+}  // namespace esvio::sim

@@ -1,0 +1,77 @@
+#include "simulator/sim/trajectory_source.h"
+
+#include <algorithm>
+#include <limits>
+#include <stdexcept>
+
+#include "estimator/io/trajectory_io.h"
+#include "simulator/motion/trajectory_generators.h"
+
+namespace esvio::sim {
+
+MotionRegion motionRegionOf(const render::Scene& scene) {
+  core::Vec3 lo = core::Vec3::Constant(std::numeric_limits<double>::infinity());
+  core::Vec3 hi = -lo;
+  for (const render::SceneObject& o : scene.objects)
+    for (const render::MeshPart& part : o.model.parts)
+      for (const Eigen::Vector3f& v : part.positions) {
+        const core::Vec3 x = o.T_MtoW * v.cast<double>().cwiseProduct(o.scale);
+        lo = lo.cwiseMin(x);
+        hi = hi.cwiseMax(x);
+      }
+  MotionRegion r;
+  if (!lo.allFinite()) return r;
+  const core::Vec3 ext = hi - lo;
+  const core::Vec3 c = 0.5 * (lo + hi);
+  for (int k = 0; k < 2; ++k) {
+    const double margin = std::min(1.0, 0.25 * ext[k]);
+    r.handheld_size[k] = std::max(0.1, ext[k] - 2.0 * margin);
+  }
+  r.handheld_center = core::Vec3(c.x(), c.y(), std::clamp(1.4, lo.z() + 0.3, hi.z() - 0.3));
+  r.handheld_size.z() = std::min(0.6, std::max(0.1, 0.3 * ext.z()));
+  r.road_start = core::Pose(core::Quat::Identity(), core::Vec3(lo.x() + 5.0, c.y(), lo.z()));
+  return r;
+}
+
+Se3Spline makeTrajectory(const std::string& spec, const MotionRegion& region,
+                         const core::RigCalibration& rig, double duration, uint64_t seed,
+                         const std::optional<core::Pose>& place) {
+  const core::Pose P = place.value_or(core::Pose());
+  if (spec == "handheld") {
+    HandheldOptions o;
+    o.box_center = region.handheld_center;
+    o.box_size = region.handheld_size;
+    o.duration = duration;
+    // Look where the left camera looks: its optical axis and image-up in the IMU frame.
+    const core::Mat3 R_CtoI = rig.cam[0].T_CtoI.R();
+    o.look_axis_in_I = R_CtoI * core::Vec3(0, 0, 1);
+    o.up_axis_in_I = R_CtoI * core::Vec3(0, -1, 0);
+    Se3Spline s = handheldTrajectory(o, seed);
+    return place ? s.transformed(P) : s;
+  }
+  if (spec == "driving") {
+    DrivingOptions o;
+    o.duration = duration;
+    return drivingTrajectory(o, seed).transformed(P * region.road_start);
+  }
+  // A recorded trajectory.
+  core::Trajectory rec = io::readTrajectory(spec);
+  if (rec.size() < 8) throw std::invalid_argument(spec + ": fewer than 8 poses");
+  const double t0 = rec.front().t;
+  core::Vec3 mean = core::Vec3::Zero();
+  for (core::StampedPose& s : rec) {
+    s.t -= t0;
+    mean += s.T.p;
+  }
+  mean /= static_cast<double>(rec.size());
+  if (rec.back().t < duration)
+    throw std::invalid_argument(spec + ": lasts " + std::to_string(rec.back().t) +
+                                " s, shorter than --duration " + std::to_string(duration));
+  // 50 ms knots with light smoothing: keeps hand motion, removes mocap jitter (fit residuals of
+  // the rpg and IJRR recordings are reported by tests/sim_motion).
+  const Se3Spline fit = Se3Spline::fit(rec, 0.05, 1e-3);
+  const core::Pose centre(core::Quat::Identity(), region.handheld_center - mean);
+  return fit.transformed(P * centre);
+}
+
+}  // namespace esvio::sim

@@ -1,0 +1,200 @@
+// esvio_sim: simulates a stereo event camera + IMU moving through a mesh scene and writes a
+// dataset directory (see estimator/io/dataset.h and README.md).
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "estimator/io/calibration_io.h"
+#include "estimator/io/input_error.h"
+#include "simulator/events/event_label.h"
+#include "simulator/sim/dataset_writer.h"
+#include "simulator/sim/noise_config.h"
+#include "simulator/sim/rig_presets.h"
+#include "simulator/sim/simulation.h"
+#include "simulator/sim/trajectory_source.h"
+
+using namespace esvio;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::optional<core::Pose> parsePlace(const std::string& s) {
+  if (s.empty()) return std::nullopt;
+  std::stringstream ss(s);
+  double v[4];
+  char comma;
+  for (int i = 0; i < 4; ++i) {
+    if (!(ss >> v[i])) throw std::invalid_argument("--place: expected x,y,z,yaw_deg, got '" + s + "'");
+    if (i < 3 && !(ss >> comma && comma == ','))
+      throw std::invalid_argument("--place: expected x,y,z,yaw_deg, got '" + s + "'");
+  }
+  return core::Pose(core::expQuat(core::Vec3(0, 0, v[3] * M_PI / 180.0)),
+                    core::Vec3(v[0], v[1], v[2]));
+}
+
+std::string clock(double seconds) {
+  const long s = std::lround(std::max(0.0, seconds));
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%02ld:%02ld:%02ld", s / 3600, (s / 60) % 60, s % 60);
+  return buf;
+}
+
+class Progress {
+ public:
+  Progress(double t0, double t1) : t0_(t0), t1_(t1), start_(now()) {}
+  void update(double t, size_t events, bool force = false) {
+    const double wall = now() - start_;
+    if (!force && wall - last_ < 0.5) return;
+    last_ = wall;
+    const double frac = (t - t0_) / (t1_ - t0_);
+    const int width = 30, fill = static_cast<int>(std::round(frac * width));
+    const double eta = frac > 0 ? wall * (1.0 - frac) / frac : 0.0;
+    std::fprintf(stderr, "\r[%s%s] %6.2f/%.2f s simulated | %7.3f Mev/s | %5.2fx real time | ETA %s ",
+                 std::string(fill, '#').c_str(), std::string(width - fill, '.').c_str(),
+                 t - t0_, t1_ - t0_, wall > 0 ? events / wall / 1e6 : 0.0,
+                 wall > 0 ? (t - t0_) / wall : 0.0, clock(eta).c_str());
+    std::fflush(stderr);
+  }
+  double elapsed() const { return now() - start_; }
+
+ private:
+  static double now() {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+        .count();
+  }
+  double t0_, t1_, start_, last_ = -1.0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Simulate a stereo event camera + IMU in a mesh scene and write a dataset"};
+  std::string scene_file, rig_spec = "vector", traj_spec = "handheld", noise_spec = "default";
+  std::string out_dir, place_spec, compression = "gzip";
+  double duration = 10.0, preview = 0.0;
+  uint64_t seed = 1;
+  int supersampling = 2;
+  bool overwrite = false, quiet = false;
+  app.add_option("--scene", scene_file, "scene YAML (scenes/<name>.yaml)")->required();
+  app.add_option("--rig", rig_spec, "rig preset (vector, dsec, rpg) or calibration file")
+      ->capture_default_str();
+  app.add_option("--trajectory", traj_spec, "handheld, driving, or a .tum/.csv file")
+      ->capture_default_str();
+  app.add_option("--duration", duration, "simulated seconds")->capture_default_str();
+  app.add_option("--noise", noise_spec, "clean, default, noisy, extreme, or a noise .yaml")
+      ->capture_default_str();
+  app.add_option("--seed", seed, "seed of every random source")->capture_default_str();
+  app.add_option("--out", out_dir, "dataset directory to create")->required();
+  app.add_flag("--overwrite", overwrite, "replace an existing dataset directory");
+  app.add_option("--place", place_spec, "x,y,z,yaw_deg: extra placement of the trajectory");
+  app.add_option("--preview", preview, "write preview PNGs every this many seconds (0 = none)");
+  app.add_option("--compression", compression, "h5 compression: none, gzip, blosc")
+      ->capture_default_str();
+  app.add_option("--supersampling", supersampling, "render anti-aliasing factor")
+      ->capture_default_str();
+  app.add_flag("--quiet", quiet, "no progress bar");
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    sim::SimulationOptions opt;
+    if (!sim::rigPreset(rig_spec, &opt.rig)) {
+      if (!fs::exists(rig_spec))
+        throw std::invalid_argument("--rig: '" + rig_spec + "' is neither a preset (" +
+                                    "vector, dsec, rpg) nor a file");
+      opt.rig = io::readRigCalibration(rig_spec);
+    }
+    const sim::NoiseConfig noise = sim::loadNoiseConfig(noise_spec);
+    opt.events = noise.events;
+    opt.noise = noise.noise;
+    opt.duration = duration;
+    opt.seed = seed;
+    opt.render.supersampling = supersampling;
+    sim::DatasetWriterOptions wo;
+    wo.overwrite = overwrite;
+    wo.preview_interval = preview;
+    if (compression == "none") wo.compression = io::H5Compression::kNone;
+    else if (compression == "gzip") wo.compression = io::H5Compression::kGzip;
+    else if (compression == "blosc") wo.compression = io::H5Compression::kBlosc;
+    else throw std::invalid_argument("--compression: expected none, gzip or blosc");
+    if (fs::exists(out_dir) && !overwrite)
+      throw std::invalid_argument(out_dir + ": already exists (pass --overwrite to replace it)");
+
+    const render::Scene scene = render::Scene::load(scene_file);
+    const sim::MotionRegion region = sim::motionRegionOf(scene);
+    sim::Se3Spline traj =
+        sim::makeTrajectory(traj_spec, region, opt.rig, duration, seed, parsePlace(place_spec));
+    opt.t_start = traj.t0();
+    sim::Simulation simulation(opt, scene, traj);
+    sim::DatasetWriter writer(out_dir, opt.rig, wo);
+
+    Progress progress(simulation.time(), simulation.tEnd());
+    sim::SimPacket packet;
+    size_t events = 0, renders = 0;
+    std::array<std::array<size_t, sim::kNumEventLabels>, 2> by_label{};
+    while (simulation.next(&packet)) {
+      writer.write(packet);
+      ++renders;
+      for (int i = 0; i < 2; ++i) {
+        events += packet.events[i].size();
+        for (uint8_t l : packet.labels[i]) by_label[i][l]++;
+      }
+      if (!quiet) progress.update(packet.t_end, events);
+    }
+    if (!quiet) progress.update(simulation.tEnd(), events, true);
+    if (!quiet) std::fprintf(stderr, "\n");
+
+    io::MetaMap meta;
+    meta["generator"] = std::string("esvio_sim");
+    meta["scene"] = scene_file;
+    meta["rig"] = rig_spec;
+    meta["trajectory"] = traj_spec;
+    meta["duration"] = duration;
+    meta["seed"] = static_cast<int64_t>(seed);
+    meta["noise.name"] = noise_spec;
+    meta["noise.events.C_pos"] = opt.events.C_pos;
+    meta["noise.events.C_neg"] = opt.events.C_neg;
+    meta["noise.events.threshold_mismatch"] = opt.events.threshold_mismatch;
+    meta["noise.events.threshold_noise"] = opt.events.threshold_noise;
+    meta["noise.events.refractory_period"] = opt.events.refractory_period;
+    meta["noise.events.lowpass_cutoff_hz"] = opt.events.lowpass_cutoff_hz;
+    meta["noise.background.shot_rate_hz"] = opt.noise.shot_rate_hz;
+    meta["noise.background.shot_dark_gain"] = opt.noise.shot_dark_gain;
+    meta["noise.background.leak_rate_hz"] = opt.noise.leak_rate_hz;
+    meta["noise.background.hot_pixel_fraction"] = opt.noise.hot_pixel_fraction;
+    meta["noise.background.hot_pixel_rate_hz"] = opt.noise.hot_pixel_rate_hz;
+    meta["noise.background.timestamp_jitter"] = opt.noise.timestamp_jitter;
+    meta["noise.background.drop_probability"] = opt.noise.drop_probability;
+    meta["render.supersampling"] = static_cast<int64_t>(supersampling);
+    meta["stats.renders"] = static_cast<int64_t>(renders);
+    meta["stats.imu_samples"] = static_cast<int64_t>(writer.imuCount());
+    for (int i = 0; i < 2; ++i) {
+      const std::string cam = i == 0 ? "left" : "right";
+      meta["stats.events_" + cam] = static_cast<int64_t>(writer.eventCount(i));
+      for (int l = 0; l < sim::kNumEventLabels; ++l)
+        meta["stats.labels_" + cam + "." + sim::toString(static_cast<sim::EventLabel>(l))] =
+            static_cast<int64_t>(by_label[i][l]);
+    }
+    writer.finish(simulation.trajectory(), opt.t_start, simulation.tEnd(), meta);
+
+    const double wall = progress.elapsed();
+    std::printf("wrote %s: %.2f s simulated in %.1f s (%.2fx real time), %zu renders\n",
+                out_dir.c_str(), duration, wall, duration / wall, renders);
+    for (int i = 0; i < 2; ++i) {
+      std::printf("  %-5s %10zu events:", i == 0 ? "left" : "right", writer.eventCount(i));
+      for (int l = 0; l < sim::kNumEventLabels; ++l)
+        std::printf(" %s %zu", sim::toString(static_cast<sim::EventLabel>(l)).c_str(),
+                    by_label[i][l]);
+      std::printf("\n");
+    }
+    std::printf("  imu   %10zu samples\n", writer.imuCount());
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "\nesvio_sim: error: %s\n", e.what());
+    return 1;
+  }
+}
