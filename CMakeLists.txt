@@ -15,7 +15,7 @@ endif()
 option(ESVIO_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(ESVIO_BUILD_BENCH "Build the Google Benchmark binaries" ON)
 option(ESVIO_BUILD_TOOLS "Build the command-line tools" ON)
-# Developer aid: module folder names to leave out of the build (e.g. "sim_render;msckf").
+# Developer aid: folders to leave out of the build, e.g. "estimator/msckf;tests/msckf".
 set(ESVIO_SKIP_MODULES "" CACHE STRING "Module folders to leave out of the build")
 option(ESVIO_SANITIZE "Build everything with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 

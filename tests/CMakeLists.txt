@@ -12,7 +12,7 @@ function(esvio_test)
     ESVIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     ESVIO_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
     ESVIO_TEST_TMP_DIR="${PROJECT_BINARY_DIR}/test_tmp"
-    ESVIO_TOOLS_DIR="${PROJECT_BINARY_DIR}/tools")
+    ESVIO_TOOLS_DIR="${PROJECT_BINARY_DIR}/bin")
   esvio_warnings(${ARG_NAME})
   gtest_discover_tests(${ARG_NAME} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
     PROPERTIES TIMEOUT 900)
@@ -22,7 +22,7 @@ endfunction()
 file(GLOB ESVIO_TEST_DIRS LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir ${ESVIO_TEST_DIRS})
   get_filename_component(dir_name ${dir} NAME)
-  if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt AND NOT dir_name IN_LIST ESVIO_SKIP_MODULES)
+  if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt AND NOT "tests/${dir_name}" IN_LIST ESVIO_SKIP_MODULES)
     add_subdirectory(${dir})
   endif()
 endforeach()

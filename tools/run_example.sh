@@ -8,6 +8,6 @@ bash tools/install_deps.sh
 cmake -S . -B build/release -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build/release -j"$(nproc)" --target esvio_eval
 mkdir -p build/example
-build/release/tools/esvio_eval --gt examples/gt.tum --est examples/est.tum --align se3 \
+build/release/bin/esvio_eval --gt examples/gt.tum --est examples/est.tum --align se3 \
   --json build/example/eval.json --plot build/example/trajectory.png
 echo "wrote build/example/eval.json and build/example/trajectory.png"

@@ -86,9 +86,11 @@ void DatasetWriter::write(const SimPacket& p) {
   imu_count_ += p.imu.size();
   for (const ImuBias& b : p.imu_bias) {
     bias_text_ += exact(b.t);
-    for (int k = 0; k < 3; ++k) bias_text_ += "," + exact(b.bg[k]);
-    for (int k = 0; k < 3; ++k) bias_text_ += "," + exact(b.ba[k]);
-    bias_text_ += "\n";
+    for (int k = 0; k < 6; ++k) {
+      bias_text_ += ',';
+      bias_text_ += exact(k < 3 ? b.bg[k] : b.ba[k - 3]);
+    }
+    bias_text_ += '\n';
   }
   if (opt_.preview_interval > 0.0) writePreview(p);
 }

@@ -1,5 +1,4 @@
 add_executable(esvio_sim main.cpp)
 target_link_libraries(esvio_sim PRIVATE VoxelESVIO::simulation VoxelESVIO::io CLI11::CLI11)
 esvio_warnings(esvio_sim)
-set_target_properties(esvio_sim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tools)
 install(TARGETS esvio_sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

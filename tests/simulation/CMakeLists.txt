@@ -1,0 +1,7 @@
+esvio_test(NAME test_simulation
+  SOURCES test_simulation.cpp test_rig_presets.cpp test_noise_config.cpp
+  DEPS VoxelESVIO::simulation VoxelESVIO::io)
+# The CLI test runs the built esvio_sim binary.
+if(TARGET esvio_sim)
+  add_dependencies(test_simulation esvio_sim)
+endif()
