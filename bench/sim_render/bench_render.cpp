@@ -1,0 +1,83 @@
+// Render cost per frame on llvmpipe: one VGA (640 x 480) pinhole render per bundled scene and a
+// VGA stereo pair, without and with supersampling, plus the DAVIS240 radtan path.
+//   bench_render --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+#include <benchmark/benchmark.h>
+
+#include <map>
+#include <memory>
+
+#include "simulator/render/renderer.h"
+
+namespace {
+
+using esvio::core::CameraModel;
+using esvio::core::DistortionModel;
+using esvio::core::Pose;
+using esvio::core::Vec4;
+using namespace esvio::render;
+
+const char* kScenes[] = {"office", "street", "desk"};
+
+std::shared_ptr<GlContext> context() {
+  static auto ctx = std::make_shared<GlContext>();
+  return ctx;
+}
+
+const Scene& scene(int i) {
+  static std::map<int, Scene> scenes;
+  auto it = scenes.find(i);
+  if (it == scenes.end())
+    it = scenes.emplace(i, Scene::load(std::string(ESVIO_SOURCE_DIR) + "/scenes/" + kScenes[i] + ".yaml")).first;
+  return it->second;
+}
+
+Renderer& renderer(int scene_index, int supersampling) {
+  static std::map<std::pair<int, int>, std::unique_ptr<Renderer>> renderers;
+  auto& r = renderers[{scene_index, supersampling}];
+  if (!r) {
+    RendererOptions opt;
+    opt.supersampling = supersampling;
+    r = std::make_unique<Renderer>(context(), scene(scene_index), opt);
+  }
+  return *r;
+}
+
+const CameraModel kVga(640, 480, Vec4(320, 320, 319.5, 239.5), DistortionModel::kRadTan, Vec4::Zero());
+const CameraModel kDavis(240, 180, Vec4(196.639, 196.733, 105.064, 72.4717), DistortionModel::kRadTan,
+                         Vec4(-0.336733, 0.111789, -0.00140053, -0.000459594));
+
+void BM_RenderVga(benchmark::State& state) {
+  const int si = static_cast<int>(state.range(0));
+  Renderer& r = renderer(si, static_cast<int>(state.range(1)));
+  const Pose T = scene(si).views.front().T_CtoW;
+  r.render(T, kVga);  // warm-up: shader JIT, framebuffer allocation
+  for (auto _ : state) benchmark::DoNotOptimize(r.render(T, kVga));
+  state.SetLabel(std::string(kScenes[si]) + " ss" + std::to_string(state.range(1)));
+}
+BENCHMARK(BM_RenderVga)->ArgsProduct({{0, 1, 2}, {1, 2}})->Unit(benchmark::kMillisecond)->MinTime(0.5);
+
+void BM_RenderVgaStereoPair(benchmark::State& state) {
+  Renderer& r = renderer(0, static_cast<int>(state.range(0)));
+  const Pose T_C0toW = scene(0).views.front().T_CtoW;
+  // Right camera 12 cm to the right of the left one (x_C0 axis).
+  const Pose T_C1toW = T_C0toW * Pose(esvio::core::Quat::Identity(), esvio::core::Vec3(0.12, 0, 0));
+  r.render(T_C0toW, kVga);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(r.render(T_C0toW, kVga));
+    benchmark::DoNotOptimize(r.render(T_C1toW, kVga));
+  }
+  state.SetLabel("office stereo ss" + std::to_string(state.range(0)));
+}
+BENCHMARK(BM_RenderVgaStereoPair)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->MinTime(0.5);
+
+void BM_RenderDavis240RadTan(benchmark::State& state) {
+  const int si = static_cast<int>(state.range(0));
+  Renderer& r = renderer(si, 2);
+  const Pose T = scene(si).views.front().T_CtoW;
+  r.render(T, kDavis);  // builds the undistortion map once
+  for (auto _ : state) benchmark::DoNotOptimize(r.render(T, kDavis));
+  state.SetLabel(std::string(kScenes[si]) + " davis240 radtan ss2");
+}
+BENCHMARK(BM_RenderDavis240RadTan)->DenseRange(0, 2)->Unit(benchmark::kMillisecond)->MinTime(0.5);
+
+}  // namespace

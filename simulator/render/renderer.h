@@ -1,0 +1,89 @@
+#pragma once
+// Renders a Scene for a core::CameraModel: linear grey intensity and depth along the optical axis.
+//
+// Geometry. The projection matrix is built from (fx, fy, cx, cy) so that the camera-frame point
+// (X, Y, Z) (OpenCV axes: x right, y down, z forward) lands at pixel (fx X/Z + cx, fy Y/Z + cy)
+// with pixel centres at integer coordinates and (0, 0) the centre of the top-left pixel, exactly
+// as core::CameraModel::project. Lens distortion is rendered by drawing an undistorted pinhole
+// image that covers the whole distorted field of view and resampling each output pixel at
+// undistort(u, v) (map precomputed per camera).
+//
+// Depth is the camera-frame Z of the visible surface, never recovered from the depth buffer (which
+// only resolves visibility: reversed floating-point, infinite far plane via glClipControl). The
+// shaders write, per sample, the eye-space z (perspective-correct interpolation is exact for the
+// affine function z over a triangle) and the plane n . X = d of the sample's triangle (a geometry
+// shader computes it from the three camera-frame vertices). Wherever an output pixel's ray r is
+// not exactly a sample's ray (supersampling, distortion resampling) its depth is d / (n . r) with
+// the plane of one representative sample: exact for planar surfaces and never a blend of two
+// surfaces at depth edges.
+//
+// Anti-aliasing: supersampling by an integer factor k (render at k x resolution, k x k box
+// average of intensity; the depth representative is sample (k/2, k/2), the one at the pixel
+// centre for odd k).
+#include <map>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+#include <tuple>
+
+#include "estimator/core/camera.h"
+#include "estimator/core/pose.h"
+#include "simulator/render/gl_context.h"
+#include "simulator/render/scene.h"
+
+namespace esvio::render {
+
+struct RendererOptions {
+  int supersampling = 2;          ///< k: render k x k samples per output pixel (1 = off)
+  double near_m = 0.01;           ///< near clipping distance [m]; there is no far plane
+  int max_virtual_size = 4096;    ///< cap on the undistorted image side [px]; beyond, its focal
+                                  ///< length shrinks so that it still covers the field of view
+  /// Anisotropic texture filtering (used when the driver offers it). Off by default: on llvmpipe
+  /// it costs ~10x per frame in grazing views (the street's road), and supersampling already
+  /// anti-aliases; trilinear mipmapping is always on.
+  double max_anisotropy = 1.0;
+  /// Empty when valid, else "field: reason".
+  std::string validate() const;
+};
+
+struct RenderResult {
+  cv::Mat intensity;  ///< CV_32FC1, linear, [0, 1]
+  cv::Mat depth;      ///< CV_32FC1, camera-frame Z [m], +inf where no surface is hit
+};
+
+class Renderer {
+ public:
+  /// Uploads every mesh and texture of the scene once. The scene need not outlive the renderer.
+  /// Throws std::invalid_argument for bad options, std::runtime_error for GL failures.
+  Renderer(std::shared_ptr<GlContext> context, const Scene& scene,
+           const RendererOptions& options = {});
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+
+  /// Renders the scene seen by a camera at T_CtoW (x_W = T_CtoW * x_C). Throws
+  /// std::invalid_argument when cam.validate() fails.
+  RenderResult render(const core::Pose& T_CtoW, const core::CameraModel& cam);
+
+  /// Pinhole image of size width x height with intrinsics (fx, fy, cx, cy), no distortion.
+  RenderResult renderPinhole(const core::Pose& T_CtoW, int width, int height,
+                             const core::Vec4& intrinsics);
+
+  const RendererOptions& options() const { return options_; }
+
+ private:
+  struct Gpu;
+  struct UndistortMap;
+  struct Samples;
+  Samples renderSamples(const core::Pose& T_CtoW, int width, int height, const core::Vec4& F);
+  const UndistortMap& undistortMap(const core::CameraModel& cam);
+
+  std::shared_ptr<GlContext> context_;
+  RendererOptions options_;
+  std::unique_ptr<Gpu> gpu_;
+  std::map<std::tuple<int, int, int, double, double, double, double, double, double, double, double>,
+           std::unique_ptr<UndistortMap>>
+      maps_;
+};
+
+}  // namespace esvio::render

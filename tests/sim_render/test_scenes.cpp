@@ -1,0 +1,94 @@
+// The bundled scenes load without warnings, render headless with (almost) no blank pixels and
+// plenty of corners, and rendering is deterministic.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <opencv2/imgproc.hpp>
+
+#include "simulator/render/renderer.h"
+#include "tests/sim_render/render_fixtures.h"
+
+namespace esvio::render {
+namespace {
+
+using test::context;
+
+struct ViewStats {
+  double blank = 0.0;  ///< fraction of pixels with no surface
+  int corners = 0;     ///< Shi-Tomasi corners (quality 0.01, 7 px apart, at most 2000)
+};
+
+ViewStats stats(const RenderResult& r) {
+  ViewStats s;
+  s.blank = 1.0 - static_cast<double>(cv::countNonZero(r.depth < std::numeric_limits<float>::infinity())) /
+                      r.depth.total();
+  cv::Mat u8;
+  r.intensity.convertTo(u8, CV_8U, 255.0);
+  std::vector<cv::Point2f> pts;
+  cv::goodFeaturesToTrack(u8, pts, 2000, 0.01, 7);
+  s.corners = static_cast<int>(pts.size());
+  return s;
+}
+
+void savePreview(const std::filesystem::path& file, const RenderResult& r) {
+  cv::Mat u8;
+  r.intensity.convertTo(u8, CV_8U, 255.0);
+  cv::imwrite(file.string(), u8);
+}
+
+class BundledScene : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(BundledScene, RendersEveryViewWithFewBlankPixelsAndManyCorners) {
+  const auto dir = esvio::test::scratchDir();
+  const Scene scene = Scene::load(esvio::test::sourceDir() / "scenes" / (GetParam() + ".yaml"));
+  EXPECT_TRUE(scene.warnings.messages().empty());
+  ASSERT_GE(scene.views.size(), 2u);
+  Renderer r(context(), scene);
+  const core::CameraModel vga = test::pinhole(640, 480, 320.0, 319.5, 239.5);
+  for (const SceneView& v : scene.views) {
+    const RenderResult out = r.render(v.T_CtoW, vga);
+    savePreview(dir / (GetParam() + "_" + v.name + ".png"), out);
+    const ViewStats s = stats(out);
+    std::cout << GetParam() << "/" << v.name << " VGA: blank " << 100 * s.blank << " %, "
+              << s.corners << " corners\n";
+    EXPECT_LT(s.blank, 0.05) << v.name;
+    EXPECT_GT(s.corners, 300) << v.name;
+    double mn, mx;
+    cv::minMaxLoc(out.intensity, &mn, &mx);
+    EXPECT_GE(mn, 0.0);
+    EXPECT_LE(mx, 1.0);
+  }
+  // The small sensor of the rig, with its lens distortion.
+  const RenderResult davis = r.render(scene.views.front().T_CtoW, test::davis240());
+  savePreview(dir / (GetParam() + "_davis240.png"), davis);
+  const ViewStats s = stats(davis);
+  std::cout << GetParam() << " DAVIS240: blank " << 100 * s.blank << " %, " << s.corners << " corners\n";
+  EXPECT_LT(s.blank, 0.05);
+  EXPECT_GT(s.corners, 60);
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenes, BundledScene, ::testing::Values("office", "street", "desk"));
+
+bool identical(const cv::Mat& a, const cv::Mat& b) {
+  return a.size() == b.size() && a.type() == b.type() && a.isContinuous() && b.isContinuous() &&
+         std::memcmp(a.data, b.data, a.total() * a.elemSize()) == 0;
+}
+
+TEST(RenderDeterminism, TwoRendersAreBitIdentical) {
+  const Scene scene = Scene::load(esvio::test::sourceDir() / "scenes" / "office.yaml");
+  const core::Pose T = scene.views.front().T_CtoW;
+  Renderer r1(context(), scene);
+  const RenderResult a = r1.render(T, test::davis240());
+  const RenderResult b = r1.render(T, test::davis240());
+  // A fresh renderer (new uploads, new framebuffer) must agree too, also after other sizes.
+  Renderer r2(context(), scene);
+  r2.render(T, test::pinhole(320, 240, 200, 160, 120));
+  const RenderResult c = r2.render(T, test::davis240());
+  EXPECT_TRUE(identical(a.intensity, b.intensity));
+  EXPECT_TRUE(identical(a.depth, b.depth));
+  EXPECT_TRUE(identical(a.intensity, c.intensity));
+  EXPECT_TRUE(identical(a.depth, c.depth));
+}
+
+}  // namespace
+}  // namespace esvio::render

@@ -1,0 +1,3 @@
+add_executable(esvio_make_textures main.cpp scene_meshes.cpp)
+target_link_libraries(esvio_make_textures PRIVATE VoxelESVIO::sim_render CLI11::CLI11 ${OpenCV_LIBS})
+esvio_warnings(esvio_make_textures)
