@@ -1,0 +1,79 @@
+#include "estimator/msckf/initializer.h"
+
+#include <cmath>
+
+namespace esvio::msckf {
+
+std::string InitializerOptions::validate() const {
+  auto pos = [](double v) { return std::isfinite(v) && v > 0.0; };
+  if (!pos(window)) return "window: must be > 0";
+  if (!pos(max_accel_std)) return "max_accel_std: must be > 0";
+  if (!pos(max_gyro_std)) return "max_gyro_std: must be > 0";
+  if (!pos(sigma_tilt)) return "sigma_tilt: must be > 0";
+  if (!pos(sigma_yaw)) return "sigma_yaw: must be > 0";
+  if (!pos(sigma_position)) return "sigma_position: must be > 0";
+  if (!pos(sigma_velocity)) return "sigma_velocity: must be > 0";
+  if (!pos(sigma_bg)) return "sigma_bg: must be > 0";
+  if (!pos(sigma_ba)) return "sigma_ba: must be > 0";
+  return "";
+}
+
+bool StaticInitializer::initialize(const std::deque<core::ImuSample>& buf, double t_end,
+                                   double gravity, ImuState* imu, Mat15* P0,
+                                   std::string* why) const {
+  auto fail = [&](const char* m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (buf.empty() || buf.front().t > t_end - opt_.window)
+    return fail("not enough IMU data for the window");
+  Vec3 sa = Vec3::Zero(), sw = Vec3::Zero();
+  int n = 0;
+  for (const auto& m : buf)
+    if (m.t >= t_end - opt_.window && m.t <= t_end) {
+      sa += m.a;
+      sw += m.w;
+      ++n;
+    }
+  if (n < 10) return fail("fewer than 10 IMU samples in the window");
+  const Vec3 a_mean = sa / n, w_mean = sw / n;
+  double va = 0.0, vw = 0.0;
+  for (const auto& m : buf)
+    if (m.t >= t_end - opt_.window && m.t <= t_end) {
+      va += (m.a - a_mean).squaredNorm();
+      vw += (m.w - w_mean).squaredNorm();
+    }
+  if (std::sqrt(va / (n - 1)) > opt_.max_accel_std) return fail("accelerometer not at rest");
+  if (std::sqrt(vw / (n - 1)) > opt_.max_gyro_std) return fail("gyroscope not at rest");
+  if (std::abs(a_mean.norm() - gravity) > 0.1 * gravity)
+    return fail("mean specific force far from gravity");
+  // Columns of R_GtoI are G's axes in I: z_G = up = a_mean direction.
+  const Vec3 z = a_mean.normalized();
+  Vec3 x = Vec3::UnitX() - z * z.x();
+  if (x.norm() < 0.1) x = Vec3::UnitY() - z * z.y();
+  x.normalize();
+  const Vec3 y = z.cross(x);
+  Mat3 R_GtoI;
+  R_GtoI.col(0) = x;
+  R_GtoI.col(1) = y;
+  R_GtoI.col(2) = z;
+  ImuState s;
+  s.t = t_end;
+  s.q_ItoG = Quat(Mat3(R_GtoI.transpose())).normalized();
+  s.bg = w_mean;
+  *imu = s;
+  // Prior: roll/pitch about G's horizontal axes, yaw about G's z. In the right-perturbation
+  // (IMU-frame) error dtheta_I = R_GtoI dtheta_G.
+  Mat3 Pth_G = Mat3::Zero();
+  Pth_G.diagonal() << opt_.sigma_tilt * opt_.sigma_tilt, opt_.sigma_tilt * opt_.sigma_tilt,
+      opt_.sigma_yaw * opt_.sigma_yaw;
+  P0->setZero();
+  P0->block<3, 3>(0, 0) = R_GtoI * Pth_G * R_GtoI.transpose();
+  P0->block<3, 3>(3, 3).diagonal().setConstant(opt_.sigma_position * opt_.sigma_position);
+  P0->block<3, 3>(6, 6).diagonal().setConstant(opt_.sigma_velocity * opt_.sigma_velocity);
+  P0->block<3, 3>(9, 9).diagonal().setConstant(opt_.sigma_bg * opt_.sigma_bg);
+  P0->block<3, 3>(12, 12).diagonal().setConstant(opt_.sigma_ba * opt_.sigma_ba);
+  return true;
+}
+
+}  // namespace esvio::msckf

@@ -1,0 +1,101 @@
+#pragma once
+// MSCKF odometry facade (paper Sec. "MSCKF based Odometry"): feed IMU samples and per-frame
+// stereo feature observations, read the state. Per frame:
+//   propagate to t_cam + dt -> clone -> add tracks -> keyframe decision (parallax) ->
+//   MSCKF update with the top-n co-visible lost / oldest-clone features -> map-point update hook
+//   -> keyframe: marginalise the oldest clone if the window is full; otherwise drop the new clone.
+// Never throws on data: bad samples / observations / frames are dropped and counted in stats().
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "estimator/core/rig.h"
+#include "estimator/msckf/feature_database.h"
+#include "estimator/msckf/initializer.h"
+#include "estimator/msckf/keyframe_policy.h"
+#include "estimator/msckf/propagator.h"
+#include "estimator/msckf/state.h"
+#include "estimator/msckf/updater_map_points.h"
+#include "estimator/msckf/updater_msckf.h"
+
+namespace esvio::msckf {
+
+struct MsckfOptions {
+  StateOptions state;            ///< calib_extrinsics / calib_intrinsics / calib_time_offset
+  PropagatorOptions propagator;  ///< propagator.noise is replaced by the rig's ImuNoise
+  UpdaterOptions updater;
+  KeyframeOptions keyframe;
+  InitializerOptions initializer;
+  int max_clones = 11;  ///< sliding-window size (keyframes + the current frame)
+  // Prior standard deviations of the calibration states (used when estimated).
+  double sigma_ext_rot = 0.02;       ///< rad
+  double sigma_ext_pos = 0.02;       ///< m
+  double sigma_focal_center = 5.0;   ///< px (fx, fy, cx, cy)
+  double sigma_distortion = 0.01;    ///< distortion coefficients
+  double sigma_time_offset = 0.01;   ///< s
+  std::string validate() const;
+};
+
+struct MsckfStats {
+  uint64_t imu_accepted = 0;
+  uint64_t imu_rejected = 0;          ///< non-finite or out of order
+  uint64_t frames_processed = 0;
+  uint64_t frames_before_init = 0;
+  uint64_t frames_dropped = 0;        ///< out of order, or IMU does not cover the frame
+  uint64_t obs_dropped_invalid = 0;   ///< NaN/inf pixel, bad camera index or time mismatch
+  uint64_t keyframes = 0;
+  uint64_t updates = 0;
+  uint64_t features_used = 0;
+  uint64_t features_rejected_chi2 = 0;
+  uint64_t features_rejected_triangulation = 0;
+  uint64_t covariance_repairs = 0;    ///< P lost symmetry/positivity and was repaired
+  UpdateStats last_update;
+};
+
+class Msckf {
+ public:
+  /// Throws std::invalid_argument("MsckfOptions.<field>: ..." or "rig.<field>: ...") for invalid
+  /// configuration (programming error, not data).
+  Msckf(const MsckfOptions& opt, const core::RigCalibration& rig);
+
+  /// Buffers one IMU sample; false when rejected (non-finite or not after the previous one).
+  bool feedImu(const core::ImuSample& m);
+
+  /// One stereo frame at camera time t_cam. Observations must carry t == t_cam (else dropped).
+  /// Returns true when the frame updated the filter.
+  bool feedFrame(double t_cam, const std::vector<FeatureObservation>& obs);
+
+  /// Explicit initialisation (e.g. from ground truth in tests): IMU state at imu.t and its 15x15
+  /// covariance. The calibration starts at the rig passed to the constructor.
+  void initialize(const ImuState& imu, const Mat15& P0);
+  /// Replaces the calibration starting point (before initialisation only; e.g. perturbed values).
+  void setInitialCalibration(const core::RigCalibration& rig) { rig_ = rig; }
+
+  void setMapPointUpdater(std::shared_ptr<UpdaterMapPoints> u) { map_updater_ = std::move(u); }
+
+  bool initialized() const { return initialized_; }
+  const State& state() const { return state_; }
+  /// Current IMU pose T_ItoG at state().imu.t.
+  Pose pose() const { return state_.imu.T_ItoG(); }
+  const MsckfStats& stats() const { return stats_; }
+  const FeatureDatabase& features() const { return db_; }
+  const MsckfOptions& options() const { return opt_; }
+
+ private:
+  bool tryStaticInit(double t_imu);
+  MsckfOptions opt_;
+  core::RigCalibration rig_;
+  Propagator propagator_;
+  UpdaterMsckf updater_;
+  KeyframePolicy keyframes_;
+  StaticInitializer initializer_;
+  FeatureDatabase db_;
+  State state_;
+  std::shared_ptr<UpdaterMapPoints> map_updater_;
+  bool initialized_ = false;
+  double last_frame_t_ = -1e300;
+  MsckfStats stats_;
+};
+
+}  // namespace esvio::msckf

@@ -1,0 +1,51 @@
+#pragma once
+// Feature triangulation from the clone poses of the window and the stereo extrinsics.
+// 1. Linear (DLT): in the frame A of the first observing camera, every observation with
+//    undistorted normalised coordinates (x, y) in camera Ci gives the two rows
+//    (r0 - x r2) X = -(t0 - x t2), (r1 - y r2) X = -(t1 - y t2)   with [R|t] = T_AtoCi,
+//    solved by SVD; its condition number rejects degenerate (low-parallax) geometry.
+// 2. Gauss-Newton/Levenberg-Marquardt on the inverse-depth parameters (alpha, beta, rho) of A,
+//    X = (alpha, beta, 1) / rho, minimising the normalised-plane reprojection error.
+// 3. Rejects: behind or too close/far from any observing camera, reprojection error in pixels
+//    above a bound, parallax below a bound, ill-conditioned linear system.
+#include <string>
+
+#include "estimator/msckf/feature_database.h"
+#include "estimator/msckf/state.h"
+
+namespace esvio::msckf {
+
+struct TriangulatorOptions {
+  double min_depth = 0.2;           ///< m
+  double max_depth = 80.0;          ///< m
+  double max_condition = 1e4;       ///< of the (column-normalised) DLT system
+  double max_reproj_px = 4.0;       ///< per observation after refinement
+  double min_parallax_rad = 0.005;  ///< largest angle between two observation rays
+  int max_iterations = 10;
+  std::string validate() const;
+};
+
+enum class TriangulationResult {
+  kOk,
+  kTooFewObservations,
+  kUndistortFailed,
+  kIllConditioned,
+  kLowParallax,
+  kBadDepth,
+  kLargeReprojection,
+};
+const char* toString(TriangulationResult r);
+
+class Triangulator {
+ public:
+  explicit Triangulator(const TriangulatorOptions& opt = {}) : opt_(opt) {}
+  /// Triangulates `f` using the observations at times that have a clone in `s`. p_FinG receives
+  /// the point on success.
+  TriangulationResult triangulate(const State& s, const FeatureTrack& f, Vec3* p_FinG) const;
+  const TriangulatorOptions& options() const { return opt_; }
+
+ private:
+  TriangulatorOptions opt_;
+};
+
+}  // namespace esvio::msckf

@@ -1,0 +1,4 @@
+# MSCKF tests. The synthetic-world fixture uses the simulator's motion module.
+esvio_test(NAME test_msckf
+  SOURCES test_msckf_units.cpp test_msckf_system.cpp
+  DEPS VoxelESVIO::msckf VoxelESVIO::sim_motion)
