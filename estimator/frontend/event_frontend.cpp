@@ -1,0 +1,92 @@
+#include "estimator/frontend/event_frontend.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace esvio::frontend {
+
+std::string EventFrontendOptions::validate() const {
+  if (const std::string e = time_surface.validate(); !e.empty()) return "time_surface." + e;
+  if (const std::string e = tracker.validate(); !e.empty()) return "tracker." + e;
+  if (mode == FrameMode::kFixedRate && !(std::isfinite(frame_rate) && frame_rate > 0.0))
+    return "frame_rate: must be positive [Hz]";
+  if (mode == FrameMode::kEventCount && events_per_frame < 1)
+    return "events_per_frame: must be at least 1";
+  return "";
+}
+
+namespace {
+const EventFrontendOptions& checked(const EventFrontendOptions& o) {
+  if (const std::string e = o.validate(); !e.empty())
+    throw std::invalid_argument("EventFrontendOptions." + e);
+  return o;
+}
+}  // namespace
+
+EventFrontend::EventFrontend(const core::RigCalibration& rig, const EventFrontendOptions& options)
+    : opt_(checked(options)),
+      ts_{TimeSurface(rig.cam[0].model.width(), rig.cam[0].model.height(), options.time_surface),
+          TimeSurface(rig.cam[1].model.width(), rig.cam[1].model.height(), options.time_surface)},
+      tracker_(rig, options.tracker) {}
+
+TrackedFrame EventFrontend::makeFrame(double t) {
+  ts_[0].render(t, &image_[0]);
+  ts_[1].render(t, &image_[1]);
+  return tracker_.track(t, image_[0], image_[1]);
+}
+
+std::vector<TrackedFrame> EventFrontend::process(const core::EventArray& left,
+                                                 const core::EventArray& right, double t_end) {
+  std::vector<TrackedFrame> frames;
+  std::array<const core::EventArray*, 2> ev{&left, &right};
+  std::array<size_t, 2> cur{0, 0};
+  // Adds camera i's events with t <= t to its surface.
+  auto advance = [&](int i, double t) {
+    const auto& ts = ev[i]->t;
+    const size_t end = std::upper_bound(ts.begin() + cur[i], ts.end(), t) - ts.begin();
+    ts_[i].addEvents(*ev[i], cur[i], end);
+    cur[i] = end;
+  };
+  if (opt_.mode == FrameMode::kFixedRate) {
+    const double period = 1.0 / opt_.frame_rate;
+    if (!started_) {
+      double t0 = std::numeric_limits<double>::infinity();
+      if (!left.empty()) t0 = std::min(t0, left.t.front());
+      if (!right.empty()) t0 = std::min(t0, right.t.front());
+      if (std::isfinite(t0)) {
+        started_ = true;
+        t_first_ = t0;
+        frame_index_ = 1;
+        next_frame_ = t0 + period;
+      }
+    }
+    while (started_ && next_frame_ <= t_end) {
+      advance(0, next_frame_);
+      advance(1, next_frame_);
+      frames.push_back(makeFrame(next_frame_));
+      // From the index, not by accumulation, so frame times do not drift.
+      next_frame_ = t_first_ + static_cast<double>(++frame_index_) * period;
+    }
+  } else {
+    const long n = opt_.events_per_frame;
+    while (static_cast<long>(left.size() - cur[0]) >= n - left_since_frame_) {
+      const size_t k = cur[0] + static_cast<size_t>(n - left_since_frame_) - 1;
+      const double t = left.t[k];
+      if (t > t_end) break;
+      ts_[0].addEvents(left, cur[0], k + 1);
+      cur[0] = k + 1;
+      advance(0, t);  // same-time events after k belong to this frame too
+      advance(1, t);
+      left_since_frame_ = 0;
+      frames.push_back(makeFrame(t));
+    }
+    left_since_frame_ += static_cast<long>(left.size() - cur[0]);
+  }
+  advance(0, std::numeric_limits<double>::infinity());
+  advance(1, std::numeric_limits<double>::infinity());
+  return frames;
+}
+
+}  // namespace esvio::frontend

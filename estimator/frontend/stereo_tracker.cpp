@@ -1,0 +1,392 @@
+#include "estimator/frontend/stereo_tracker.h"
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace esvio::frontend {
+
+namespace {
+core::Mat3 skew(const core::Vec3& v) {
+  core::Mat3 S;
+  S << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return S;
+}
+core::Vec2 toVec(const cv::Point2f& p) { return core::Vec2(p.x, p.y); }
+cv::Point2f toPoint(const core::Vec2& v) {
+  return cv::Point2f(static_cast<float>(v.x()), static_cast<float>(v.y()));
+}
+double dist(const cv::Point2f& a, const cv::Point2f& b) { return std::hypot(a.x - b.x, a.y - b.y); }
+}  // namespace
+
+std::string StereoTrackerOptions::validate() const {
+  auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  if (smoothing_kernel < 0 || (smoothing_kernel > 0 && smoothing_kernel % 2 == 0))
+    return "smoothing_kernel: must be 0 or an odd size";
+  if (max_features < 1) return "max_features: must be at least 1";
+  if (!positive(min_distance)) return "min_distance: must be positive";
+  if (!(quality_level > 0.0 && quality_level < 1.0)) return "quality_level: must be in (0, 1)";
+  if (block_size < 3 || block_size % 2 == 0) return "block_size: must be an odd size >= 3";
+  if (border < 0) return "border: must be >= 0";
+  if (!(duplicate_distance >= 0.0)) return "duplicate_distance: must be >= 0";
+  if (klt_window < 5 || klt_window % 2 == 0) return "klt_window: must be an odd size >= 5";
+  if (klt_levels < 0 || klt_levels > 8) return "klt_levels: must be in 0..8";
+  if (klt_iterations < 1) return "klt_iterations: must be at least 1";
+  if (!positive(klt_epsilon)) return "klt_epsilon: must be positive";
+  if (!positive(fb_threshold)) return "fb_threshold: must be positive";
+  if (!positive(ransac_threshold)) return "ransac_threshold: must be positive";
+  if (!(ransac_confidence > 0.0 && ransac_confidence < 1.0))
+    return "ransac_confidence: must be in (0, 1)";
+  if (!positive(stereo_fb_threshold)) return "stereo_fb_threshold: must be positive";
+  if (!positive(stereo_epipolar_threshold)) return "stereo_epipolar_threshold: must be positive";
+  if (!(stereo_min_depth >= 0.0)) return "stereo_min_depth: must be >= 0";
+  if (!(stereo_max_depth > stereo_min_depth)) return "stereo_max_depth: must exceed stereo_min_depth";
+  if (!positive(stereo_init_depth)) return "stereo_init_depth: must be positive";
+  return "";
+}
+
+StereoTrackerOptions StereoTrackerOptions::forImageWidth(int width) {
+  StereoTrackerOptions o;
+  const double s = std::max(width, 1) / 640.0;
+  o.min_distance = std::max(6.0, o.min_distance * s);
+  const int win = static_cast<int>(std::lround(o.klt_window * s)) | 1;
+  o.klt_window = std::max(15, win);
+  o.klt_levels = width >= 480 ? 3 : 2;
+  o.max_features = std::max(60, static_cast<int>(std::lround(o.max_features * s)));
+  return o;
+}
+
+StereoTracker::StereoTracker(const core::RigCalibration& rig, const StereoTrackerOptions& options)
+    : opt_(options), rig_(rig) {
+  if (const std::string e = opt_.validate(); !e.empty())
+    throw std::invalid_argument("StereoTrackerOptions." + e);
+  for (int i = 0; i < 2; ++i) {
+    const std::string e = rig.cam[i].model.validate();
+    if (!e.empty()) throw std::invalid_argument("StereoTracker: cam" + std::to_string(i) + "." + e);
+    geom_[i] = opt_.undistort ? ImageGeometry(rig.cam[i].model, rig.cam[i].model.intrinsics())
+                              : ImageGeometry(rig.cam[i].model);
+  }
+  const core::Pose T = rig.T_C0toC1();
+  R_C0toC1_ = T.R();
+  p_C0inC1_ = T.p;
+  E_ = skew(p_C0inC1_) * R_C0toC1_;
+  win_ = cv::Size(opt_.klt_window, opt_.klt_window);
+}
+
+void StereoTracker::reset() {
+  tracks_.clear();
+  prev_pyr_.clear();
+  last_median_depth_ = 0.0;
+}
+
+bool StereoTracker::inside(const cv::Point2f& p) const {
+  const double b = opt_.border;
+  return p.x >= b && p.y >= b && p.x <= geom_[0].width() - 1 - b &&
+         p.y <= geom_[0].height() - 1 - b;
+}
+
+void StereoTracker::buildPyramid(const cv::Mat& work, std::vector<cv::Mat>* pyr) const {
+  cv::buildOpticalFlowPyramid(work, *pyr, win_, opt_.klt_levels, true);
+}
+
+double StereoTracker::epipolarDistance(const core::Vec2& xn0, const core::Vec2& xn1) const {
+  const core::Vec3 l = E_ * xn0.homogeneous();  // epipolar line in the right image plane
+  const double r = xn1.homogeneous().dot(l);
+  const double n = std::hypot(l.x(), l.y());
+  if (n < 1e-15) return 0.0;  // zero baseline: every match is consistent
+  return std::abs(r) / n * geom_[1].focal();
+}
+
+bool StereoTracker::stereoDepth(const core::Vec2& xn0, const core::Vec2& xn1, double* d0,
+                                double* d1) const {
+  // d1 x1 = d0 R x0 + t  ->  [R x0, -x1] (d0, d1)^T = -t, least squares.
+  Eigen::Matrix<double, 3, 2> A;
+  A.col(0) = R_C0toC1_ * xn0.homogeneous();
+  A.col(1) = -xn1.homogeneous();
+  const Eigen::Matrix2d AtA = A.transpose() * A;
+  if (std::abs(AtA.determinant()) < 1e-12 * AtA.squaredNorm()) return false;
+  const Eigen::Vector2d d = AtA.ldlt().solve(-A.transpose() * p_C0inC1_);
+  *d0 = d.x();
+  *d1 = d.y();
+  return std::isfinite(d.x()) && std::isfinite(d.y());
+}
+
+TrackedFrame StereoTracker::track(double t, const cv::Mat& left, const cv::Mat& right) {
+  beginFrame(t, left, right);
+  trackTemporal();
+  detectNew();
+  matchStereo();
+  return endFrame();
+}
+
+void StereoTracker::beginFrame(double t, const cv::Mat& left, const cv::Mat& right) {
+  for (int i = 0; i < 2; ++i) {
+    const cv::Mat& raw = i == 0 ? left : right;
+    if (raw.type() != CV_8UC1 || raw.cols != geom_[i].width() || raw.rows != geom_[i].height())
+      throw std::invalid_argument("StereoTracker::track: " + std::string(i ? "right" : "left") +
+                                  " image must be CV_8UC1 of the camera's size");
+    geom_[i].toWorking(raw, &work_[i]);
+    if (opt_.smoothing_kernel > 1)
+      cv::GaussianBlur(work_[i], work_[i], cv::Size(opt_.smoothing_kernel, opt_.smoothing_kernel), 0);
+  }
+  t_ = t;
+  stats_ = TrackerStats{};
+  buildPyramid(work_[0], &cur_pyr_);
+}
+
+void StereoTracker::trackTemporal() {
+  if (tracks_.empty() || prev_pyr_.empty()) {
+    tracks_.clear();
+    return;
+  }
+  const size_t n = tracks_.size();
+  std::vector<cv::Point2f> p0(n), p1, pb;
+  for (size_t k = 0; k < n; ++k) p0[k] = tracks_[k].uv;
+  p1 = p0;
+  std::vector<uint8_t> st, stb;
+  std::vector<float> err;
+  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, opt_.klt_iterations,
+                              opt_.klt_epsilon);
+  cv::calcOpticalFlowPyrLK(prev_pyr_, cur_pyr_, p0, p1, st, err, win_, opt_.klt_levels, crit,
+                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  pb = p0;
+  cv::calcOpticalFlowPyrLK(cur_pyr_, prev_pyr_, p1, pb, stb, err, win_, opt_.klt_levels, crit,
+                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  std::vector<Track> kept;
+  std::vector<cv::Point2f> kept_prev;  // position in the previous frame of each kept track
+  kept.reserve(n);
+  for (size_t k = 0; k < n; ++k) {
+    if (!st[k] || !inside(p1[k])) {
+      ++stats_.lost_klt;
+      continue;
+    }
+    if (!stb[k] || dist(pb[k], p0[k]) > opt_.fb_threshold) {
+      ++stats_.lost_fb;
+      continue;
+    }
+    Track tr = tracks_[k];
+    tr.uv = p1[k];
+    tr.age += 1;
+    kept.push_back(tr);
+    kept_prev.push_back(p0[k]);
+  }
+  // RANSAC on the two-view epipolar geometry, on normalised undistorted points (so F is an
+  // essential matrix and the threshold is the pixel threshold over the focal length).
+  if (opt_.temporal_ransac && kept.size() >= 8) {
+    std::vector<cv::Point2f> x0, x1;
+    std::vector<size_t> idx;
+    for (size_t k = 0; k < kept.size(); ++k) {
+      core::Vec2 a, b;
+      if (geom_[0].toNormalised(toVec(kept_prev[k]), &a) &&
+          geom_[0].toNormalised(toVec(kept[k].uv), &b)) {
+        x0.push_back(toPoint(a));
+        x1.push_back(toPoint(b));
+        idx.push_back(k);
+      }
+    }
+    if (x0.size() >= 8) {
+      std::vector<uint8_t> inl;
+      const cv::Mat F = cv::findFundamentalMat(x0, x1, cv::FM_RANSAC,
+                                               opt_.ransac_threshold / geom_[0].focal(),
+                                               opt_.ransac_confidence, inl);
+      if (!F.empty() && inl.size() == x0.size()) {
+        std::vector<bool> drop(kept.size(), false);
+        for (size_t m = 0; m < idx.size(); ++m)
+          if (!inl[m]) drop[idx[m]] = true;
+        std::vector<Track> k2;
+        k2.reserve(kept.size());
+        for (size_t m = 0; m < kept.size(); ++m) {
+          if (drop[m]) ++stats_.lost_ransac;
+          else k2.push_back(kept[m]);
+        }
+        kept.swap(k2);
+      }
+    }
+  }
+  // Tracks that converged onto the same spot: keep the oldest.
+  std::stable_sort(kept.begin(), kept.end(),
+                   [](const Track& a, const Track& b) { return a.age > b.age; });
+  std::vector<Track> out;
+  out.reserve(kept.size());
+  for (const Track& tr : kept) {
+    bool dup = false;
+    for (const Track& o : out)
+      if (dist(o.uv, tr.uv) < opt_.duplicate_distance) {
+        dup = true;
+        break;
+      }
+    if (dup) ++stats_.lost_duplicate;
+    else out.push_back(tr);
+  }
+  tracks_.swap(out);
+  stats_.tracked = static_cast<int>(tracks_.size());
+}
+
+void StereoTracker::detectNew() {
+  const int want = opt_.max_features - static_cast<int>(tracks_.size());
+  if (want <= 0) return;
+  const int w = work_[0].cols, h = work_[0].rows;
+  cv::Mat mask(h, w, CV_8UC1, cv::Scalar(0));
+  const int b = opt_.border;
+  if (w - 2 * b <= 0 || h - 2 * b <= 0) return;
+  mask(cv::Rect(b, b, w - 2 * b, h - 2 * b)).setTo(255);
+  const int r = static_cast<int>(std::ceil(opt_.min_distance));
+  for (const Track& tr : tracks_)
+    cv::circle(mask, cv::Point(cvRound(tr.uv.x), cvRound(tr.uv.y)), r, cv::Scalar(0), cv::FILLED);
+  // Shi-Tomasi selection as cv::goodFeaturesToTrack does it (min eigenvalue of the structure
+  // tensor, 3x3 non-maximum suppression, strongest first, min_distance spacing), except that
+  // the quality threshold is relative to the strongest corner of the WHOLE image, not of the
+  // unmasked part: once most of the image is covered by tracks, the free regions often hold
+  // only weak, noise-made corners, which a relative-to-the-mask threshold would accept (and
+  // whose sheer number made goodFeaturesToTrack cost 10x more in steady state).
+  cv::cornerMinEigenVal(work_[0], eig_, opt_.block_size, 3);
+  double max_eig = 0.0;
+  cv::minMaxLoc(eig_, nullptr, &max_eig);
+  if (!(max_eig > 0.0)) return;
+  const float thr = static_cast<float>(opt_.quality_level * max_eig);
+  cv::dilate(eig_, eig_max_, cv::Mat());
+  struct Candidate {
+    float score;
+    int x, y;
+  };
+  std::vector<Candidate> cand;
+  for (int y = b; y < h - b; ++y) {
+    const float* e = eig_.ptr<float>(y);
+    const float* d = eig_max_.ptr<float>(y);
+    const uint8_t* m = mask.ptr<uint8_t>(y);
+    for (int x = b; x < w - b; ++x)
+      if (m[x] && e[x] >= thr && e[x] == d[x]) cand.push_back({e[x], x, y});
+  }
+  // Strongest first; ties by position so the result does not depend on the sort algorithm.
+  std::sort(cand.begin(), cand.end(), [](const Candidate& a, const Candidate& c) {
+    if (a.score != c.score) return a.score > c.score;
+    return a.y != c.y ? a.y < c.y : a.x < c.x;
+  });
+  // Greedy spacing on a grid of min_distance cells (a neighbour can only be in the 3x3 cells).
+  const double md = opt_.min_distance, md2 = md * md;
+  const int gw = static_cast<int>(std::ceil(w / md)) + 1, gh = static_cast<int>(std::ceil(h / md)) + 1;
+  std::vector<std::vector<cv::Point2f>> grid(static_cast<size_t>(gw) * gh);
+  std::vector<cv::Point2f> corners;
+  for (const Candidate& c : cand) {
+    if (static_cast<int>(corners.size()) >= want) break;
+    const int gx = static_cast<int>(c.x / md), gy = static_cast<int>(c.y / md);
+    bool ok = true;
+    for (int yy = std::max(0, gy - 1); ok && yy <= std::min(gh - 1, gy + 1); ++yy)
+      for (int xx = std::max(0, gx - 1); ok && xx <= std::min(gw - 1, gx + 1); ++xx)
+        for (const cv::Point2f& q : grid[static_cast<size_t>(yy) * gw + xx]) {
+          const double dx = q.x - c.x, dy = q.y - c.y;
+          if (dx * dx + dy * dy < md2) {
+            ok = false;
+            break;
+          }
+        }
+    if (!ok) continue;
+    const cv::Point2f pt(static_cast<float>(c.x), static_cast<float>(c.y));
+    grid[static_cast<size_t>(gy) * gw + gx].push_back(pt);
+    corners.push_back(pt);
+  }
+  for (const cv::Point2f& c : corners) {
+    Track tr;
+    tr.id = next_id_++;
+    tr.uv = c;
+    tr.age = 1;
+    tracks_.push_back(tr);
+  }
+  stats_.detected = static_cast<int>(corners.size());
+}
+
+void StereoTracker::matchStereo() {
+  for (Track& tr : tracks_) tr.has_right = false;
+  if (!opt_.stereo || tracks_.empty()) return;
+  buildPyramid(work_[1], &right_pyr_);
+  const size_t n = tracks_.size();
+  const double d_guess = last_median_depth_ > 0.0 ? last_median_depth_ : opt_.stereo_init_depth;
+  std::vector<cv::Point2f> pl(n), pr(n), pb;
+  std::vector<core::Vec2> xl(n);
+  std::vector<uint8_t> valid(n, 1);
+  for (size_t k = 0; k < n; ++k) {
+    const Track& tr = tracks_[k];
+    pl[k] = tr.uv;
+    if (!geom_[0].toNormalised(toVec(tr.uv), &xl[k])) valid[k] = 0;
+    // First guess: last frame's depth of this track (or the median stereo depth), projected
+    // into the right camera.
+    const double d = tr.age > 1 && tr.depth > 0.0 ? tr.depth : d_guess;
+    const core::Vec3 p1 = R_C0toC1_ * (core::Vec3(xl[k].x(), xl[k].y(), 1.0) * d) + p_C0inC1_;
+    pr[k] = p1.z() > 1e-6 ? toPoint(geom_[1].fromNormalised(p1.head<2>() / p1.z())) : tr.uv;
+    if (!std::isfinite(pr[k].x) || !std::isfinite(pr[k].y)) pr[k] = tr.uv;
+  }
+  std::vector<uint8_t> st, stb;
+  std::vector<float> err;
+  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, opt_.klt_iterations,
+                              opt_.klt_epsilon);
+  cv::calcOpticalFlowPyrLK(cur_pyr_, right_pyr_, pl, pr, st, err, win_, opt_.klt_levels, crit,
+                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  pb = pl;
+  cv::calcOpticalFlowPyrLK(right_pyr_, cur_pyr_, pr, pb, stb, err, win_, opt_.klt_levels, crit,
+                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  std::vector<double> depths;
+  for (size_t k = 0; k < n; ++k) {
+    Track& tr = tracks_[k];
+    const double b = opt_.border;
+    if (!valid[k] || !st[k] || pr[k].x < b || pr[k].y < b || pr[k].x > geom_[1].width() - 1 - b ||
+        pr[k].y > geom_[1].height() - 1 - b) {
+      ++stats_.stereo_lost_klt;
+      continue;
+    }
+    if (!stb[k] || dist(pb[k], pl[k]) > opt_.stereo_fb_threshold) {
+      ++stats_.stereo_lost_fb;
+      continue;
+    }
+    core::Vec2 xr;
+    if (!geom_[1].toNormalised(toVec(pr[k]), &xr) ||
+        epipolarDistance(xl[k], xr) > opt_.stereo_epipolar_threshold) {
+      ++stats_.stereo_lost_epipolar;
+      continue;
+    }
+    double d0 = 0.0, d1 = 0.0;
+    if (!stereoDepth(xl[k], xr, &d0, &d1) || d0 < opt_.stereo_min_depth ||
+        d0 > opt_.stereo_max_depth || d1 <= 0.0) {
+      ++stats_.stereo_lost_depth;
+      continue;
+    }
+    tr.has_right = true;
+    tr.uv_right = pr[k];
+    tr.depth = d0;
+    depths.push_back(d0);
+    ++stats_.stereo_matched;
+  }
+  if (!depths.empty()) {
+    std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
+    last_median_depth_ = depths[depths.size() / 2];
+  }
+}
+
+TrackedFrame StereoTracker::endFrame() {
+  TrackedFrame f;
+  f.t = t_;
+  f.features.reserve(tracks_.size());
+  for (Track& tr : tracks_) {
+    TrackedFeature o;
+    o.id = tr.id;
+    o.age = tr.age;
+    o.uv[0] = geom_[0].toRaw(toVec(tr.uv));
+    geom_[0].toNormalised(toVec(tr.uv), &o.xn[0]);
+    o.has_right = tr.has_right;
+    if (tr.has_right) {
+      o.uv[1] = geom_[1].toRaw(toVec(tr.uv_right));
+      geom_[1].toNormalised(toVec(tr.uv_right), &o.xn[1]);
+    } else {
+      o.uv[1] = o.xn[1] = core::Vec2::Zero();
+      tr.depth = 0.0;
+    }
+    f.features.push_back(o);
+  }
+  std::swap(prev_pyr_, cur_pyr_);
+  return f;
+}
+
+}  // namespace esvio::frontend

@@ -1,0 +1,141 @@
+#pragma once
+// Feature tracking on stereo time-surface images (paper Sec. "Tracking"):
+//  1. temporal: pyramidal KLT from the previous left image to the current one; features whose
+//     KLT fails are dropped at once; then a forward-backward check (track back, compare with the
+//     start) and RANSAC on the epipolar geometry between the two frames (fundamental matrix on
+//     normalised undistorted points, so it is an essential-matrix test);
+//  2. new features: the tracked ones are masked (a disc of min_distance) and Shi-Tomasi corners
+//     (the selection of cv::goodFeaturesToTrack, with the quality threshold taken over the whole
+//     image) are added from the unmasked regions until max_features exist;
+//  3. stereo: KLT left -> right for tracked and new features, a right -> left check, and the
+//     rig's epipolar constraint x1^T E x0 = 0 with E = [t]x R from T_C0toC1 (x_C1 = R x_C0 + t),
+//     measured as the distance of the right point to the epipolar line in pixels, plus positive
+//     triangulated depth in [stereo_min_depth, stereo_max_depth].
+// Features keep one id across time and both cameras; right matches are redone every frame.
+// track() runs the stages in order; they are public for benchmarks.
+#include <opencv2/core.hpp>
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "estimator/core/rig.h"
+#include "estimator/frontend/image_geometry.h"
+#include "estimator/frontend/tracked_frame.h"
+
+namespace esvio::frontend {
+
+struct StereoTrackerOptions {
+  /// Track on undistorted pinhole images (same intrinsics as the raw camera); output stays raw.
+  bool undistort = false;
+  /// Gaussian smoothing of the time surface before tracking: kernel size (odd, 0 = none).
+  int smoothing_kernel = 3;
+
+  int max_features = 150;
+  double min_distance = 10.0;    ///< px between features (detector spacing and mask radius)
+  double quality_level = 0.01;   ///< Shi-Tomasi: fraction of the image's best corner response
+  int block_size = 3;            ///< Shi-Tomasi structure-tensor window
+  int border = 4;                ///< px kept free at the image border
+  /// Tracked features closer than this to an older one are merged into the older [px].
+  double duplicate_distance = 2.0;
+
+  int klt_window = 15;           ///< px, square
+  int klt_levels = 3;            ///< pyramid levels above the base
+  int klt_iterations = 30;
+  double klt_epsilon = 0.01;
+  double fb_threshold = 1.0;     ///< forward-backward distance [px]
+
+  bool temporal_ransac = true;
+  double ransac_threshold = 1.0;  ///< px (distance to the epipolar line)
+  double ransac_confidence = 0.99;
+
+  bool stereo = true;
+  double stereo_fb_threshold = 1.0;        ///< right -> left check [px]
+  double stereo_epipolar_threshold = 1.5;  ///< distance to the rig's epipolar line [px]
+  double stereo_min_depth = 0.1;           ///< m, left camera
+  double stereo_max_depth = 200.0;         ///< m
+  /// Depth of the first right-camera guess for a new feature when the previous frame gave no
+  /// stereo depths [m].
+  double stereo_init_depth = 3.0;
+
+  /// Empty when valid, else "field: reason".
+  std::string validate() const;
+
+  /// The defaults (tuned for 640 px wide sensors) with the pixel scales (feature spacing, KLT
+  /// window, pyramid depth, feature count) scaled to an image `width` px wide.
+  static StereoTrackerOptions forImageWidth(int width);
+};
+
+/// Counts of the last frame (what each check removed).
+struct TrackerStats {
+  int tracked = 0;          ///< features carried over from the previous frame
+  int lost_klt = 0;
+  int lost_fb = 0;
+  int lost_ransac = 0;
+  int lost_duplicate = 0;
+  int detected = 0;
+  int stereo_matched = 0;
+  int stereo_lost_klt = 0;
+  int stereo_lost_fb = 0;
+  int stereo_lost_epipolar = 0;
+  int stereo_lost_depth = 0;
+};
+
+class StereoTracker {
+ public:
+  /// Throws std::invalid_argument naming the bad option or calibration field.
+  StereoTracker(const core::RigCalibration& rig, const StereoTrackerOptions& options = {});
+
+  /// Tracks one stereo pair of raw time-surface images (CV_8UC1, sensor size) at camera time t.
+  TrackedFrame track(double t, const cv::Mat& left, const cv::Mat& right);
+
+  // Stages of track(), in this order.
+  void beginFrame(double t, const cv::Mat& left, const cv::Mat& right);
+  void trackTemporal();
+  void detectNew();
+  void matchStereo();
+  TrackedFrame endFrame();
+
+  const TrackerStats& stats() const { return stats_; }
+  const StereoTrackerOptions& options() const { return opt_; }
+  const ImageGeometry& geometry(int cam) const { return geom_[cam]; }
+  /// Working images of the current frame (after undistortion and smoothing), for tools.
+  const cv::Mat& workingImage(int cam) const { return work_[cam]; }
+  /// Drops every track (the next frame starts from detection).
+  void reset();
+
+  /// Distance [px in the right image] of the right point to the epipolar line of the left one.
+  double epipolarDistance(const core::Vec2& xn0, const core::Vec2& xn1) const;
+  /// Depths (left, right) of the stereo point by least squares; false when degenerate.
+  bool stereoDepth(const core::Vec2& xn0, const core::Vec2& xn1, double* d0, double* d1) const;
+
+ private:
+  struct Track {
+    uint64_t id;
+    cv::Point2f uv;        ///< working left image
+    int age;
+    bool has_right = false;
+    cv::Point2f uv_right;  ///< working right image
+    double depth = 0.0;    ///< left depth when has_right
+  };
+  void buildPyramid(const cv::Mat& work, std::vector<cv::Mat>* pyr) const;
+  bool inside(const cv::Point2f& p) const;
+
+  StereoTrackerOptions opt_;
+  core::RigCalibration rig_;
+  std::array<ImageGeometry, 2> geom_;
+  core::Mat3 R_C0toC1_;
+  core::Vec3 p_C0inC1_;
+  core::Mat3 E_;  ///< [t]x R
+  cv::Size win_;
+  double t_ = 0.0;
+  std::array<cv::Mat, 2> work_;
+  cv::Mat eig_, eig_max_;  ///< detector buffers
+  std::vector<cv::Mat> prev_pyr_, cur_pyr_, right_pyr_;
+  std::vector<Track> tracks_;
+  uint64_t next_id_ = 0;
+  double last_median_depth_ = 0.0;
+  TrackerStats stats_;
+};
+
+}  // namespace esvio::frontend

@@ -1,0 +1,95 @@
+#include "estimator/frontend/time_surface.h"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace esvio::frontend {
+
+std::string TimeSurfaceOptions::validate() const {
+  if (!(std::isfinite(eta) && eta > 0.0)) return "eta: must be a positive number of seconds";
+  return "";
+}
+
+TimeSurface::TimeSurface(int width, int height, const TimeSurfaceOptions& options)
+    : width_(width), height_(height), opt_(options) {
+  if (const std::string e = opt_.validate(); !e.empty())
+    throw std::invalid_argument("TimeSurfaceOptions." + e);
+  if (width <= 0 || height <= 0 || width > 65536 || height > 65536)
+    throw std::invalid_argument("TimeSurface: size must be in 1..65536, got " +
+                                std::to_string(width) + "x" + std::to_string(height));
+  t_last_.assign(static_cast<size_t>(width) * height, -std::numeric_limits<double>::infinity());
+  p_last_.assign(t_last_.size(), 0);
+  // Table up to the age where 255 e^-a rounds to 0, i.e. a > ln(510) eta.
+  const int n = static_cast<int>(std::ceil(std::log(510.0) * kLutPerEta)) + 1;
+  lut_.resize(n);
+  for (int i = 0; i < n; ++i)
+    lut_[i] = static_cast<uint8_t>(std::lround(255.0 * std::exp(-(i + 0.5) / kLutPerEta)));
+  lut_scale_ = kLutPerEta / opt_.eta;
+}
+
+void TimeSurface::reset() {
+  std::fill(t_last_.begin(), t_last_.end(), -std::numeric_limits<double>::infinity());
+  std::fill(p_last_.begin(), p_last_.end(), 0);
+  skipped_ = 0;
+}
+
+void TimeSurface::addEvents(const core::EventArray& events) {
+  addEvents(events, 0, events.size());
+}
+
+void TimeSurface::addEvents(const core::EventArray& ev, std::size_t begin, std::size_t end) {
+  for (std::size_t k = begin; k < end; ++k) {
+    const int x = ev.x[k], y = ev.y[k];
+    if (x >= width_ || y >= height_) {
+      ++skipped_;
+      continue;
+    }
+    const size_t i = static_cast<size_t>(y) * width_ + x;
+    if (ev.t[k] >= t_last_[i]) {
+      t_last_[i] = ev.t[k];
+      p_last_[i] = ev.p[k];
+    }
+  }
+}
+
+void TimeSurface::render(double t, cv::Mat* image) const {
+  image->create(height_, width_, CV_8UC1);
+  const int n = static_cast<int>(lut_.size());
+  const uint8_t* lut = lut_.data();
+  // Age in table entries: idx = (t - t_last) * scale; t_last = -inf gives +inf, > n.
+  for (int y = 0; y < height_; ++y) {
+    uint8_t* row = image->ptr<uint8_t>(y);
+    const double* tl = t_last_.data() + static_cast<size_t>(y) * width_;
+    if (!opt_.polarity) {
+      for (int x = 0; x < width_; ++x) {
+        const double a = (t - tl[x]) * lut_scale_;
+        row[x] = a < n ? lut[a > 0.0 ? static_cast<int>(a) : 0] : 0;
+      }
+    } else {
+      const int8_t* pl = p_last_.data() + static_cast<size_t>(y) * width_;
+      for (int x = 0; x < width_; ++x) {
+        const double a = (t - tl[x]) * lut_scale_;
+        const int v = a < n ? lut[a > 0.0 ? static_cast<int>(a) : 0] : 0;
+        // 128 +- 127 T with T = v / 255, rounded; a pixel without events is 128.
+        const int s = (127 * v + 127) / 255;
+        row[x] = static_cast<uint8_t>(pl[x] > 0 ? 128 + s : 128 - s);
+      }
+    }
+  }
+}
+
+cv::Mat TimeSurface::renderExact(double t) const {
+  cv::Mat m(height_, width_, CV_8UC1);
+  for (int y = 0; y < height_; ++y)
+    for (int x = 0; x < width_; ++x) {
+      const size_t i = static_cast<size_t>(y) * width_ + x;
+      const double T = std::exp(-std::max(0.0, t - t_last_[i]) / opt_.eta);
+      m.at<uint8_t>(y, x) =
+          opt_.polarity ? static_cast<uint8_t>(std::lround(128.0 + (p_last_[i] > 0 ? 127.0 : -127.0) * T))
+                        : static_cast<uint8_t>(std::lround(255.0 * T));
+    }
+  return m;
+}
+
+}  // namespace esvio::frontend

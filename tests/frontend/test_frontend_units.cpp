@@ -1,0 +1,355 @@
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <random>
+
+#include "estimator/frontend/event_frontend.h"
+#include "estimator/frontend/feature_database.h"
+#include "estimator/frontend/image_geometry.h"
+#include "estimator/frontend/stereo_tracker.h"
+#include "estimator/frontend/time_surface.h"
+
+using namespace esvio;
+using namespace esvio::frontend;
+
+namespace {
+
+core::EventArray eventsOf(std::initializer_list<core::Event> list) {
+  core::EventArray a;
+  for (const auto& e : list) a.push_back(e);
+  return a;
+}
+
+/// Pinhole stereo rig (no distortion), right camera `baseline` m along +x of the left one.
+core::RigCalibration pinholeRig(int w, int h, double f, double baseline) {
+  core::RigCalibration rig;
+  for (int i = 0; i < 2; ++i)
+    rig.cam[i].model = core::CameraModel(w, h, core::Vec4(f, f, (w - 1) / 2.0, (h - 1) / 2.0),
+                                         core::DistortionModel::kRadTan, core::Vec4::Zero());
+  rig.cam[1].T_CtoI = core::Pose(core::Quat::Identity(), core::Vec3(baseline, 0, 0));
+  return rig;
+}
+
+/// A synthetic time-surface image: the outlines of random rectangles sweep 1 px/ms to the right
+/// for 10 ms, each outline pixel firing when the outline passes, rendered with eta = 5 ms; then
+/// blurred (sigma 1.2 px, so that resampling is close to an exact shift) and shifted by
+/// (dx, dy) with bilinear interpolation (cv::warpAffine resolves 1/32 px: use multiples).
+cv::Mat tsTexture(int w, int h, double dx, double dy, uint32_t seed = 7) {
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> ux(0, w - 1), uy(0, h - 1), us(8, 30);
+  std::vector<cv::Rect> rects;
+  for (int k = 0; k < 50; ++k) rects.emplace_back(ux(rng), uy(rng), us(rng), us(rng));
+  TimeSurface ts(w, h, TimeSurfaceOptions{0.005, false});
+  for (int j = 0; j < 10; ++j) {
+    cv::Mat outline(h, w, CV_8UC1, cv::Scalar(0));
+    for (const cv::Rect& r : rects) cv::rectangle(outline, r + cv::Point(j, 0), cv::Scalar(255), 1);
+    core::EventArray ev;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
+        if (outline.at<uint8_t>(y, x))
+          ev.push_back({0.001 * j, static_cast<uint16_t>(x), static_cast<uint16_t>(y), 1});
+    ts.addEvents(ev);
+  }
+  cv::Mat img = ts.render(0.009), out;
+  cv::GaussianBlur(img, img, cv::Size(0, 0), 1.2);
+  cv::Mat M = (cv::Mat_<double>(2, 3) << 1, 0, dx, 0, 1, dy);
+  cv::warpAffine(img, out, M, img.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+  return out;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- time surface
+
+TEST(TimeSurface, ExactValuesForKnownEventTimes) {
+  TimeSurface ts(4, 3);  // eta = 25 ms
+  ts.addEvents(eventsOf({{0.100, 1, 1, 1}, {0.125, 2, 0, -1}, {0.150, 3, 2, 1}, {0.2, 9, 0, 1}}));
+  EXPECT_EQ(ts.eventsSkipped(), 1u);  // x = 9 is off the sensor
+  const cv::Mat T = ts.render(0.150);
+  EXPECT_EQ(T.at<uint8_t>(1, 1), 35);   // 255 e^-2 = 34.51
+  EXPECT_EQ(T.at<uint8_t>(0, 2), 94);   // 255 e^-1 = 93.81
+  EXPECT_EQ(T.at<uint8_t>(2, 3), 255);  // age 0
+  EXPECT_EQ(T.at<uint8_t>(0, 0), 0);    // never fired
+  EXPECT_EQ(cv::countNonZero(T), 3);
+  // An event after the frame time counts as age 0; an older event does not overwrite.
+  ts.addEvents(eventsOf({{0.160, 0, 0, 1}, {0.05, 1, 1, 1}}));
+  EXPECT_EQ(ts.render(0.150).at<uint8_t>(0, 0), 255);
+  EXPECT_DOUBLE_EQ(ts.lastTime(1, 1), 0.100);
+}
+
+TEST(TimeSurface, DecaysMonotonicallyToZero) {
+  TimeSurface ts(1, 1, TimeSurfaceOptions{0.01, false});
+  ts.addEvents(eventsOf({{1.0, 0, 0, 1}}));
+  int last = 256;
+  for (int k = 0; k <= 70; ++k) {
+    const int v = ts.render(1.0 + k * 0.001).at<uint8_t>(0, 0);
+    EXPECT_LE(v, last) << "age " << k << " ms";
+    EXPECT_NEAR(v, 255.0 * std::exp(-k * 0.1), 1.0) << "age " << k << " ms";
+    last = v;
+  }
+  EXPECT_EQ(ts.render(1.062).at<uint8_t>(0, 0), 1);  // 255 e^-6.2 = 0.52
+  EXPECT_EQ(ts.render(1.065).at<uint8_t>(0, 0), 0);  // beyond ln(510) eta
+  EXPECT_EQ(ts.render(5.0).at<uint8_t>(0, 0), 0);
+}
+
+TEST(TimeSurface, PolarityVariant) {
+  TimeSurface ts(3, 1, TimeSurfaceOptions{0.025, true});
+  ts.addEvents(eventsOf({{0.0, 0, 0, 1}, {0.025, 1, 0, -1}, {0.025, 0, 0, 1}}));
+  const cv::Mat T = ts.render(0.025);
+  EXPECT_EQ(T.at<uint8_t>(0, 0), 255);  // 128 + 127
+  EXPECT_EQ(T.at<uint8_t>(0, 1), 1);    // 128 - 127
+  EXPECT_EQ(T.at<uint8_t>(0, 2), 128);  // no event
+  const cv::Mat T2 = ts.render(0.05);   // age eta: 128 +- 127 / e = 128 +- 46.72
+  EXPECT_EQ(T2.at<uint8_t>(0, 0), 175);
+  EXPECT_EQ(T2.at<uint8_t>(0, 1), 81);
+}
+
+TEST(TimeSurface, LookupMatchesExpWithinOneLevel) {
+  for (bool polarity : {false, true}) {
+    TimeSurface ts(640, 480, TimeSurfaceOptions{0.025, polarity});
+    std::mt19937_64 rng(3);
+    std::uniform_int_distribution<int> ux(0, 639), uy(0, 479), up(0, 1);
+    std::uniform_real_distribution<double> ut(0.0, 0.2);
+    core::EventArray ev;
+    for (int k = 0; k < 300000; ++k)
+      ev.push_back({ut(rng), static_cast<uint16_t>(ux(rng)), static_cast<uint16_t>(uy(rng)),
+                    static_cast<int8_t>(up(rng) ? 1 : -1)});
+    ts.addEvents(ev);
+    const cv::Mat a = ts.render(0.2), b = ts.renderExact(0.2);
+    cv::Mat d;
+    cv::absdiff(a, b, d);
+    double dmax = 0;
+    cv::minMaxLoc(d, nullptr, &dmax);
+    EXPECT_LE(dmax, 1.0) << "polarity " << polarity;
+  }
+}
+
+TEST(TimeSurface, BadOptionsNameTheField) {
+  try {
+    TimeSurface ts(10, 10, TimeSurfaceOptions{-1.0, false});
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("eta"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(TimeSurface(0, 10), std::invalid_argument);
+}
+
+// ---------------------------------------------------------------- image geometry
+
+TEST(ImageGeometry, UndistortedModeRoundTripsToRawPixels) {
+  const core::CameraModel cam(160, 120, core::Vec4(140, 140, 80, 60),
+                              core::DistortionModel::kRadTan, core::Vec4(-0.3, 0.1, 1e-3, -1e-3));
+  const ImageGeometry raw(cam), und(cam, cam.intrinsics());
+  for (const core::Vec2& uv : {core::Vec2(5, 7), core::Vec2(80, 60), core::Vec2(150, 110)}) {
+    EXPECT_EQ(raw.toRaw(uv), uv);
+    core::Vec2 xn;
+    ASSERT_TRUE(und.toNormalised(uv, &xn));
+    EXPECT_LT((und.toRaw(uv) - cam.distort(xn)).norm(), 1e-12);
+    EXPECT_LT((und.fromNormalised(xn) - uv).norm(), 1e-12);
+  }
+  // The remap samples the raw image at toRaw(): a raw image whose value encodes the column.
+  cv::Mat img(120, 160, CV_8UC1);
+  for (int v = 0; v < 120; ++v)
+    for (int u = 0; u < 160; ++u) img.at<uint8_t>(v, u) = static_cast<uint8_t>(u);
+  cv::Mat work;
+  und.toWorking(img, &work);
+  const core::Vec2 src = und.toRaw(core::Vec2(100, 30));
+  EXPECT_NEAR(work.at<uint8_t>(30, 100), src.x(), 1.0);
+}
+
+// ---------------------------------------------------------------- tracker
+
+TEST(StereoTracker, OptionsValidateNamesTheField) {
+  StereoTrackerOptions o;
+  EXPECT_EQ(o.validate(), "");
+  o.klt_window = 4;
+  EXPECT_EQ(o.validate().rfind("klt_window", 0), 0u);
+  o = StereoTrackerOptions{};
+  o.stereo_max_depth = 0.05;
+  EXPECT_EQ(o.validate().rfind("stereo_max_depth", 0), 0u);
+  try {
+    StereoTracker t(pinholeRig(64, 48, 50, 0.1), o);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("StereoTrackerOptions.stereo_max_depth"),
+              std::string::npos);
+  }
+}
+
+TEST(StereoTracker, KltRecoversKnownShift) {
+  const core::RigCalibration rig = pinholeRig(320, 240, 250, 0.1);
+  StereoTrackerOptions o;
+  o.smoothing_kernel = 0;
+  o.stereo = false;
+  StereoTracker tracker(rig, o);
+  const cv::Mat I0 = tsTexture(320, 240, 0, 0), I1 = tsTexture(320, 240, 2.25, -1.75);
+  const TrackedFrame f0 = tracker.track(0.0, I0, I0);
+  ASSERT_GT(f0.features.size(), 60u);
+  const TrackedFrame f1 = tracker.track(0.033, I1, I1);
+  std::map<uint64_t, core::Vec2> first;
+  for (const auto& f : f0.features) first[f.id] = f.uv[0];
+  std::vector<double> err;
+  for (const auto& f : f1.features) {
+    if (f.age != 2) continue;
+    err.push_back((f.uv[0] - first.at(f.id) - core::Vec2(2.25, -1.75)).norm());
+  }
+  ASSERT_GT(err.size(), f0.features.size() * 8 / 10);
+  std::sort(err.begin(), err.end());
+  EXPECT_LT(err[err.size() / 2], 0.05);
+  EXPECT_LT(err[err.size() * 9 / 10], 0.1);
+  EXPECT_EQ(tracker.stats().tracked, static_cast<int>(err.size()));
+}
+
+TEST(StereoTracker, EpipolarDistanceOfRightAndWrongMatch) {
+  const core::RigCalibration rig = pinholeRig(320, 240, 250, 0.1);
+  StereoTracker tracker(rig);
+  // A point at 2 m: right image shifted by f b / Z = 12.5 px along -x (x_C1 = x_C0 - b).
+  const core::Vec3 p(0.3, -0.2, 2.0);
+  const core::Vec2 x0 = p.head<2>() / p.z();
+  const core::Vec2 x1 = (p.head<2>() - core::Vec2(0.1, 0)) / p.z();
+  EXPECT_LT(tracker.epipolarDistance(x0, x1), 1e-9);
+  double d0 = 0, d1 = 0;
+  ASSERT_TRUE(tracker.stereoDepth(x0, x1, &d0, &d1));
+  EXPECT_NEAR(d0, 2.0, 1e-9);
+  // A wrong match 5 px off the epipolar line (vertical) is 5 px from it.
+  EXPECT_NEAR(tracker.epipolarDistance(x0, x1 + core::Vec2(0, 5.0 / 250)), 5.0, 1e-6);
+  // A match on the wrong side (negative disparity) is on the line but behind the cameras.
+  ASSERT_TRUE(tracker.stereoDepth(x0, x0 + core::Vec2(0.05, 0), &d0, &d1));
+  EXPECT_LT(d0, 0.0);
+}
+
+TEST(StereoTracker, StereoRejectsMatchesOffTheEpipolarLine) {
+  const core::RigCalibration rig = pinholeRig(320, 240, 250, 0.1);
+  StereoTrackerOptions o;
+  o.smoothing_kernel = 0;
+  o.stereo_init_depth = 2.5;  // guess disparity 10 px
+  const cv::Mat left = tsTexture(320, 240, 0, 0);
+  {
+    // Right = left shifted by 10 px along -x: a fronto-parallel plane at 2.5 m. All good.
+    StereoTracker tracker(rig, o);
+    const TrackedFrame f = tracker.track(0.0, left, tsTexture(320, 240, -10, 0));
+    int good = 0;
+    for (const auto& feat : f.features)
+      if (feat.has_right) good += std::abs(feat.uv[1].x() - feat.uv[0].x() + 10) < 0.2;
+    EXPECT_GT(good, static_cast<int>(f.features.size()) * 8 / 10);
+    EXPECT_EQ(tracker.stats().stereo_lost_epipolar, 0);
+  }
+  {
+    // Right = left shifted by (-10, 6) px: KLT finds the matches, the epipolar check (1.5 px)
+    // rejects every one.
+    StereoTracker tracker(rig, o);
+    const TrackedFrame f = tracker.track(0.0, left, tsTexture(320, 240, -10, 6));
+    for (const auto& feat : f.features) EXPECT_FALSE(feat.has_right);
+    EXPECT_GT(tracker.stats().stereo_lost_epipolar, static_cast<int>(f.features.size()) * 8 / 10);
+  }
+}
+
+// ---------------------------------------------------------------- feature database
+
+namespace {
+TrackedFrame frameWith(double t, std::initializer_list<uint64_t> ids) {
+  TrackedFrame f;
+  f.t = t;
+  for (uint64_t id : ids) {
+    TrackedFeature feat;
+    feat.id = id;
+    feat.uv[0] = core::Vec2(id, t);
+    feat.has_right = id % 2 == 1;
+    f.features.push_back(feat);
+  }
+  return f;
+}
+}  // namespace
+
+TEST(FeatureDatabase, QueriesGiveExactCounts) {
+  FeatureDatabase db;
+  db.addFrame(frameWith(0.0, {1, 2, 3}));
+  db.addFrame(frameWith(1.0, {1, 2, 4}));
+  db.addFrame(frameWith(2.0, {1, 4, 5}));
+  EXPECT_EQ(db.numTracks(), 5u);
+  EXPECT_EQ(db.numObservations(), 9u);
+  EXPECT_EQ(db.covisibility(0.0, 1.0), 2);
+  EXPECT_EQ(db.covisibility(0.0, 2.0), 1);
+  EXPECT_EQ(db.covisibility(1.0, 2.0), 2);
+  EXPECT_EQ(db.covisibility(1.0, 1.5), 0);
+  EXPECT_EQ(db.lostAtNewest(), (std::vector<uint64_t>{2}));
+  EXPECT_EQ(db.seenIn({0.0, 1.0, 2.0}), (std::vector<uint64_t>{1}));
+  EXPECT_EQ(db.seenIn({0.0, 1.0, 2.0}, 2), (std::vector<uint64_t>{1, 2, 4}));
+  EXPECT_EQ(db.longest(3), (std::vector<uint64_t>{1, 2, 4}));  // 3, 2, 2 observations
+  const FeatureTrack* t1 = db.find(1);
+  ASSERT_NE(t1, nullptr);
+  ASSERT_EQ(t1->obs.size(), 3u);
+  EXPECT_EQ(t1->obs[1].t, 1.0);
+  EXPECT_TRUE(t1->obs[1].has_right);
+  EXPECT_EQ(t1->obs[2].uv[0], core::Vec2(1, 2.0));
+  EXPECT_THROW(db.addFrame(frameWith(2.0, {1})), std::invalid_argument);
+  db.erase(5);
+  EXPECT_EQ(db.find(5), nullptr);
+}
+
+TEST(FeatureDatabase, MemoryIsBounded) {
+  FeatureDatabaseOptions o;
+  o.window = 1.5;
+  o.max_observations_per_track = 2;
+  FeatureDatabase db(o);
+  db.addFrame(frameWith(0.0, {1, 2, 3}));
+  db.addFrame(frameWith(1.0, {1, 2, 4}));
+  db.addFrame(frameWith(2.0, {1, 4, 5}));
+  // t < 0.5 pruned: track 3 (only at 0) is gone, track 1 keeps t = 1, 2.
+  EXPECT_EQ(db.numTracks(), 4u);
+  EXPECT_EQ(db.find(3), nullptr);
+  EXPECT_EQ(db.find(1)->obs.size(), 2u);
+  EXPECT_EQ(db.frameTimes(), (std::vector<double>{1.0, 2.0}));
+  for (int k = 3; k < 100; ++k) db.addFrame(frameWith(k, {1}));
+  EXPECT_EQ(db.numTracks(), 1u);
+  EXPECT_EQ(db.numObservations(), 2u);
+  o.max_observations_per_track = 0;
+  EXPECT_THROW(FeatureDatabase{o}, std::invalid_argument);
+  EXPECT_EQ(o.validate().rfind("max_observations_per_track", 0), 0u);
+}
+
+// ---------------------------------------------------------------- frame trigger
+
+TEST(EventFrontend, FixedRateAndEventCountFrameTimes) {
+  const core::RigCalibration rig = pinholeRig(64, 48, 50, 0.1);
+  core::EventArray ev;
+  for (int k = 0; k < 1000; ++k)
+    ev.push_back({0.001 * k, static_cast<uint16_t>(k % 64), static_cast<uint16_t>(k % 48), 1});
+  {
+    EventFrontendOptions o;
+    o.frame_rate = 100.0;
+    EventFrontend fe(rig, o);
+    std::vector<double> times;
+    // Two batches: [0, 0.5] and (0.5, 0.999].
+    core::EventArray a, b;
+    for (size_t k = 0; k < ev.size(); ++k) (ev.t[k] <= 0.5 ? a : b).push_back(ev[k]);
+    for (const auto& f : fe.process(a, a, 0.5)) times.push_back(f.t);
+    for (const auto& f : fe.process(b, b, 0.999)) times.push_back(f.t);
+    ASSERT_EQ(times.size(), 99u);  // 0.01 .. 0.99
+    EXPECT_NEAR(times.front(), 0.01, 1e-12);
+    EXPECT_NEAR(times.back(), 0.99, 1e-9);
+    // The surface of the last frame (0.99): pixel (20, 20) last fired at 0.98 (event 980),
+    // 255 e^-0.4 = 170.7.
+    EXPECT_NEAR(fe.image(0).at<uint8_t>(20, 20), 171, 1);
+  }
+  {
+    EventFrontendOptions o;
+    o.mode = FrameMode::kEventCount;
+    o.events_per_frame = 300;
+    EventFrontend fe(rig, o);
+    std::vector<double> times;
+    core::EventArray a, b;
+    for (size_t k = 0; k < ev.size(); ++k) (k < 450 ? a : b).push_back(ev[k]);
+    for (const auto& f : fe.process(a, a, a.t.back())) times.push_back(f.t);
+    for (const auto& f : fe.process(b, b, b.t.back())) times.push_back(f.t);
+    ASSERT_EQ(times.size(), 3u);  // events 300, 600, 900
+    EXPECT_DOUBLE_EQ(times[0], ev.t[299]);
+    EXPECT_DOUBLE_EQ(times[1], ev.t[599]);
+    EXPECT_DOUBLE_EQ(times[2], ev.t[899]);
+  }
+  EventFrontendOptions bad;
+  bad.tracker.klt_levels = -1;
+  EXPECT_EQ(bad.validate().rfind("tracker.klt_levels", 0), 0u);
+}

@@ -1,0 +1,76 @@
+// esvio_track_report end to end: a short dataset written in-process, scored by the built tool.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cstdlib>
+#include <fstream>
+
+#include "simulator/sim/dataset_writer.h"
+#include "tests/simulation/sim_fixture.h"
+#include "tests/test_util.h"
+
+using namespace esvio;
+namespace test = esvio::test;
+namespace fs = std::filesystem;
+
+namespace {
+const fs::path kTool = fs::path(ESVIO_TOOLS_DIR) / "esvio_track_report";
+
+int run(const std::string& args, const fs::path& log) {
+  const std::string cmd = kTool.string() + " " + args + " > " + log.string() + " 2>&1";
+  const int rc = std::system(cmd.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+}  // namespace
+
+TEST(TrackReport, ScoresASimulatedDatasetAgainstGroundTruth) {
+  if (!fs::exists(kTool)) GTEST_SKIP() << "esvio_track_report not built";
+  const fs::path dir = test::scratchDir();
+  const fs::path scene_yaml = sim::fixture::writeRoomScene(dir);
+  const render::Scene scene = render::Scene::load(scene_yaml);
+  sim::SimulationOptions opt = sim::fixture::shortRunOptions(0.4, 8);
+  sim::noisePreset("default", &opt.noise);
+  sim::eventGeneratorPreset("default", &opt.events);
+  opt.sampling.max_rate_hz = 2000.0;  // see test_frontend_sim.cpp
+  sim::Se3Spline traj = sim::makeTrajectory("handheld", sim::motionRegionOf(scene), opt.rig, 1.0, 8);
+  opt.t_start = traj.t0();
+  const fs::path out = dir / "dataset";
+  {
+    sim::Simulation simulation(opt, scene, traj);
+    sim::DatasetWriter writer(out.string(), opt.rig, sim::DatasetWriterOptions{});
+    sim::SimPacket p;
+    while (simulation.next(&p)) writer.write(p);
+    writer.finish(simulation.trajectory(), opt.t_start, simulation.tEnd(),
+                  io::MetaMap{{"scene", scene_yaml.string()}, {"noise.name", std::string("default")}});
+  }
+  const fs::path json = dir / "report.json";
+  ASSERT_EQ(run("--dataset " + out.string() + " --json " + json.string(), dir / "log.txt"), 0)
+      << slurp(dir / "log.txt");
+  const std::string log = slurp(dir / "log.txt");
+  EXPECT_NE(log.find("temporal error mean [px]"), std::string::npos) << log;
+  const nlohmann::json j = nlohmann::json::parse(slurp(json));
+  EXPECT_TRUE(j.at("ground_truth").get<bool>());
+  EXPECT_GE(j.at("frames").get<int>(), 10);
+  EXPECT_GT(j.at("temporal_error").at("n").get<int>(), 200);
+  EXPECT_LT(j.at("temporal_error").at("mean").get<double>(), 1.0);
+  EXPECT_GT(j.at("stereo").at("precision").get<double>(), 0.95);
+  EXPECT_GT(j.at("features_per_frame").get<double>(), 30.0);
+  // "default" noise is ~0.1 Hz/px: almost all activity near features is signal.
+  EXPECT_LT(j.at("noise_fraction").at("near_features").get<double>(), 0.05);
+}
+
+TEST(TrackReport, BadInputGivesOneLineError) {
+  if (!fs::exists(kTool)) GTEST_SKIP() << "esvio_track_report not built";
+  const fs::path dir = test::scratchDir();
+  EXPECT_EQ(run("--dataset " + (dir / "missing").string(), dir / "log.txt"), 1);
+  const std::string log = slurp(dir / "log.txt");
+  EXPECT_NE(log.find("esvio_track_report: error: "), std::string::npos) << log;
+  EXPECT_NE(log.find("missing"), std::string::npos) << log;
+  EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 1) << log;
+}

@@ -1,0 +1,240 @@
+// esvio_track_report: front-end quality on a dataset written by esvio_sim.
+//   esvio_track_report --dataset DIR [--frame-rate 30] [--json OUT]
+// Runs EventFrontend over the stereo event files and scores every tracked frame against ground
+// truth (tests/frontend/track_truth.h): the left depth at each frame time is re-rendered from the
+// scene named in meta.yaml with the calibration's camera model at the ground-truth pose
+// T_ItoW(t + timeshift) * T_CtoI. With labels_{left,right}.h5 it also reports how much of the
+// event activity around tracked features is noise.
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+
+#include "estimator/frontend/event_frontend.h"
+#include "estimator/io/calibration_io.h"
+#include "estimator/io/dataset.h"
+#include "estimator/io/dsec_h5.h"
+#include "estimator/io/input_error.h"
+#include "estimator/io/trajectory_io.h"
+#include "simulator/render/renderer.h"
+#include "tests/frontend/track_truth.h"
+
+using namespace esvio;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct LabelledEvent {
+  double t;
+  uint16_t x, y;
+  uint8_t label;
+};
+
+/// Finds the scene file named in meta.yaml: as written, then relative to the dataset folder and
+/// to the source tree (esvio_sim records the path it was given).
+std::optional<fs::path> findScene(const std::string& name, const fs::path& dataset) {
+  for (const fs::path& p : {fs::path(name), dataset / name, fs::path(ESVIO_SOURCE_DIR) / name})
+    if (fs::exists(p)) return p;
+  return std::nullopt;
+}
+
+std::string fmt(double v, int prec = 3) {
+  char b[64];
+  std::snprintf(b, sizeof(b), "%.*f", prec, v);
+  return b;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Score the event front-end on a simulated dataset against ground truth"};
+  std::string dataset, json_out, scene_override;
+  double frame_rate = 30.0, duration = 0.0, radius = 3.0;
+  int max_features = 0;
+  bool undistort = false;
+  app.add_option("--dataset", dataset, "dataset directory written by esvio_sim")->required();
+  app.add_option("--frame-rate", frame_rate, "time-surface frames per second")->capture_default_str();
+  app.add_option("--json", json_out, "also write the numbers as JSON here");
+  app.add_option("--duration", duration, "only the first this many seconds (0 = all)");
+  app.add_option("--max-features", max_features, "features per frame (0 = scaled default)");
+  app.add_flag("--undistort", undistort, "track on undistorted images");
+  app.add_option("--scene", scene_override, "scene YAML (default: meta.yaml's scene)");
+  app.add_option("--noise-radius", radius, "px around tracked features for the noise fraction")
+      ->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    const io::DatasetPaths paths = io::DatasetPaths::fromDirectory(dataset);
+    paths.checkComplete(true);
+    const core::RigCalibration rig = io::readRigCalibration(paths.calib);
+    const core::Trajectory gt = io::readTrajectory(paths.groundtruth);
+    std::map<std::string, std::string> meta;
+    if (fs::exists(paths.meta)) meta = io::readMetaYaml(paths.meta);
+
+    frontend::EventFrontendOptions fo;
+    fo.frame_rate = frame_rate;
+    fo.tracker = frontend::StereoTrackerOptions::forImageWidth(rig.cam[0].model.width());
+    fo.tracker.undistort = undistort;
+    if (max_features > 0) fo.tracker.max_features = max_features;
+    if (const std::string e = fo.validate(); !e.empty())
+      throw std::invalid_argument("options: " + e + " (check --frame-rate / --max-features)");
+    frontend::EventFrontend fe(rig, fo);
+
+    std::array<io::DsecEventReader, 2> reader{
+        io::DsecEventReader(paths.events_left, rig.cam[0].model.width(), rig.cam[0].model.height()),
+        io::DsecEventReader(paths.events_right, rig.cam[1].model.width(), rig.cam[1].model.height())};
+    std::optional<io::DsecLabelReader> labels_left;
+    if (fs::exists(paths.labels_left)) {
+      labels_left.emplace(paths.labels_left);
+      if (labels_left->size() != reader[0].size())
+        throw io::InputError(paths.labels_left, "/labels", "length differs from events_left.h5");
+    }
+
+    // Ground truth: scene + renderer for depth.
+    std::optional<fs::path> scene_file;
+    if (!scene_override.empty()) {
+      if (!fs::exists(scene_override))
+        throw std::invalid_argument("--scene: no such file '" + scene_override + "'");
+      scene_file = scene_override;
+    } else if (meta.count("scene")) {
+      scene_file = findScene(meta.at("scene"), dataset);
+      if (!scene_file)
+        std::fprintf(stderr, "esvio_track_report: warning: scene '%s' of meta.yaml not found; "
+                             "no ground-truth errors\n", meta.at("scene").c_str());
+    } else {
+      std::fprintf(stderr, "esvio_track_report: warning: %s has no 'scene'; no ground-truth "
+                           "errors\n", paths.meta.c_str());
+    }
+    std::unique_ptr<render::Renderer> renderer;
+    if (scene_file) {
+      const render::Scene scene = render::Scene::load(*scene_file);
+      render::RendererOptions ro;
+      ro.supersampling = 1;  // depth comes from one representative sample anyway
+      renderer = std::make_unique<render::Renderer>(std::make_shared<render::GlContext>(), scene, ro);
+    }
+    frontend::truth::TrackEvaluator eval(rig);
+
+    const double t0 = std::min(reader[0].tFirst(), reader[1].tFirst());
+    double t_stop = std::max(reader[0].tLast(), reader[1].tLast());
+    if (duration > 0.0) t_stop = std::min(t_stop, t0 + duration);
+    const double dt = 0.01;
+    std::deque<LabelledEvent> pending;  // left events not yet assigned to a frame
+    size_t near_total = 0, near_noise = 0, all_total = 0, all_noise = 0, frames = 0,
+           truth_frames = 0;
+    double fe_seconds = 0.0;
+    std::vector<double> features_per_frame;
+    cv::Mat mask;
+    for (double ta = t0; ta <= t_stop; ta += dt) {
+      const double tb = std::min(ta + dt, t_stop + 1e-6);
+      std::array<core::EventArray, 2> ev;
+      std::pair<size_t, size_t> range0;
+      for (int i = 0; i < 2; ++i) {
+        const auto r = reader[i].indexRange(ta, tb);
+        if (i == 0) range0 = r;
+        ev[i] = reader[i].readIndexRange(r.first, r.second);
+      }
+      std::vector<uint8_t> lab;
+      if (labels_left) lab = labels_left->read(range0.first, range0.second);
+      for (size_t k = 0; k < ev[0].size(); ++k)
+        pending.push_back({ev[0].t[k], ev[0].x[k], ev[0].y[k], lab.empty() ? uint8_t(0) : lab[k]});
+      // Every event with t < tb is in; the files hold microseconds, so t <= tb - 0.5 us too.
+      const auto c0 = std::chrono::steady_clock::now();
+      std::vector<frontend::TrackedFrame> out = fe.process(ev[0], ev[1], tb - 0.5e-6);
+      fe_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
+      for (const frontend::TrackedFrame& f : out) {
+        ++frames;
+        features_per_frame.push_back(static_cast<double>(f.features.size()));
+        // Noise around the tracked features during the frame interval.
+        mask = cv::Mat::zeros(rig.cam[0].model.height(), rig.cam[0].model.width(), CV_8UC1);
+        for (const auto& feat : f.features)
+          cv::circle(mask, cv::Point(cvRound(feat.uv[0].x()), cvRound(feat.uv[0].y())),
+                     static_cast<int>(std::lround(radius)), cv::Scalar(255), cv::FILLED);
+        while (!pending.empty() && pending.front().t <= f.t) {
+          const LabelledEvent& e = pending.front();
+          ++all_total;
+          all_noise += e.label != 0;
+          if (mask.at<uint8_t>(e.y, e.x)) {
+            ++near_total;
+            near_noise += e.label != 0;
+          }
+          pending.pop_front();
+        }
+        if (!renderer) continue;
+        core::Pose T_ItoW;
+        if (!core::interpolateAt(gt, f.t + rig.timeshift_cam_imu, &T_ItoW)) continue;
+        const std::array<core::Pose, 2> T_CtoW{T_ItoW * rig.cam[0].T_CtoI,
+                                               T_ItoW * rig.cam[1].T_CtoI};
+        eval.addFrame(f, T_CtoW, renderer->render(T_CtoW[0], rig.cam[0].model).depth);
+        ++truth_frames;
+      }
+    }
+
+    const frontend::truth::TrackQuality q = eval.summary();
+    const auto fpf = frontend::truth::percentiles(features_per_frame);
+    const bool have_labels = labels_left.has_value();
+    const double noise_near = near_total ? double(near_noise) / near_total : 0.0;
+    const double noise_all = all_total ? double(all_noise) / all_total : 0.0;
+    const std::string noise_name = meta.count("noise.name") ? meta.at("noise.name") : "?";
+
+    std::printf("esvio_track_report: %s (noise %s, %dx%d, %.2f s, %zu frames at %.1f Hz)\n",
+                dataset.c_str(), noise_name.c_str(), rig.cam[0].model.width(),
+                rig.cam[0].model.height(), t_stop - t0, frames, frame_rate);
+    std::printf("  %-38s %s\n", "metric", "value");
+    auto row = [](const char* name, const std::string& v) { std::printf("  %-38s %s\n", name, v.c_str()); };
+    if (renderer) {
+      row("temporal error mean [px]", fmt(q.temporal_error.mean));
+      row("temporal error median [px]", fmt(q.temporal_error.p50));
+      row("temporal error p90 [px]", fmt(q.temporal_error.p90));
+      row("temporal samples", std::to_string(q.temporal_error.n));
+      row("stereo precision (<= 2 px)", fmt(q.stereo_precision));
+      row("stereo error median [px]", fmt(q.stereo_error.p50));
+      row("stereo samples", std::to_string(q.stereo_error.n));
+      row("detections without truth (depth edge)", std::to_string(q.no_truth));
+    }
+    row("stereo match ratio", fmt(q.stereo_ratio));
+    row("track length p50 / p90 / max [frames]",
+        fmt(q.track_length.p50, 0) + " / " + fmt(q.track_length.p90, 0) + " / " +
+            fmt(q.track_length.max, 0));
+    row("tracks", std::to_string(q.tracks));
+    row("features per frame mean / min", fmt(fpf.mean, 1) + " / " +
+                                             fmt(features_per_frame.empty() ? 0.0 : *std::min_element(features_per_frame.begin(), features_per_frame.end()), 0));
+    if (have_labels) {
+      row("noise fraction near features", fmt(noise_near));
+      row("noise fraction of all left events", fmt(noise_all));
+    }
+    row("front-end wall time per frame [ms]", fmt(frames ? 1e3 * fe_seconds / frames : 0.0, 2));
+
+    if (!json_out.empty()) {
+      nlohmann::json j;
+      j["dataset"] = dataset;
+      j["noise"] = noise_name;
+      j["frames"] = frames;
+      j["frame_rate"] = frame_rate;
+      j["ground_truth"] = renderer != nullptr;
+      j["truth_frames"] = truth_frames;
+      j["temporal_error"] = {{"mean", q.temporal_error.mean}, {"median", q.temporal_error.p50},
+                             {"p90", q.temporal_error.p90}, {"n", q.temporal_error.n}};
+      j["stereo"] = {{"precision", q.stereo_precision}, {"median_error", q.stereo_error.p50},
+                     {"n", q.stereo_error.n}, {"match_ratio", q.stereo_ratio}};
+      j["track_length"] = {{"p50", q.track_length.p50}, {"p90", q.track_length.p90},
+                           {"max", q.track_length.max}, {"tracks", q.tracks}};
+      j["features_per_frame"] = fpf.mean;
+      j["no_truth"] = q.no_truth;
+      if (have_labels) j["noise_fraction"] = {{"near_features", noise_near}, {"all", noise_all}};
+      j["frontend_ms_per_frame"] = frames ? 1e3 * fe_seconds / frames : 0.0;
+      const std::string tmp = json_out + ".partial";
+      std::ofstream(tmp) << j.dump(2) << "\n";
+      fs::rename(tmp, json_out);
+    }
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "esvio_track_report: error: %s\n", e.what());
+    return 1;
+  }
+}
