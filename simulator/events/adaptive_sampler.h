@@ -10,10 +10,14 @@
 namespace esvio::sim {
 
 struct AdaptiveSamplingOptions {
-  double max_log_change = 0.05;   ///< log units between renders (a quarter of C = 0.2)
+  /// Log units between renders. ESIM's default: an edge then crosses a pixel in a few renders and
+  /// its events are timed by linear interpolation (test: MovingEdgeTimestamps...).
+  double max_log_change = 0.5;
   double max_pixel_motion = 0.5;  ///< pixels between renders
   double min_rate_hz = 200.0;     ///< at least this many renders per second
-  double max_rate_hz = 20000.0;   ///< at most this many
+  /// At most this many: a cap on cost. Events between renders are timed by linear interpolation,
+  /// so their timing error is below 1 / max_rate_hz (0.2 ms) where the cap binds.
+  double max_rate_hz = 5000.0;
 
   std::string validate() const;
 };

@@ -26,7 +26,9 @@ struct EventGeneratorOptions {
   double threshold_noise = 0.0;       ///< std of a fresh per-event threshold perturbation
   double min_threshold = 0.01;        ///< thresholds are clamped to at least this
   double refractory_period = 0.0;     ///< s; crossings closer than this to the last event are lost
-  double log_eps = 1e-3;              ///< eps in L = log(eps + I), I linear in [0, 1]
+  /// eps in L = log(eps + I), I linear in [0, 1]. 0.02 keeps the darkest texels (I ~ 0) from
+  /// turning rendering noise into event storms, as the lin-log response of real pixels does.
+  double log_eps = 0.02;
   /// Photoreceptor low-pass cut-off [Hz] at full intensity I = 1; it scales with intensity
   /// (fc(I) = lowpass_cutoff_hz * max(I, 0.05)), as in v2e. 0 disables the filter.
   double lowpass_cutoff_hz = 0.0;

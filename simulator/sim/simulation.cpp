@@ -56,6 +56,16 @@ Simulation::Simulation(const SimulationOptions& options, const render::Scene& sc
     NoiseOptions nz = opt_.noise;
     nz.seed = deriveSeed(opt_.seed, 20 + i);
     gen_[i] = std::make_unique<EventGenerator>(cam.width(), cam.height(), ev);
+    grid_xy_[i].create((cam.height() + kFlowStride - 1) / kFlowStride,
+                       (cam.width() + kFlowStride - 1) / kFlowStride, CV_32FC2);
+    for (int gy = 0; gy < grid_xy_[i].rows; ++gy)
+      for (int gx = 0; gx < grid_xy_[i].cols; ++gx) {
+        core::Vec2 xn;
+        const bool ok = cam.undistort(core::Vec2(gx * kFlowStride, gy * kFlowStride), &xn);
+        const float nan = std::numeric_limits<float>::quiet_NaN();
+        grid_xy_[i].at<cv::Vec2f>(gy, gx) =
+            ok ? cv::Vec2f(static_cast<float>(xn.x()), static_cast<float>(xn.y())) : cv::Vec2f(nan, nan);
+      }
     noise_[i] = std::make_unique<NoiseInjector>(cam.width(), cam.height(), nz);
     last_[i] = renderer_->render(cameraPose(i, t_), cam);
     gen_[i]->reset(last_[i].intensity, t_ - td);
@@ -69,27 +79,38 @@ core::Pose Simulation::cameraPose(int i, double tau) const {
 }
 
 double Simulation::maxPixelSpeed(double tau, const std::array<render::RenderResult, 2>& last) const {
-  // Image motion of a point at depth Z and normalised coordinates (x, y) under camera twist
-  // (v, w): the rotational part is bounded by |w| (1 + x^2 + y^2) and the translational part by
-  // |v| sqrt(1 + x^2 + y^2) / Z; both scaled by the focal length.
+  // Motion field of a static point at normalised (x, y) and depth Z under the camera twist
+  // (v, w), both in the camera frame (the interaction matrix of image-based visual servoing):
+  //   x' = (x vz - vx) / Z + x y wx - (1 + x^2) wy + y wz
+  //   y' = (y vz - vy) / Z + (1 + y^2) wx - x y wy - x wz
+  // scaled to pixels by the focal length (distortion changes it by a few percent at most here).
+  // Evaluated on every kFlowStride-th pixel of the last render's depth.
   const Kinematics k = traj_.evaluate(tau);
   double speed = 0.0;
   for (int i = 0; i < 2; ++i) {
     const core::CameraCalibration& c = opt_.rig.cam[i];
     const core::Mat3 R_ItoC = c.T_CtoI.R().transpose();
-    const core::Vec3 w_C = R_ItoC * k.w_IinI;
-    const core::Vec3 v_C =
+    const core::Vec3 w = R_ItoC * k.w_IinI;
+    const core::Vec3 v =
         R_ItoC * (k.T_ItoG.R().transpose() * k.v_IinG + k.w_IinI.cross(c.T_CtoI.p));
-    const core::Vec4& F = c.model.intrinsics();
-    double r2 = 0.0;
-    for (double u : {0.0, static_cast<double>(c.model.width() - 1)})
-      for (double v : {0.0, static_cast<double>(c.model.height() - 1)})
-        r2 = std::max(r2, std::pow((u - F[2]) / F[0], 2) + std::pow((v - F[3]) / F[1], 2));
-    double z_min = std::numeric_limits<double>::infinity();
-    if (!last[i].depth.empty()) cv::minMaxLoc(last[i].depth, &z_min, nullptr);
-    z_min = std::max(std::isfinite(z_min) ? z_min : 1e3, 0.05);
-    const double f = std::max(F[0], F[1]);
-    speed = std::max(speed, f * (w_C.norm() * (1.0 + r2) + v_C.norm() * std::sqrt(1.0 + r2) / z_min));
+    const double f = std::max(c.model.intrinsics()[0], c.model.intrinsics()[1]);
+    const cv::Mat& depth = last[i].depth;
+    const cv::Mat& grid = grid_xy_[i];
+    double best = 0.0;
+    for (int gy = 0; gy < grid.rows; ++gy) {
+      const cv::Vec2f* g = grid.ptr<cv::Vec2f>(gy);
+      const float* z = depth.empty() ? nullptr : depth.ptr<float>(gy * kFlowStride);
+      for (int gx = 0; gx < grid.cols; ++gx) {
+        const double x = g[gx][0], y = g[gx][1];
+        if (!std::isfinite(x)) continue;
+        const double Z = z ? std::max(static_cast<double>(z[gx * kFlowStride]), 0.02) : 1e3;
+        const double inv_z = std::isfinite(Z) ? 1.0 / Z : 0.0;
+        const double xd = (x * v.z() - v.x()) * inv_z + x * y * w.x() - (1 + x * x) * w.y() + y * w.z();
+        const double yd = (y * v.z() - v.y()) * inv_z + (1 + y * y) * w.x() - x * y * w.y() - x * w.z();
+        best = std::max(best, xd * xd + yd * yd);
+      }
+    }
+    speed = std::max(speed, f * std::sqrt(best));
   }
   return speed;
 }

@@ -6,8 +6,9 @@
 // Per interval (t_k, t_k+1]: both cameras are rendered at t_k+1 (they share render times), each
 // camera's EventGenerator turns the change of log intensity into events, its NoiseInjector adds
 // labelled noise, and the IMU samples with stamps in (t_k, t_k+1] are attached. The next interval
-// is chosen by the AdaptiveSampler from the log-intensity rate of the last interval and a bound on
-// the image speed of any scene point (see maxPixelSpeed in simulation.cpp).
+// is chosen by the AdaptiveSampler from the log-intensity rate of the last interval and the largest
+// image speed of the visible scene points (the motion field of the last render's depth under the
+// current camera twist, see maxPixelSpeed in simulation.cpp).
 //
 // Clocks: events are stamped in the camera clock t_cam = tau - timeshift_cam_imu for a render at
 // true time tau (Kalibr: t_imu = t_cam + timeshift); the IMU and ground truth are in the IMU clock.
@@ -75,6 +76,11 @@ class Simulation {
 
  private:
   double maxPixelSpeed(double tau, const std::array<render::RenderResult, 2>& last) const;
+
+  /// Normalised undistorted coordinates (x, y) of every kFlowStride-th pixel of each camera, for
+  /// the motion-field bound; NaN where undistortion fails.
+  static constexpr int kFlowStride = 4;
+  std::array<cv::Mat, 2> grid_xy_;
 
   SimulationOptions opt_;
   Se3Spline traj_;

@@ -1,6 +1,7 @@
 #include "simulator/sim/trajectory_source.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <stdexcept>
 
@@ -30,6 +31,20 @@ MotionRegion motionRegionOf(const render::Scene& scene) {
   r.handheld_center = core::Vec3(c.x(), c.y(), std::clamp(1.4, lo.z() + 0.3, hi.z() - 0.3));
   r.handheld_size.z() = std::min(0.6, std::max(0.1, 0.3 * ext.z()));
   r.road_start = core::Pose(core::Quat::Identity(), core::Vec3(lo.x() + 5.0, c.y(), lo.z()));
+  r.max_road_length = ext.x() - 10.0;
+  if (const render::SceneView* v = scene.findView("drive")) {
+    const core::Vec3 p = v->T_CtoW.p;
+    const core::Vec3 look = v->T_CtoW.R() * core::Vec3(0, 0, 1);
+    const double yaw = std::atan2(look.y(), look.x());
+    r.road_start = core::Pose(core::expQuat(core::Vec3(0, 0, yaw)), core::Vec3(p.x(), p.y(), 0.0));
+    r.max_yaw_rate = 0.002;
+    // Distance to the bounding box along the heading, less a 10 m stopping margin.
+    const double cx = std::cos(yaw), cy = std::sin(yaw);
+    double len = 1e9;
+    if (std::abs(cx) > 1e-9) len = std::min(len, ((cx > 0 ? hi.x() : lo.x()) - p.x()) / cx);
+    if (std::abs(cy) > 1e-9) len = std::min(len, ((cy > 0 ? hi.y() : lo.y()) - p.y()) / cy);
+    r.max_road_length = len - 10.0;
+  }
   return r;
 }
 
@@ -52,6 +67,12 @@ Se3Spline makeTrajectory(const std::string& spec, const MotionRegion& region,
   if (spec == "driving") {
     DrivingOptions o;
     o.duration = duration;
+    o.max_yaw_rate = std::min(o.max_yaw_rate, region.max_yaw_rate);
+    if (o.speed_max * duration > region.max_road_length)
+      throw std::invalid_argument("driving for " + std::to_string(duration) + " s at up to " +
+                                  std::to_string(o.speed_max) + " m/s needs more road than the " +
+                                  std::to_string(region.max_road_length) +
+                                  " m this scene has ahead of its start: shorten --duration");
     return drivingTrajectory(o, seed).transformed(P * region.road_start);
   }
   // A recorded trajectory.

@@ -20,14 +20,20 @@ namespace esvio::sim {
 struct MotionRegion {
   core::Vec3 handheld_center{0.0, 0.0, 1.4};
   core::Vec3 handheld_size{2.0, 2.0, 0.6};
-  core::Pose road_start;  ///< driving starts here heading along its +x
+  core::Pose road_start;  ///< driving starts here (on the ground) heading along its +x
+  double max_yaw_rate = 0.5;   ///< rad/s; a straight road allows only lane-keeping wander
+  double max_road_length = 1e9;  ///< m of road ahead of road_start
 };
 
 /// Region from the scene's bounding box: the handheld box keeps 1 m (or a quarter of the extent)
-/// from the walls at heights 1.1-1.7 m; the road starts at the -x end of the box, in the middle.
+/// from the walls at heights 1.1-1.7 m. Driving: a scene view named "drive" marks the start of a
+/// straight road (position on the ground below it, heading = its look direction, yaw rate limited
+/// to lane-keeping, road length up to the far end of the bounding box); without it the road starts
+/// at the -x end of the box.
 MotionRegion motionRegionOf(const render::Scene& scene);
 
-/// Throws std::invalid_argument / io::InputError with a one-line reason.
+/// Throws std::invalid_argument / io::InputError with a one-line reason (also when a driving run
+/// at the generator's top speed would leave the scene's road).
 Se3Spline makeTrajectory(const std::string& spec, const MotionRegion& region,
                          const core::RigCalibration& rig, double duration, uint64_t seed,
                          const std::optional<core::Pose>& place = std::nullopt);

@@ -79,6 +79,7 @@ int main(int argc, char** argv) {
   double duration = 10.0, preview = 0.0;
   uint64_t seed = 1;
   int supersampling = 2;
+  double max_render_rate = 5000.0, min_render_rate = 200.0;
   bool overwrite = false, quiet = false;
   app.add_option("--scene", scene_file, "scene YAML (scenes/<name>.yaml)")->required();
   app.add_option("--rig", rig_spec, "rig preset (vector, dsec, rpg) or calibration file")
@@ -97,6 +98,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--supersampling", supersampling, "render anti-aliasing factor")
       ->capture_default_str();
+  app.add_option("--max-render-rate", max_render_rate,
+                 "cap on renders per second (adaptive sampling; cost vs event timing)")
+      ->capture_default_str();
+  app.add_option("--min-render-rate", min_render_rate, "renders per second at least")
+      ->capture_default_str();
   app.add_flag("--quiet", quiet, "no progress bar");
   CLI11_PARSE(app, argc, argv);
 
@@ -114,6 +120,8 @@ int main(int argc, char** argv) {
     opt.duration = duration;
     opt.seed = seed;
     opt.render.supersampling = supersampling;
+    opt.sampling.max_rate_hz = max_render_rate;
+    opt.sampling.min_rate_hz = min_render_rate;
     sim::DatasetWriterOptions wo;
     wo.overwrite = overwrite;
     wo.preview_interval = preview;
@@ -170,6 +178,8 @@ int main(int argc, char** argv) {
     meta["noise.background.timestamp_jitter"] = opt.noise.timestamp_jitter;
     meta["noise.background.drop_probability"] = opt.noise.drop_probability;
     meta["render.supersampling"] = static_cast<int64_t>(supersampling);
+    meta["render.max_rate_hz"] = max_render_rate;
+    meta["render.min_rate_hz"] = min_render_rate;
     meta["stats.renders"] = static_cast<int64_t>(renders);
     meta["stats.imu_samples"] = static_cast<int64_t>(writer.imuCount());
     for (int i = 0; i < 2; ++i) {

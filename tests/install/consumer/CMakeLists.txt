@@ -1,5 +1,6 @@
 cmake_minimum_required(VERSION 3.25)
-project(esvio_consumer LANGUAGES CXX)
+# C too: the HDF5 dependency (found by CMake's FindHDF5) needs a C compiler at configure time.
+project(esvio_consumer LANGUAGES C CXX)
 set(CMAKE_CXX_STANDARD 20)
 find_package(VoxelESVIO 0.1 REQUIRED)
 add_executable(consumer main.cpp)
