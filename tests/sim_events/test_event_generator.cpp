@@ -192,7 +192,7 @@ TEST(AdaptiveSampler, IntervalRespectsAllBounds) {
   sim::AdaptiveSamplingOptions opt;
   sim::AdaptiveSampler s(opt);
   EXPECT_DOUBLE_EQ(s.nextInterval(0.0, 0.0), 1.0 / opt.min_rate_hz);
-  EXPECT_DOUBLE_EQ(s.nextInterval(100.0, 0.0), opt.max_log_change / 100.0);
+  EXPECT_DOUBLE_EQ(s.nextInterval(1000.0, 0.0), opt.max_log_change / 1000.0);
   EXPECT_DOUBLE_EQ(s.nextInterval(1.0, 1000.0), opt.max_pixel_motion / 1000.0);
   EXPECT_DOUBLE_EQ(s.nextInterval(1e9, 1e9), 1.0 / opt.max_rate_hz);
   cv::Mat a = cv::Mat::zeros(4, 4, CV_64FC1), b = a.clone();
