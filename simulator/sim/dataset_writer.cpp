@@ -95,6 +95,13 @@ void DatasetWriter::write(const SimPacket& p) {
   if (opt_.preview_interval > 0.0) writePreview(p);
 }
 
+void DatasetWriter::addFile(const std::string& name, const std::string& content) {
+  const std::string path = (fs::path(partial_) / name).string();
+  std::ofstream out(path);
+  out << content;
+  if (!out) throw std::runtime_error(path + ": write failed");
+}
+
 void DatasetWriter::writePreview(const SimPacket& p) {
   for (int i = 0; i < 2; ++i) preview_events_[i].append(p.events[i]);
   if (p.t_end < next_preview_) {

@@ -34,6 +34,8 @@ class DatasetWriter {
   ~DatasetWriter();  ///< without finish(): removes "<dir>.partial"
 
   void write(const SimPacket& packet);
+  /// An extra file of the dataset (e.g. gt_features.csv), written into the partial folder.
+  void addFile(const std::string& name, const std::string& content);
   /// Writes ground truth + meta, closes everything, renames into place.
   void finish(const Se3Spline& trajectory, double t_start, double t_end, const io::MetaMap& meta);
 

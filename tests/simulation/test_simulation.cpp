@@ -209,11 +209,18 @@ TEST(EsvioSimTool, WritesDatasetAndReportsBadInputInOneLine) {
   io::writeRigCalibration(calib, fixture::smallRig());
   const std::string cmd = tool + " --scene " + scene.string() + " --rig " + calib +
                           " --trajectory handheld --duration 0.05 --noise noisy"
-                          " --seed 3 --supersampling 1 --quiet --out " + out + " > " +
+                          " --seed 3 --supersampling 1 --gt-features 20 --quiet --out " + out + " > " +
                           (dir / "log.txt").string() + " 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   io::DatasetPaths::fromDirectory(out).checkComplete();
-  EXPECT_EQ(io::readMetaYaml(out + "/meta.yaml").at("noise.name"), "noisy");
+  const auto meta = io::readMetaYaml(out + "/meta.yaml");
+  EXPECT_EQ(meta.at("noise.name"), "noisy");
+  // Ground-truth feature tracks at 20 Hz over 0.05 s: frames at 0, 0.05 -> lines = obs + header.
+  std::ifstream gt(out + "/gt_features.csv");
+  size_t lines = 0;
+  for (std::string l; std::getline(gt, l);) ++lines;
+  EXPECT_EQ(std::to_string(lines - 1), meta.at("stats.gt_feature_observations"));
+  EXPECT_GT(lines, 50u);
   // Running again without --overwrite refuses and keeps the dataset.
   const std::string again = cmd.substr(0, cmd.find(" > ")) + " > " +
                             (dir / "err.txt").string() + " 2>&1";

@@ -13,6 +13,7 @@
 #include "estimator/io/input_error.h"
 #include "simulator/events/event_label.h"
 #include "simulator/sim/dataset_writer.h"
+#include "simulator/sim/gt_features.h"
 #include "simulator/sim/noise_config.h"
 #include "simulator/sim/rig_presets.h"
 #include "simulator/sim/simulation.h"
@@ -80,6 +81,7 @@ int main(int argc, char** argv) {
   uint64_t seed = 1;
   int supersampling = 2;
   double max_render_rate = 5000.0, min_render_rate = 200.0;
+  double gt_feature_rate = 0.0, gt_pixel_noise = 0.0;
   bool overwrite = false, quiet = false;
   app.add_option("--scene", scene_file, "scene YAML (scenes/<name>.yaml)")->required();
   app.add_option("--rig", rig_spec, "rig preset (vector, dsec, rpg) or calibration file")
@@ -103,6 +105,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--min-render-rate", min_render_rate, "renders per second at least")
       ->capture_default_str();
+  app.add_option("--gt-features", gt_feature_rate,
+                 "also write ground-truth feature tracks at this rate [Hz] (gt_features.csv)");
+  app.add_option("--gt-pixel-noise", gt_pixel_noise, "pixel noise of those tracks [px]");
   app.add_flag("--quiet", quiet, "no progress bar");
   CLI11_PARSE(app, argc, argv);
 
@@ -188,6 +193,38 @@ int main(int argc, char** argv) {
       for (int l = 0; l < sim::kNumEventLabels; ++l)
         meta["stats.labels_" + cam + "." + sim::toString(static_cast<sim::EventLabel>(l))] =
             static_cast<int64_t>(by_label[i][l]);
+    }
+    if (gt_feature_rate > 0.0) {
+      // Tracks of 3D points on the meshes, seen by both cameras (occlusion-aware); see
+      // simulator/sim/gt_features.h. Columns: t, id, cam, u, v (noisy), u_true, v_true.
+      sim::GtFeatureOptions fo;
+      fo.rate = gt_feature_rate;
+      fo.pixel_noise = gt_pixel_noise;
+      fo.seed = seed;
+      sim::GtFeatureTracker tracker(opt.rig, scene, fo);
+      const auto frames = tracker.run(simulation.trajectory(), opt.t_start, simulation.tEnd());
+      std::string csv = "t,id,cam,u,v,u_true,v_true\n";
+      char line[256];
+      size_t n_obs = 0;
+      for (const auto& f : frames)
+        for (const auto& o : f.obs) {
+          std::snprintf(line, sizeof(line), "%.9f,%llu,%d,%.6f,%.6f,%.6f,%.6f\n", f.t,
+                        static_cast<unsigned long long>(o.id), o.cam, o.uv.x(), o.uv.y(),
+                        o.uv_true.x(), o.uv_true.y());
+          csv += line;
+          ++n_obs;
+        }
+      writer.addFile("gt_features.csv", csv);
+      std::string pts = "id,x,y,z\n";
+      for (const auto& [id, p] : tracker.points()) {
+        std::snprintf(line, sizeof(line), "%llu,%.9g,%.9g,%.9g\n",
+                      static_cast<unsigned long long>(id), p.x(), p.y(), p.z());
+        pts += line;
+      }
+      writer.addFile("gt_points.csv", pts);
+      meta["stats.gt_feature_observations"] = static_cast<int64_t>(n_obs);
+      meta["gt_features.rate"] = gt_feature_rate;
+      meta["gt_features.pixel_noise"] = gt_pixel_noise;
     }
     writer.finish(simulation.trajectory(), opt.t_start, simulation.tEnd(), meta);
 

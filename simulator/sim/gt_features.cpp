@@ -1,0 +1,111 @@
+#include "simulator/sim/gt_features.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <stdexcept>
+
+namespace esvio::sim {
+
+std::string GtFeatureOptions::validate() const {
+  if (!(rate > 0.0) || !std::isfinite(rate)) return "rate: must be > 0";
+  if (grid_cols < 1 || grid_rows < 1) return "grid_cols/grid_rows: must be >= 1";
+  if (max_per_cell < 1) return "max_per_cell: must be >= 1";
+  if (!(pixel_noise >= 0.0) || !std::isfinite(pixel_noise)) return "pixel_noise: must be >= 0";
+  if (!(depth_tolerance > 0.0) || !std::isfinite(depth_tolerance))
+    return "depth_tolerance: must be > 0";
+  if (!(border >= 0.0) || !std::isfinite(border)) return "border: must be >= 0";
+  return "";
+}
+
+GtFeatureTracker::GtFeatureTracker(const core::RigCalibration& rig, const render::Scene& scene,
+                                   const GtFeatureOptions& options)
+    : rig_(rig), opt_(options), rng_(options.seed) {
+  if (std::string e = opt_.validate(); !e.empty())
+    throw std::invalid_argument("GtFeatureOptions." + e);
+  if (std::string e = rig_.validate(); !e.empty()) throw std::invalid_argument("rig." + e);
+  gl_ = std::make_shared<render::GlContext>();
+  render::RendererOptions ro;
+  ro.supersampling = 1;  // only depth is needed, and it is exact per pixel without it
+  renderer_ = std::make_unique<render::Renderer>(gl_, scene, ro);
+}
+
+GtFeatureTracker::~GtFeatureTracker() = default;
+
+bool GtFeatureTracker::observe(int cam, const core::Pose& T_CtoW, const cv::Mat& depth,
+                               const core::Vec3& p_W, core::Vec2* uv) const {
+  const core::Vec3 p_C = T_CtoW.inverse() * p_W;
+  const core::CameraModel& model = rig_.cam[cam].model;
+  if (!model.project(p_C, uv) || !model.inImage(*uv, opt_.border)) return false;
+  const int u = static_cast<int>(std::lround(uv->x())), v = static_cast<int>(std::lround(uv->y()));
+  const float z = depth.at<float>(v, u);
+  // The rendered depth belongs to the pixel centre, not to the point's exact position: allow the
+  // depth change across half a pixel of a slanted surface through the relative tolerance.
+  return std::isfinite(z) && std::abs(p_C.z() - z) <= opt_.depth_tolerance * p_C.z() + 0.005;
+}
+
+std::vector<GtFeatureFrame> GtFeatureTracker::run(const Se3Spline& traj, double t0, double t1) {
+  std::vector<GtFeatureFrame> frames;
+  std::normal_distribution<double> noise(0.0, 1.0);
+  const core::CameraModel& left = rig_.cam[0].model;
+  for (long k = 0;; ++k) {
+    const double t = t0 + k / opt_.rate;
+    if (t > t1 + 1e-12) break;
+    GtFeatureFrame frame;
+    frame.t = t;
+    std::array<core::Pose, 2> T_CtoW;
+    std::array<cv::Mat, 2> depth;
+    for (int c = 0; c < 2; ++c) {
+      T_CtoW[c] = traj.pose(t) * rig_.cam[c].T_CtoI;
+      depth[c] = renderer_->render(T_CtoW[c], rig_.cam[c].model).depth;
+    }
+    // Existing tracks: a track ends the first time the left camera cannot see its point.
+    std::vector<int> per_cell(opt_.grid_cols * opt_.grid_rows, 0);
+    auto cellOf = [&](const core::Vec2& uv) {
+      const int cx = std::min(opt_.grid_cols - 1, static_cast<int>(uv.x() * opt_.grid_cols / left.width()));
+      const int cy = std::min(opt_.grid_rows - 1, static_cast<int>(uv.y() * opt_.grid_rows / left.height()));
+      return cy * opt_.grid_cols + cx;
+    };
+    std::vector<uint64_t> still;
+    for (uint64_t id : active_) {
+      core::Vec2 uv;
+      if (!observe(0, T_CtoW[0], depth[0], points_.at(id), &uv)) continue;
+      still.push_back(id);
+      per_cell[cellOf(uv)]++;
+    }
+    // New points in cells that lack features.
+    std::uniform_real_distribution<double> uni(0.0, 1.0);
+    for (int cy = 0; cy < opt_.grid_rows; ++cy)
+      for (int cx = 0; cx < opt_.grid_cols; ++cx) {
+        if (per_cell[cy * opt_.grid_cols + cx] >= opt_.max_per_cell) continue;
+        const double x0 = cx * double(left.width()) / opt_.grid_cols;
+        const double y0 = cy * double(left.height()) / opt_.grid_rows;
+        const int u = static_cast<int>(x0 + uni(rng_) * left.width() / opt_.grid_cols);
+        const int v = static_cast<int>(y0 + uni(rng_) * left.height() / opt_.grid_rows);
+        if (!left.inImage(core::Vec2(u, v), opt_.border)) continue;
+        const float z = depth[0].at<float>(v, u);
+        Eigen::Vector3d ray;
+        if (!std::isfinite(z) || !left.unproject(core::Vec2(u, v), &ray)) continue;
+        const core::Vec3 p_W = T_CtoW[0] * (ray * static_cast<double>(z));
+        points_[next_id_] = p_W;
+        still.push_back(next_id_++);
+      }
+    active_ = still;
+    for (uint64_t id : active_) {
+      for (int c = 0; c < 2; ++c) {
+        GtFeatureObservation o;
+        o.id = id;
+        o.cam = c;
+        if (!observe(c, T_CtoW[c], depth[c], points_.at(id), &o.uv_true)) continue;
+        o.uv = o.uv_true;
+        if (opt_.pixel_noise > 0.0)
+          o.uv += opt_.pixel_noise * core::Vec2(noise(rng_), noise(rng_));
+        frame.obs.push_back(o);
+      }
+    }
+    frames.push_back(std::move(frame));
+  }
+  return frames;
+}
+
+}  // namespace esvio::sim

@@ -1,0 +1,70 @@
+#pragma once
+// Ground-truth feature tracks on the real scene geometry, for testing the filter without the
+// event front-end (as OpenVINS' simulator does, but on rendered meshes instead of a random point
+// cloud). At each frame both cameras render depth; a tracked 3D point is observed by a camera when
+// it projects inside the image and the rendered depth at that pixel agrees with its own depth (so
+// occluded points are not seen). Where the left image lacks features (an empty cell of a grid),
+// a new point is made by back-projecting a random pixel with its rendered depth.
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "estimator/core/rig.h"
+#include "simulator/motion/se3_spline.h"
+#include "simulator/render/renderer.h"
+
+namespace esvio::sim {
+
+struct GtFeatureOptions {
+  double rate = 20.0;             ///< frames per second
+  int grid_cols = 8, grid_rows = 6;  ///< one new point per empty cell of the left image
+  int max_per_cell = 3;           ///< a cell with this many tracked features gets no new point
+  double pixel_noise = 0.0;       ///< px, Gaussian noise added to every observation
+  double depth_tolerance = 0.01;  ///< visible when |Z - Z_rendered| <= tol * Z + 5 mm
+  double border = 4.0;            ///< px kept free at the image edges
+  uint64_t seed = 1;
+  std::string validate() const;
+};
+
+struct GtFeatureObservation {
+  uint64_t id = 0;
+  int cam = 0;                          ///< 0 left, 1 right
+  core::Vec2 uv = core::Vec2::Zero();   ///< observed pixel (with noise), raw distorted
+  core::Vec2 uv_true = core::Vec2::Zero();
+};
+
+struct GtFeatureFrame {
+  double t = 0.0;  ///< IMU clock (the trajectory's)
+  std::vector<GtFeatureObservation> obs;
+};
+
+class GtFeatureTracker {
+ public:
+  /// The scene is uploaded by the constructor and need not outlive it.
+  GtFeatureTracker(const core::RigCalibration& rig, const render::Scene& scene,
+                   const GtFeatureOptions& options);
+  ~GtFeatureTracker();
+
+  /// Frames at t0, t0 + 1/rate, ... <= t1 along T_ItoW = trajectory.pose(t).
+  std::vector<GtFeatureFrame> run(const Se3Spline& trajectory, double t0, double t1);
+  /// Every point made so far: id -> p_FinW.
+  const std::map<uint64_t, core::Vec3>& points() const { return points_; }
+
+ private:
+  bool observe(int cam, const core::Pose& T_CtoW, const cv::Mat& depth, const core::Vec3& p_W,
+               core::Vec2* uv) const;
+
+  core::RigCalibration rig_;
+  GtFeatureOptions opt_;
+  std::shared_ptr<render::GlContext> gl_;
+  std::unique_ptr<render::Renderer> renderer_;
+  std::mt19937_64 rng_;
+  std::map<uint64_t, core::Vec3> points_;
+  std::vector<uint64_t> active_;
+  uint64_t next_id_ = 0;
+};
+
+}  // namespace esvio::sim

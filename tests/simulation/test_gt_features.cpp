@@ -1,0 +1,97 @@
+#include <gtest/gtest.h>
+
+#include "simulator/render/obj_writer.h"
+#include "simulator/sim/gt_features.h"
+#include "tests/simulation/sim_fixture.h"
+#include "tests/test_util.h"
+
+using namespace esvio;
+using namespace esvio::sim;
+namespace test = esvio::test;
+
+namespace {
+// The textured 4 x 4 x 3 m room plus an opaque 1 x 1 m panel standing inside it.
+render::Scene roomWithPanel(const std::filesystem::path& dir) {
+  render::Scene scene = render::Scene::load(fixture::writeRoomScene(dir));
+  render::ObjWriter w;
+  w.material("panel", "wall.png");
+  w.box("panel", {0.8, 0.0, 1.4}, {0.05, 1.0, 1.0}, 0.5);
+  w.write(dir.string(), "panel");
+  scene.addModel(dir / "panel.obj", core::Pose());
+  return scene;
+}
+
+bool onRoomOrPanel(const core::Vec3& p) {
+  const double tol = 2e-3;
+  const bool wall = std::abs(std::abs(p.x()) - 2.0) < tol || std::abs(std::abs(p.y()) - 2.0) < tol ||
+                    std::abs(p.z()) < tol || std::abs(p.z() - 3.0) < tol;
+  const bool panel = std::abs(p.x() - 0.8) <= 0.025 + tol && std::abs(p.y()) <= 0.5 + tol &&
+                     std::abs(p.z() - 1.4) <= 0.5 + tol;
+  return wall || panel;
+}
+}  // namespace
+
+TEST(GtFeatures, PointsLieOnTheSurfacesAndObservationsAreExactAndUnoccluded) {
+  const auto dir = test::scratchDir();
+  const render::Scene scene = roomWithPanel(dir);
+  const core::RigCalibration rig = fixture::smallRig();
+  const Se3Spline traj = makeTrajectory("handheld", motionRegionOf(scene), rig, 3.0, 5);
+  GtFeatureOptions opt;
+  GtFeatureTracker tracker(rig, scene, opt);
+  const std::vector<GtFeatureFrame> frames = tracker.run(traj, traj.t0(), traj.t0() + 2.0);
+  ASSERT_EQ(frames.size(), 41u);  // 20 Hz over 2 s, both ends
+  size_t n_left = 0, n_right = 0, max_len = 0;
+  std::map<uint64_t, size_t> len;
+  for (const GtFeatureFrame& f : frames) {
+    for (const GtFeatureObservation& o : f.obs) {
+      const core::Vec3& p_W = tracker.points().at(o.id);
+      // The observation is the exact projection of its point, and nothing stands in between:
+      // the segment from the camera to the point does not cross the panel's mid-plane x = 0.8
+      // inside the panel, unless the point is on the panel itself.
+      const core::Pose T_CtoW = traj.pose(f.t) * rig.cam[o.cam].T_CtoI;
+      core::Vec2 uv;
+      ASSERT_TRUE(rig.cam[o.cam].model.project(T_CtoW.inverse() * p_W, &uv));
+      EXPECT_LT((uv - o.uv).norm(), 1e-9);
+      const core::Vec3 c = T_CtoW.p;
+      if ((c.x() - 0.8) * (p_W.x() - 0.8) < 0.0 && std::abs(p_W.x() - 0.8) > 0.03) {
+        const double s = (0.8 - c.x()) / (p_W.x() - c.x());
+        const core::Vec3 hit = c + s * (p_W - c);
+        EXPECT_FALSE(std::abs(hit.y()) < 0.45 && std::abs(hit.z() - 1.4) < 0.45)
+            << "point " << o.id << " seen through the panel";
+      }
+      (o.cam == 0 ? n_left : n_right)++;
+      if (o.cam == 0) max_len = std::max(max_len, ++len[o.id]);
+    }
+  }
+  for (const auto& [id, p] : tracker.points()) EXPECT_TRUE(onRoomOrPanel(p)) << p.transpose();
+  EXPECT_GT(n_left, 41u * 60u);          // a full 8 x 6 grid keeps >= 60 features per frame
+  EXPECT_GT(n_right, n_left / 2);        // most are seen by both cameras
+  EXPECT_GE(max_len, 10u);               // tracks last
+}
+
+TEST(GtFeatures, PixelNoiseHasTheConfiguredSpreadAndSeedsReproduce) {
+  const auto dir = test::scratchDir();
+  const render::Scene scene = render::Scene::load(fixture::writeRoomScene(dir));
+  const core::RigCalibration rig = fixture::smallRig();
+  const Se3Spline traj = makeTrajectory("handheld", motionRegionOf(scene), rig, 2.0, 6);
+  GtFeatureOptions opt;
+  opt.pixel_noise = 1.0;
+  auto run = [&]() {
+    GtFeatureTracker tracker(rig, scene, opt);
+    return tracker.run(traj, traj.t0(), traj.t0() + 1.0);
+  };
+  const auto a = run(), b = run();
+  double sum2 = 0.0;
+  size_t n = 0;
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t k = 0; k < a.size(); ++k) {
+    ASSERT_EQ(a[k].obs.size(), b[k].obs.size());
+    for (size_t j = 0; j < a[k].obs.size(); ++j) {
+      EXPECT_EQ(a[k].obs[j].uv, b[k].obs[j].uv);
+      sum2 += (a[k].obs[j].uv - a[k].obs[j].uv_true).squaredNorm();
+      n += 2;
+    }
+  }
+  ASSERT_GT(n, 2000u);
+  EXPECT_NEAR(std::sqrt(sum2 / n), 1.0, 0.05);
+}
