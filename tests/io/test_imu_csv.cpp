@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "estimator/io/input_error.h"
+#include "tests/io/io_test_util.h"
 #include "tests/test_util.h"
 
 namespace esvio::io {
@@ -16,19 +17,6 @@ namespace fs = std::filesystem;
 using test::scratchDir;
 using test::writeFile;
 
-template <class F>
-void expectInputError(F&& f, const std::string& file, int line, const std::string& what) {
-  try {
-    f();
-    ADD_FAILURE() << "no InputError; expected '" << what << "'";
-  } catch (const InputError& e) {
-    const std::string m = e.what();
-    const std::string where = line > 0 ? file + ":" + std::to_string(line) + ":" : file + ":";
-    EXPECT_NE(m.find(where), std::string::npos) << m;
-    EXPECT_NE(m.find(what), std::string::npos) << m;
-    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
-  }
-}
 
 std::vector<core::ImuSample> makeSamples(int n) {
   std::vector<core::ImuSample> v;

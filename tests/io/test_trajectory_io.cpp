@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "estimator/io/input_error.h"
+#include "tests/io/io_test_util.h"
 #include "tests/test_util.h"
 
 namespace esvio::io {
@@ -18,21 +19,6 @@ namespace fs = std::filesystem;
 using test::scratchDir;
 using test::writeFile;
 
-// Runs f, which must throw InputError "<file>:<line>: ...<what>...", all on one line.
-template <class F>
-void expectInputError(F&& f, const std::string& file, int line, const std::string& what) {
-  try {
-    f();
-    ADD_FAILURE() << "no InputError; expected '" << what << "'";
-  } catch (const InputError& e) {
-    const std::string m = e.what();
-    const std::string where = line > 0 ? file + ":" + std::to_string(line) + ":" : file + ":";
-    EXPECT_NE(m.find(where), std::string::npos) << m;
-    EXPECT_NE(m.find(what), std::string::npos) << m;
-    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
-    EXPECT_EQ(e.file(), file);
-  }
-}
 
 core::Trajectory makeTrajectory() {
   core::Trajectory traj;
