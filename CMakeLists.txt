@@ -53,6 +53,19 @@ function(esvio_library)
   set(ESVIO_EXPORTED_TARGETS ${ESVIO_EXPORTED_TARGETS} esvio_${ARG_NAME} CACHE INTERNAL "")
 endfunction()
 
+# Adds every subfolder of the current folder that has a CMakeLists.txt (a module joins the build
+# by having one), except those listed in ESVIO_SKIP_MODULES as "<prefix>/<name>".
+function(esvio_add_subdirectories prefix)
+  file(GLOB children LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
+  foreach(dir ${children})
+    get_filename_component(name ${dir} NAME)
+    if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt
+       AND NOT "${prefix}/${name}" IN_LIST ESVIO_SKIP_MODULES)
+      add_subdirectory(${dir})
+    endif()
+  endforeach()
+endfunction()
+
 add_subdirectory(estimator)
 if(EXISTS ${PROJECT_SOURCE_DIR}/simulator/CMakeLists.txt)
   add_subdirectory(simulator)

@@ -1,6 +1,3 @@
-# The simulator links only estimator/core-level types, never the estimator's filter.
-foreach(module render motion events sim)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt AND NOT "simulator/${module}" IN_LIST ESVIO_SKIP_MODULES)
-    add_subdirectory(${module})
-  endif()
-endforeach()
+# The simulator links only estimator/core-level types and the dataset format (estimator/io),
+# never the estimator's filter.
+esvio_add_subdirectories(simulator)

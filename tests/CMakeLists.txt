@@ -18,11 +18,4 @@ function(esvio_test)
     PROPERTIES TIMEOUT 900)
 endfunction()
 
-# One folder per module; a folder joins once it has a CMakeLists.txt.
-file(GLOB ESVIO_TEST_DIRS LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
-foreach(dir ${ESVIO_TEST_DIRS})
-  get_filename_component(dir_name ${dir} NAME)
-  if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt AND NOT "tests/${dir_name}" IN_LIST ESVIO_SKIP_MODULES)
-    add_subdirectory(${dir})
-  endif()
-endforeach()
+esvio_add_subdirectories(tests)

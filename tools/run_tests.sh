@@ -13,7 +13,10 @@ cmake --build build/release -j"$jobs"
 (cd build/release && ctest -j"$jobs" --output-on-failure --timeout 900)
 
 echo "== AddressSanitizer + UndefinedBehaviorSanitizer build =="
-cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=Release -DESVIO_SANITIZE=ON -DESVIO_BUILD_BENCH=OFF >/dev/null
+# -O1: sanitizer builds compile about twice as fast as at -O3 and still run the suite quickly;
+# NDEBUG is left unset so assertions are checked too.
+cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE=-O1 \
+  -DCMAKE_C_FLAGS_RELEASE=-O1 -DESVIO_SANITIZE=ON -DESVIO_BUILD_BENCH=OFF >/dev/null
 cmake --build build/asan -j"$jobs"
 (cd build/asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
