@@ -1,6 +1,8 @@
 // MSCKF hot paths: IMU propagation per sample (mean + covariance with an 11-clone window) and the
 // MSCKF update per frame (11 clones, 100 features seen by both cameras in every clone), with and
-// without online calibration (extrinsics + intrinsics + time offset).
+// without online calibration (extrinsics + intrinsics + time offset). The update is measured in
+// three variants in the same process: the default information-form compression on 1 and 2
+// threads, and the explicit nullspace + stacked-QR path as the baseline (ratio = baseline / x).
 #include <benchmark/benchmark.h>
 
 #include <random>
@@ -81,6 +83,7 @@ BENCHMARK(BM_PropagatePerImuSample)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecon
 
 void BM_UpdatePerFrame(benchmark::State& st) {
   const bool calib = st.range(0) != 0;
+  const int variant = static_cast<int>(st.range(1));  // 0: info 1 thread, 1: info 2, 2: QR
   const State s0 = windowState(calib, 11);
   std::mt19937 g(1);
   std::uniform_real_distribution<double> U(-1, 1);
@@ -106,7 +109,10 @@ void BM_UpdatePerFrame(benchmark::State& st) {
     for (const auto& o : obs) db.add(o);
     ids.push_back(id++);
   }
-  UpdaterMsckf up;
+  UpdaterOptions uo;
+  uo.threads = variant == 1 ? 2 : 1;
+  uo.compression = variant == 2 ? Compression::kQr : Compression::kInformation;
+  UpdaterMsckf up(uo);
   UpdateStats last;
   for (auto _ : st) {
     st.PauseTiming();
@@ -119,6 +125,10 @@ void BM_UpdatePerFrame(benchmark::State& st) {
   st.counters["rows"] = last.rows;
   st.counters["state_dim"] = s0.dim();
 }
-BENCHMARK(BM_UpdatePerFrame)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_UpdatePerFrame)
+    ->ArgNames({"calib", "variant"})
+    ->ArgsProduct({{0, 1}, {0, 1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace

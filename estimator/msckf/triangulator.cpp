@@ -48,6 +48,7 @@ struct Ray {
 TriangulationResult Triangulator::triangulate(const State& s, const FeatureTrack& f,
                                               Vec3* p_FinG) const {
   std::vector<Ray> rays;
+  rays.reserve(2 * f.obs.size());
   Pose T_AtoG;
   bool have_anchor = false;
   for (const auto& [t, so] : f.obs) {
@@ -70,27 +71,31 @@ TriangulationResult Triangulator::triangulate(const State& s, const FeatureTrack
   }
   if (rays.size() < 2) return TriangulationResult::kTooFewObservations;
 
-  double max_angle = 0.0;
+  // Parallax: the widest angle between any two bearings, compared through its cosine.
+  const double cos_min_parallax = std::cos(opt_.min_parallax_rad);
+  double min_cos = 1.0;
   for (size_t i = 0; i < rays.size(); ++i)
     for (size_t j = i + 1; j < rays.size(); ++j)
-      max_angle = std::max(
-          max_angle, std::acos(std::clamp(rays[i].bearing_G.dot(rays[j].bearing_G), -1.0, 1.0)));
-  if (max_angle < opt_.min_parallax_rad) return TriangulationResult::kLowParallax;
+      min_cos = std::min(min_cos, rays[i].bearing_G.dot(rays[j].bearing_G));
+  if (min_cos > cos_min_parallax) return TriangulationResult::kLowParallax;
 
-  Eigen::MatrixXd A(2 * rays.size(), 3);
-  Eigen::VectorXd b(2 * rays.size());
-  for (size_t i = 0; i < rays.size(); ++i) {
-    const Ray& r = rays[i];
-    A.row(2 * i) = r.R_AtoC.row(0) - r.xn.x() * r.R_AtoC.row(2);
-    A.row(2 * i + 1) = r.R_AtoC.row(1) - r.xn.y() * r.R_AtoC.row(2);
-    b(2 * i) = -(r.p_AinC.x() - r.xn.x() * r.p_AinC.z());
-    b(2 * i + 1) = -(r.p_AinC.y() - r.xn.y() * r.p_AinC.z());
+  // Linear triangulation (two rows per ray, A X = b) through the 3x3 normal equations: the
+  // condition number of A is sqrt(cond(A^T A)).
+  Eigen::Matrix3d AtA = Eigen::Matrix3d::Zero();
+  Vec3 Atb = Vec3::Zero();
+  for (const Ray& r : rays) {
+    const Eigen::RowVector3d a0 = r.R_AtoC.row(0) - r.xn.x() * r.R_AtoC.row(2);
+    const Eigen::RowVector3d a1 = r.R_AtoC.row(1) - r.xn.y() * r.R_AtoC.row(2);
+    const double b0 = -(r.p_AinC.x() - r.xn.x() * r.p_AinC.z());
+    const double b1 = -(r.p_AinC.y() - r.xn.y() * r.p_AinC.z());
+    AtA.noalias() += a0.transpose() * a0 + a1.transpose() * a1;
+    Atb += a0.transpose() * b0 + a1.transpose() * b1;
   }
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeThinU | Eigen::ComputeThinV);
-  const auto& sv = svd.singularValues();
-  if (!(sv(2) > 0.0) || sv(0) / sv(2) > opt_.max_condition)
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(AtA);
+  const Vec3 ev = eig.eigenvalues();  // ascending
+  if (!(ev(0) > 0.0) || std::sqrt(ev(2) / ev(0)) > opt_.max_condition)
     return TriangulationResult::kIllConditioned;
-  Vec3 X = svd.solve(b);
+  const Vec3 X = eig.eigenvectors() * ((eig.eigenvectors().transpose() * Atb).cwiseQuotient(ev));
   if (!(X.z() > opt_.min_depth)) return TriangulationResult::kBadDepth;
 
   // Inverse-depth refinement in A (Levenberg-Marquardt with a simple damping schedule).

@@ -2,8 +2,10 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
+#include <thread>
 
 #include "estimator/msckf/measurement.h"
 
@@ -16,13 +18,17 @@ std::string UpdaterOptions::validate() const {
   if (!(chi2_multiplier > 0.0)) return "chi2_multiplier: must be > 0";
   if (max_features < 1) return "max_features: must be >= 1";
   if (min_clones < 1) return "min_clones: must be >= 1";
+  if (threads < 1 || threads > 64) return "threads: must be in [1, 64]";
   const std::string e = triangulator.validate();
   if (!e.empty()) return "triangulator." + e;
   return "";
 }
 
 UpdaterMsckf::UpdaterMsckf(const UpdaterOptions& opt)
-    : opt_(opt), triangulator_(opt.triangulator), chi2_(opt.chi2_probability, 500) {}
+    : opt_(opt),
+      triangulator_(opt.triangulator),
+      chi2_(opt.chi2_probability, 500),
+      ws_(std::make_shared<UpdaterWorkspace>()) {}
 
 bool UpdaterMsckf::linearize(const State& s, const FeatureTrack& f, const Vec3& p_FinG,
                              FeatureSystem* sys) const {
@@ -111,6 +117,222 @@ bool UpdaterMsckf::ekfUpdate(State& s, const Eigen::MatrixXd& H, const Eigen::Ve
   return true;
 }
 
+// One camera observation of a feature linearised at p_FinG: r ~ J dx_J + B dp_F, where J packs
+// the columns of the clone (6), extrinsics (6) and intrinsics (8) blocks that are estimated and
+// col maps each packed column to the update-local column.
+struct ObsLin {
+  struct Run {
+    int local = 0;   // first update-local column
+    int packed = 0;  // first packed column
+    int len = 0;
+  };
+  Eigen::Matrix<double, 2, 20> J = Eigen::Matrix<double, 2, 20>::Zero();
+  std::array<Run, 3> runs{};  // the packed columns as contiguous local ranges (one per block)
+  int n = 0;
+  int nruns = 0;
+  Mat23 B;
+  core::Vec2 r;
+};
+
+// Scratch buffers reused across updates so the hot loop does not allocate (large frees also
+// make glibc return memory to the OS and fault it back in on the next update).
+struct GateScratch {
+  Eigen::MatrixXd T, S, RB, SRB;
+};
+struct FeatureWork {
+  enum Status { kOk, kRejectedTriangulation, kRejectedChi2 };
+  std::vector<ObsLin> obs;
+  Vec3 p_FinG = Vec3::Zero();
+  Status status = kOk;
+  int dof = 0;
+};
+struct UpdaterWorkspace {
+  std::vector<FeatureWork> work;
+  std::vector<GateScratch> gate;  // one per thread
+  Eigen::MatrixXd P_cc_gate, U, V, Lambda, Pcx, Pcc, M, Ms, KZ;
+  Eigen::VectorXd g;
+};
+
+namespace {
+
+// Update-local column layout: every clone and estimated camera block, in offset order.
+struct LocalLayout {
+  std::vector<int> cols;         // local column -> state index
+  std::map<int, int> local_of;   // block offset -> first local column
+  void add(const Block& b) {
+    if (!b.active()) return;
+    local_of[b.offset] = static_cast<int>(cols.size());
+    for (int k = 0; k < b.dim; ++k) cols.push_back(b.offset + k);
+  }
+};
+
+bool linearizeSparse(const State& s, const FeatureTrack& f, const Vec3& p_FinG,
+                     const LocalLayout& lay, std::vector<ObsLin>* out) {
+  out->clear();
+  ProjectionJacobians J;
+  for (const auto& [t, so] : f.obs) {
+    auto it = s.clones.find(t);
+    if (it == s.clones.end()) continue;
+    for (int c = 0; c < 2; ++c) {
+      if (!so.has[c]) continue;
+      const CameraState& cam = s.cam[c];
+      core::Vec2 uv;
+      if (!projectFeature(it->second.T_ItoG, cam, p_FinG, &uv, &J)) return false;
+      ObsLin o;
+      o.r = so.uv[c] - uv;
+      o.B = J.H_f;
+      auto put = [&](const Block& b, const auto& Jb) {
+        if (!b.active()) return;
+        const int l0 = lay.local_of.at(b.offset);
+        o.runs[o.nruns++] = ObsLin::Run{l0, o.n, b.dim};
+        o.J.middleCols(o.n, b.dim) = Jb;
+        o.n += b.dim;
+      };
+      put(it->second.block, J.H_clone);
+      put(cam.extrinsics, J.H_ext);
+      put(cam.intrinsics, J.H_intr);
+      out->push_back(o);
+    }
+  }
+  return !out->empty();
+}
+
+// Mahalanobis distance of the nullspace-projected residual (see the header for the identity)
+// and its degrees of freedom; false when S is not positive definite.
+bool gateDistance(const std::vector<ObsLin>& obs, const Eigen::MatrixXd& P_cc, double sigma2,
+                  GateScratch& w, double* gamma, int* dof) {
+  const int m = static_cast<int>(obs.size());
+  const int rows = 2 * m;
+  const int c = static_cast<int>(P_cc.rows());
+  // Tt = P_cc A^T (= (A P_cc)^T, P_cc symmetric), using the block sparsity of A: each
+  // observation touches <= 3 contiguous column runs.
+  Eigen::MatrixXd& Tt = w.T;
+  Tt.resize(c, rows);
+  for (int k = 0; k < m; ++k) {
+    const ObsLin& o = obs[k];
+    auto dst = Tt.middleCols<2>(2 * k);
+    dst.setZero();
+    for (int q = 0; q < o.nruns; ++q) {
+      const ObsLin::Run& ru = o.runs[q];
+      // lazyProduct: tiny inner dimension (6 or 8), GEMM packing would cost more than the math.
+      dst.noalias() += P_cc.middleCols(ru.local, ru.len)
+                           .lazyProduct(o.J.middleCols(ru.packed, ru.len).transpose());
+    }
+  }
+  // S = A Tt, block by block (symmetric: the upper triangle of 2x2 blocks is mirrored).
+  Eigen::MatrixXd& S = w.S;
+  S.resize(rows, rows);
+  for (int l = 0; l < m; ++l) {
+    const ObsLin& o = obs[l];
+    for (int k = 0; k <= l; ++k) {
+      Eigen::Matrix2d Slk = Eigen::Matrix2d::Zero();
+      for (int q = 0; q < o.nruns; ++q) {
+        const ObsLin::Run& ru = o.runs[q];
+        Slk.noalias() +=
+            o.J.middleCols(ru.packed, ru.len).lazyProduct(Tt.block(ru.local, 2 * k, ru.len, 2));
+      }
+      S.block<2, 2>(2 * l, 2 * k) = Slk;
+      S.block<2, 2>(2 * k, 2 * l) = Slk.transpose();
+    }
+  }
+  S.diagonal().array() += sigma2;
+  Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(S);  // in place
+  if (llt.info() != Eigen::Success) return false;
+  Eigen::MatrixXd& RB = w.RB;  // [r B], then S^-1 [r B]
+  RB.resize(rows, 4);
+  for (int k = 0; k < m; ++k) {
+    RB.block<2, 1>(2 * k, 0) = obs[k].r;
+    RB.block<2, 3>(2 * k, 1) = obs[k].B;
+  }
+  Eigen::MatrixXd& SRB = w.SRB;
+  SRB = RB;
+  llt.solveInPlace(SRB);
+  const Eigen::Matrix4d G = RB.transpose() * SRB;  // [r B]^T S^-1 [r B]
+  const Eigen::Matrix3d BSB = G.bottomRightCorner<3, 3>();
+  const Vec3 BSr = G.block<3, 1>(1, 0);
+  *gamma = G(0, 0) - BSr.dot(BSB.ldlt().solve(BSr));
+  *dof = rows - 3;
+  return std::isfinite(*gamma);
+}
+
+// Adds one feature's nullspace-projected normal equations to Lambda, g (see the header).
+void accumulateInformation(const std::vector<ObsLin>& obs, UpdaterWorkspace& w) {
+  Eigen::MatrixXd& Lambda = w.Lambda;
+  Eigen::VectorXd& g = w.g;
+  Eigen::MatrixXd& U = w.U;  // A^T B
+  U.setZero(Lambda.rows(), 3);
+  Eigen::Matrix3d BtB = Eigen::Matrix3d::Zero();
+  Vec3 Btr = Vec3::Zero();
+  for (const ObsLin& o : obs) {
+    for (int q = 0; q < o.nruns; ++q) {
+      const ObsLin::Run& a = o.runs[q];
+      const auto Ja = o.J.middleCols(a.packed, a.len);
+      g.segment(a.local, a.len).noalias() += Ja.transpose().lazyProduct(o.r);
+      U.middleRows(a.local, a.len).noalias() += Ja.transpose().lazyProduct(o.B);
+      for (int p = 0; p < o.nruns; ++p) {
+        const ObsLin::Run& b = o.runs[p];
+        Lambda.block(a.local, b.local, a.len, b.len).noalias() +=
+            Ja.transpose().lazyProduct(o.J.middleCols(b.packed, b.len));
+      }
+    }
+    BtB.noalias() += o.B.transpose() * o.B;
+    Btr.noalias() += o.B.transpose() * o.r;
+  }
+  // Rank-3 correction of the nullspace projection (rows of U the feature does not touch are 0).
+  const Eigen::Matrix3d BtB_inv = BtB.ldlt().solve(Eigen::Matrix3d::Identity());
+  w.V.noalias() = U * BtB_inv;
+  Lambda.noalias() -= w.V * U.transpose();
+  g.noalias() -= w.V * Btr;
+}
+
+// EKF update from the compressed normal equations (symmetric form of the header; LU form of the
+// push-through identity if P_cc is not numerically positive definite).
+bool informationUpdate(State& s, const std::vector<int>& cols, double sigma, UpdaterWorkspace& w) {
+  const int c = static_cast<int>(cols.size());
+  const double s2 = sigma * sigma;
+  Eigen::MatrixXd& Lambda = w.Lambda;
+  Lambda = (0.5 * (Lambda + Lambda.transpose())).eval();
+  w.Pcx = s.P(cols, Eigen::all);  // c x n
+  w.Pcc = w.Pcx(Eigen::all, cols);
+  Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> Lcc(w.Pcc);  // in place: w.Pcc holds L
+  Eigen::VectorXd dx;
+  if (Lcc.info() == Eigen::Success) {
+    Eigen::MatrixXd& L = w.Pcc;
+    L.triangularView<Eigen::StrictlyUpper>().setZero();
+    Eigen::MatrixXd& Z = w.Pcx;  // Z = L^-1 P_cx, in place
+    L.triangularView<Eigen::Lower>().solveInPlace(Z);
+    // M = L^T Lambda L
+    w.M = L.transpose() * (Lambda * L);
+    w.Ms = w.M;
+    w.Ms.diagonal().array() += s2;
+    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(w.Ms);
+    if (llt.info() != Eigen::Success) return false;
+    Eigen::VectorXd y = L.transpose() * w.g;
+    llt.solveInPlace(y);
+    dx = Z.transpose() * y;
+    llt.solveInPlace(w.M);  // (M + s^2 I)^-1 M
+    w.KZ.noalias() = w.M * Z;
+    s.P.noalias() -= Z.transpose() * w.KZ;
+  } else {
+    const Eigen::MatrixXd P_cc = w.Pcx(Eigen::all, cols);
+    Eigen::MatrixXd W = Lambda * P_cc;
+    W.diagonal().array() += s2;
+    Eigen::PartialPivLU<Eigen::MatrixXd> lu(W);
+    Eigen::MatrixXd rhs(c, c + 1);
+    rhs << w.g, Lambda;
+    const Eigen::MatrixXd X = lu.solve(rhs);
+    if (!X.allFinite()) return false;
+    dx = w.Pcx.transpose() * X.col(0);
+    s.P.noalias() -= w.Pcx.transpose() * (X.rightCols(c) * w.Pcx);
+  }
+  s.P = 0.5 * (s.P + s.P.transpose()).eval();
+  if (!dx.allFinite()) return false;
+  s.boxplus(dx);
+  return true;
+}
+
+}  // namespace
+
 UpdateStats UpdaterMsckf::update(State& s, const FeatureDatabase& db,
                                  const std::vector<uint64_t>& candidates,
                                  std::vector<uint64_t>* attempted) const {
@@ -146,37 +368,90 @@ UpdateStats UpdaterMsckf::update(State& s, const FeatureDatabase& db,
     attempted->clear();
     for (const Cand& c : cands) attempted->push_back(c.f->id);
   }
+  if (cands.empty()) return st;
 
-  std::vector<FeatureSystem> systems;
+  LocalLayout lay;
+  for (const auto& [t, cl] : s.clones) lay.add(cl.block);
+  for (const CameraState& cam : s.cam) {
+    lay.add(cam.extrinsics);
+    lay.add(cam.intrinsics);
+  }
+  const int c = static_cast<int>(lay.cols.size());
+  ws_->P_cc_gate = s.P(lay.cols, lay.cols);
+  const Eigen::MatrixXd& P_cc = ws_->P_cc_gate;
   const double sigma2 = opt_.pixel_sigma * opt_.pixel_sigma;
-  for (const Cand& c : cands) {
-    Vec3 p_FinG;
-    if (triangulator_.triangulate(s, *c.f, &p_FinG) != TriangulationResult::kOk) {
+  const bool qr = opt_.compression == Compression::kQr;
+
+  UpdaterWorkspace& w = *ws_;
+  // Per feature (independent, in parallel): triangulate, linearise, gate. The results are then
+  // combined in candidate order, so the update is bit-identical for any thread count.
+  const int nf = static_cast<int>(cands.size());
+  const int nthreads = std::max(1, std::min(opt_.threads, nf / 8));
+  if (static_cast<int>(w.work.size()) < nf) w.work.resize(nf);
+  if (static_cast<int>(w.gate.size()) < nthreads) w.gate.resize(nthreads);
+  auto process = [&](int i0, int i1, GateScratch& gs) {
+    for (int i = i0; i < i1; ++i) {
+      FeatureWork& fw = w.work[i];
+      fw.status = FeatureWork::kOk;
+      if (triangulator_.triangulate(s, *cands[i].f, &fw.p_FinG) != TriangulationResult::kOk ||
+          !linearizeSparse(s, *cands[i].f, fw.p_FinG, lay, &fw.obs) || 2 * fw.obs.size() <= 3) {
+        fw.status = FeatureWork::kRejectedTriangulation;
+        continue;
+      }
+      // Mahalanobis gate (eqs. 12-13, residual after nullspace projection): gamma < chi2_95(dof).
+      double gamma = 0.0;
+      if (!gateDistance(fw.obs, P_cc, sigma2, gs, &gamma, &fw.dof) ||
+          gamma > opt_.chi2_multiplier * chi2_(fw.dof))
+        fw.status = FeatureWork::kRejectedChi2;
+    }
+  };
+  if (nthreads == 1) {
+    process(0, nf, w.gate[0]);
+  } else {
+    std::vector<std::thread> pool;
+    for (int k = 1; k < nthreads; ++k)
+      pool.emplace_back(process, k * nf / nthreads, (k + 1) * nf / nthreads, std::ref(w.gate[k]));
+    process(0, nf / nthreads, w.gate[0]);
+    for (std::thread& th : pool) th.join();
+  }
+
+  if (!qr) {
+    w.Lambda.setZero(c, c);
+    w.g.setZero(c);
+  }
+  std::vector<FeatureSystem> systems;  // kQr only
+  for (int i = 0; i < nf; ++i) {
+    const FeatureWork& fw = w.work[i];
+    if (fw.status == FeatureWork::kRejectedTriangulation) {
       ++st.rejected_triangulation;
+      continue;
+    }
+    if (fw.status == FeatureWork::kRejectedChi2) {
+      ++st.rejected_chi2;
+      continue;
+    }
+    st.rows += fw.dof;
+    ++st.used;
+    if (!qr) {
+      accumulateInformation(fw.obs, w);
       continue;
     }
     FeatureSystem sys;
-    if (!linearize(s, *c.f, p_FinG, &sys) || !nullspaceProject(&sys)) {
+    if (!linearize(s, *cands[i].f, fw.p_FinG, &sys) || !nullspaceProject(&sys)) {
+      --st.used;  // cannot happen after linearizeSparse succeeded; kept for safety
+      st.rows -= fw.dof;
       ++st.rejected_triangulation;
-      continue;
-    }
-    // Mahalanobis gate: r^T (H P H^T + sigma^2 I)^-1 r < chi2_95(dof).
-    std::vector<int> idx;
-    for (const Block& b : sys.blocks)
-      for (int k = 0; k < b.dim; ++k) idx.push_back(b.offset + k);
-    Eigen::MatrixXd S = sys.H_x * s.P(idx, idx) * sys.H_x.transpose();
-    S.diagonal().array() += sigma2;
-    const double gamma = sys.r.dot(S.llt().solve(sys.r));
-    const int dof = static_cast<int>(sys.r.size());
-    if (!std::isfinite(gamma) || gamma > opt_.chi2_multiplier * chi2_(dof)) {
-      ++st.rejected_chi2;
       continue;
     }
     systems.push_back(std::move(sys));
   }
-  if (systems.empty()) return st;
+  if (st.used == 0) return st;
+  if (!qr) {
+    if (!informationUpdate(s, lay.cols, opt_.pixel_sigma, w)) st.used = 0;
+    return st;
+  }
 
-  // Stack into the union of involved blocks (sorted by offset).
+  // Reference path: stack into the union of involved blocks (sorted by offset).
   std::map<int, int> dims;
   for (const auto& sys : systems)
     for (const Block& b : sys.blocks) dims[b.offset] = b.dim;
@@ -201,19 +476,15 @@ UpdateStats UpdaterMsckf::update(State& s, const FeatureDatabase& db,
     r.segment(row, m) = sys.r;
     row += m;
   }
-  st.rows = rows;
-  st.used = static_cast<int>(systems.size());
-  // Measurement compression: with H = Q [T; 0], only the first c rows of Q^T [H r] carry
-  // information (the noise stays sigma^2 I under the orthonormal Q).
-  const int c = static_cast<int>(cols.size());
   // One QR of [H r] suffices: its R factor is [T, Q1^T r; 0, |Q2^T r|], whose first c rows are
-  // the compressed system (the last row only holds the residual norm of the discarded part).
-  if (rows > c) {
-    Eigen::MatrixXd M(rows, c + 1);
+  // the compressed system (the noise stays sigma^2 I under the orthonormal Q).
+  const int nc = static_cast<int>(cols.size());
+  if (rows > nc) {
+    Eigen::MatrixXd M(rows, nc + 1);
     M << H, r;
-    Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(M);  // in place
-    H = M.topLeftCorner(c, c).triangularView<Eigen::Upper>();
-    r = M.topRightCorner(c, 1);
+    Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> hqr(M);  // in place
+    H = M.topLeftCorner(nc, nc).triangularView<Eigen::Upper>();
+    r = M.topRightCorner(nc, 1);
   }
   if (!ekfUpdate(s, H, r, cols, opt_.pixel_sigma)) st.used = 0;
   return st;

@@ -3,9 +3,25 @@
 // For each selected feature: triangulate (triangulator.h), linearise all its window
 // observations r = z - h(x, p_F) ~ H_x dx + H_f dp_F + n, project onto the left nullspace of H_f
 // (Householder QR: the last 2m-3 rows of Q^T) so the feature drops out, gate with a 95 % chi-square
-// test, stack the survivors, compress by QR when the stack is taller than the involved state, and
-// apply the EKF update (eqs. 14-15) in the symmetric form P - K S K^T.
+// test, stack the survivors, compress, and apply the EKF update (eqs. 14-15).
+//
+// Compression. The stack r ~ H dx + n (n ~ N(0, sigma^2 I)) is much taller than the involved
+// state (11 clones x 100 features x 2 cameras: ~4100 rows vs 66 columns). QR gives H = Q [T; 0]
+// and keeps the c rows [T, Q1^T r]. The same information is held by the c x c normal matrix
+// Lambda = H^T H = T^T T and g = H^T r = T^T Q1^T r, which the default path accumulates feature by
+// feature from the block-sparse raw Jacobians without forming the stack or any nullspace basis:
+//   with A = H_x, B = H_f of one feature and N its left nullspace (N N^T = I - B (B^T B)^-1 B^T),
+//   Lambda_f = A^T A - (A^T B)(B^T B)^-1 (B^T A),   g_f = A^T r - (A^T B)(B^T B)^-1 B^T r.
+// The EKF update is then written in Lambda and g only (push-through identity
+// H^T (H P H^T + s^2 I)^-1 = (Lambda P + s^2 I)^-1 H^T), in a symmetric form: with P_cc = L L^T,
+// M = L^T Lambda L and Z = L^-1 P_cx,
+//   dx = Z^T (M + s^2 I)^-1 L^T g,   P <- P - Z^T (M + s^2 I)^-1 M Z.
+// The chi-square gate of a feature uses S = A P A^T + s^2 I in the raw observation space:
+//   r_n^T (N^T S N)^-1 r_n = r^T S^-1 r - (B^T S^-1 r)^T (B^T S^-1 B)^-1 (B^T S^-1 r),
+// the oblique-projection identity N (N^T S N)^-1 N^T = S^-1 - S^-1 B (B^T S^-1 B)^-1 B^T S^-1.
+// UpdaterOptions::compression = kQr keeps the explicit Householder path (reference for tests).
 #include <Eigen/Core>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -16,12 +32,21 @@
 
 namespace esvio::msckf {
 
+enum class Compression {
+  kInformation,  ///< accumulate Lambda = H^T H, g = H^T r per feature (default, fast)
+  kQr,           ///< nullspace by Householder QR, stack, QR compression (reference)
+};
+
 struct UpdaterOptions {
+  Compression compression = Compression::kInformation;
   double pixel_sigma = 1.0;        ///< measurement noise std [px] (paper: unit covariance)
   double chi2_probability = 0.95;  ///< gate
   double chi2_multiplier = 1.0;    ///< scales the chi-square threshold
   int max_features = 100;          ///< top-n by co-visibility per update
   int min_clones = 2;              ///< distinct clones a feature must be seen from
+  /// Threads for the per-feature work (triangulation, linearisation, gate). The result does not
+  /// depend on it (features are combined in a fixed order); 1 on a busy machine.
+  int threads = 1;
   TriangulatorOptions triangulator;
   std::string validate() const;
 };
@@ -42,6 +67,9 @@ struct FeatureSystem {
   std::vector<Block> blocks;
 };
 
+struct UpdaterWorkspace;
+
+/// Not thread-safe: update() reuses scratch buffers (shared by copies of the updater).
 class UpdaterMsckf {
  public:
   explicit UpdaterMsckf(const UpdaterOptions& opt = {});
@@ -69,6 +97,7 @@ class UpdaterMsckf {
   UpdaterOptions opt_;
   Triangulator triangulator_;
   ChiSquareTable chi2_;
+  std::shared_ptr<UpdaterWorkspace> ws_;
 };
 
 }  // namespace esvio::msckf

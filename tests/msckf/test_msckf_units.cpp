@@ -455,6 +455,61 @@ TEST(UpdaterMsckf, UpdateCorrectsClonesAndGatesOutliers) {
   EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(s.P).eigenvalues().minCoeff(), 0.0);
 }
 
+TEST(UpdaterMsckf, InformationCompressionEqualsQr) {
+  // The default update accumulates the normal equations per feature; it must equal the explicit
+  // nullspace + stacked-QR update (same gate decisions, same state, same covariance) with and
+  // without calibration blocks, including a feature seen by one camera only in some clones.
+  for (const bool calib : {false, true}) {
+    std::mt19937 g(11);
+    Scene sc = makeScene(8, 0.15, Vec3(3.0, 0.5, 0.2), calib);
+    FeatureDatabase db;
+    std::vector<uint64_t> ids;
+    for (int i = 0; i < 25; ++i) {
+      const Vec3 pf(2.0 + (i % 7) * 0.3, -1.0 + 0.09 * i, 0.6 * std::cos(i));
+      for (const auto& [t, c] : sc.s.clones)
+        for (int cam = 0; cam < 2; ++cam) {
+          if (i % 5 == 0 && cam == 1 && t > 0.3) continue;  // right camera lost
+          core::Vec2 uv;
+          if (projectFeature(c.T_ItoG, sc.s.cam[cam], pf, &uv))
+            db.add(FeatureObservation{static_cast<uint64_t>(i + 1), cam,
+                                      uv + rnd(g, 1.0).head<2>(), t});
+        }
+      ids.push_back(i + 1);
+    }
+    // A well-conditioned, correlated prior over the whole state.
+    Eigen::MatrixXd A = Eigen::MatrixXd::Random(sc.s.dim(), sc.s.dim()) * 1e-3;
+    sc.s.P = A * A.transpose() + Eigen::MatrixXd::Identity(sc.s.dim(), sc.s.dim()) * 1e-4;
+    UpdaterOptions qo;
+    qo.compression = Compression::kQr;
+    State s_info = sc.s, s_qr = sc.s;
+    const UpdateStats a = UpdaterMsckf().update(s_info, db, ids);
+    const UpdateStats b = UpdaterMsckf(qo).update(s_qr, db, ids);
+    ASSERT_GE(a.used, 20) << calib;
+    EXPECT_EQ(a.used, b.used);
+    EXPECT_EQ(a.rejected_chi2, b.rejected_chi2);
+    EXPECT_EQ(a.rows, b.rows);
+    EXPECT_LT((s_info.P - s_qr.P).norm(), 1e-9 * sc.s.P.norm()) << calib;
+    for (const auto& [t, c] : s_info.clones) {
+      const Pose& q = s_qr.clones.at(t).T_ItoG;
+      EXPECT_LT((c.T_ItoG.p - q.p).norm(), 1e-10) << calib;
+      EXPECT_LT(core::logSO3(c.T_ItoG.R().transpose() * q.R()).norm(), 1e-10) << calib;
+    }
+    EXPECT_LT((s_info.cam[0].T_CtoI.p - s_qr.cam[0].T_CtoI.p).norm(), 1e-10);
+    EXPECT_LT((s_info.cam[1].model.intrinsics() - s_qr.cam[1].model.intrinsics()).norm(), 1e-8);
+    // Two threads for the per-feature work: bit-identical to one.
+    UpdaterOptions to;
+    to.threads = 2;
+    State s_mt = sc.s;
+    const UpdateStats c2 = UpdaterMsckf(to).update(s_mt, db, ids);
+    EXPECT_EQ(c2.used, a.used);
+    EXPECT_EQ((s_mt.P - s_info.P).cwiseAbs().maxCoeff(), 0.0);
+    EXPECT_EQ((s_mt.clones.rbegin()->second.T_ItoG.p - s_info.clones.rbegin()->second.T_ItoG.p)
+                  .cwiseAbs()
+                  .maxCoeff(),
+              0.0);
+  }
+}
+
 TEST(KeyframePolicy, ParallaxThreshold) {
   KeyframePolicy kp;
   std::map<uint64_t, core::Vec2> a, b, c;
