@@ -171,7 +171,22 @@ bool Propagator::propagateTo(State& s, double t_imu, Vec3* w_hat) {
   }
   cur.t = t_imu;
   if (w_hat) *w_hat = seq.back().w - cur.bg;
+  if (s.options().fej && s.imu_fej.t == s.imu.t && t_imu > s.imu.t) {
+    // FEJ: the pose/velocity columns of the orientation error, written with the endpoint
+    // estimates (first estimate at the start, propagated mean at the end) instead of the
+    // integrated accelerations. They equal the integrated ones when no update happened in
+    // between, and otherwise keep Phi N(x_fej,k) = N(x_k+1) for the yaw direction
+    // N(x) = [R^T e_z; -[p]x e_z; -[v]x e_z; 0; 0] (right-perturbed orientation error).
+    const double T = t_imu - s.imu.t;
+    const Vec3 g(0.0, 0.0, -grav);
+    const ImuState& f0 = s.imu_fej;
+    const Mat3 R0 = f0.R_ItoG();
+    Phi_tot.block<3, 3>(0, 0) = cur.R_ItoG().transpose() * R0;
+    Phi_tot.block<3, 3>(6, 0) = -skew(cur.v_IinG - f0.v_IinG - g * T) * R0;
+    Phi_tot.block<3, 3>(3, 0) = -skew(cur.p_IinG - f0.p_IinG - f0.v_IinG * T - 0.5 * g * T * T) * R0;
+  }
   s.imu = cur;
+  s.imu_fej = cur;
   // P = Phi P Phi^T + Q on the IMU block; cross terms with every other variable get Phi.
   const int o = s.imu_block.offset, n = s.dim();
   Eigen::MatrixXd PhiP = Phi_tot * s.P.middleRows(o, 15);  // 15 x n

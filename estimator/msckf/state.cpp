@@ -17,7 +17,7 @@ ImuState ImuState::boxplus(const Vec15& dx) const {
 State::State(const StateOptions& opt, const core::RigCalibration& rig, const ImuState& imu0,
              const Mat15& P_imu, double sigma_ext_rot, double sigma_ext_pos,
              double sigma_focal_center, double sigma_distortion, double sigma_time_offset)
-    : imu(imu0), opt_(opt), imu_noise_(rig.imu) {
+    : imu(imu0), imu_fej(imu0), opt_(opt), imu_noise_(rig.imu) {
   P = P_imu;
   dt_cam_imu = rig.timeshift_cam_imu;
   for (int i = 0; i < 2; ++i) {
@@ -123,7 +123,7 @@ bool State::augmentClone(double t_cam, const Vec3& w_I) {
   P.block(b.offset, 0, 6, n) = JP;
   P.block(0, b.offset, n, 6) = JP.transpose();
   P.block<6, 6>(b.offset, b.offset) = JP * J.transpose();
-  clones[t_cam] = Clone{imu.T_ItoG(), b};
+  clones[t_cam] = Clone{imu.T_ItoG(), b, imu.T_ItoG()};
   return true;
 }
 

@@ -55,8 +55,9 @@ struct ImuState {
 };
 
 struct Clone {
-  Pose T_ItoG;  ///< IMU pose at IMU time key + dt_cam_imu
+  Pose T_ItoG;      ///< IMU pose at IMU time key + dt_cam_imu
   Block block;
+  Pose T_ItoG_fej;  ///< first estimate (the propagated pose at cloning, never updated)
 };
 
 struct MapPoint {
@@ -75,6 +76,13 @@ struct StateOptions {
   bool calib_extrinsics = false;
   bool calib_intrinsics = false;
   bool calib_time_offset = false;
+  /// First-estimate Jacobians (Huang et al. FEJ-EKF, as OpenVINS): the propagation Jacobian is
+  /// built from the first estimates of the IMU state and measurement Jacobians use the clones'
+  /// first estimates, so the filter gains no information along the unobservable global yaw.
+  /// Off by default: on the synthetic runs of tests/msckf it changed ATE by < 2 % either way
+  /// (handheld 0.0372 -> 0.0369 %, driving 0.0671 -> 0.0681 %) and raised the position NEES
+  /// of the online-calibration run from 2.3 to 7.8.
+  bool fej = false;
   /// Empty when valid, else "field: reason".
   std::string validate() const { return ""; }
 };
@@ -92,6 +100,8 @@ class State {
   const StateOptions& options() const { return opt_; }
 
   ImuState imu;
+  /// First estimate of imu at imu.t: the propagated value before any update (FEJ).
+  ImuState imu_fej;
   Block imu_block{0, 15};
   std::map<double, Clone> clones;          ///< keyed by camera timestamp
   std::map<uint64_t, MapPoint> map_points;  ///< empty until the voxel-map update plugs in

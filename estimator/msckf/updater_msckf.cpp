@@ -30,6 +30,17 @@ UpdaterMsckf::UpdaterMsckf(const UpdaterOptions& opt)
       chi2_(opt.chi2_probability, 500),
       ws_(std::make_shared<UpdaterWorkspace>()) {}
 
+namespace {
+// Residual at the current clone estimate, Jacobians at its first estimate when FEJ is on.
+bool projectClone(const State& s, const Clone& cl, const CameraState& cam, const Vec3& p_FinG,
+                  core::Vec2* uv, ProjectionJacobians* J) {
+  if (!s.options().fej) return projectFeature(cl.T_ItoG, cam, p_FinG, uv, J);
+  core::Vec2 uv_fej;
+  return projectFeature(cl.T_ItoG, cam, p_FinG, uv) &&
+         projectFeature(cl.T_ItoG_fej, cam, p_FinG, &uv_fej, J);
+}
+}  // namespace
+
 bool UpdaterMsckf::linearize(const State& s, const FeatureTrack& f, const Vec3& p_FinG,
                              FeatureSystem* sys) const {
   // Local column layout: clones first (in time order), then per-camera extrinsics/intrinsics.
@@ -67,7 +78,7 @@ bool UpdaterMsckf::linearize(const State& s, const FeatureTrack& f, const Vec3& 
       if (!so.has[c]) continue;
       const CameraState& cam = s.cam[c];
       core::Vec2 uv;
-      if (!projectFeature(it->second.T_ItoG, cam, p_FinG, &uv, &J)) return false;
+      if (!projectClone(s, it->second, cam, p_FinG, &uv, &J)) return false;
       sys->r.segment<2>(row) = so.uv[c] - uv;
       sys->H_x.block<2, 6>(row, col_of[it->second.block.offset]) = J.H_clone;
       if (cam.extrinsics.active())
@@ -177,7 +188,7 @@ bool linearizeSparse(const State& s, const FeatureTrack& f, const Vec3& p_FinG,
       if (!so.has[c]) continue;
       const CameraState& cam = s.cam[c];
       core::Vec2 uv;
-      if (!projectFeature(it->second.T_ItoG, cam, p_FinG, &uv, &J)) return false;
+      if (!projectClone(s, it->second, cam, p_FinG, &uv, &J)) return false;
       ObsLin o;
       o.r = so.uv[c] - uv;
       o.B = J.H_f;

@@ -175,6 +175,52 @@ TEST(Propagator, MeanMatchesGroundTruthAndRejectsBadSamples) {
   EXPECT_FALSE(prop.propagateTo(s2, t1 + 10.0));  // beyond the data
 }
 
+TEST(Propagator, FejKeepsTheYawNullspaceAfterAnUpdate) {
+  // After an update moved the estimate away from its first estimate, the FEJ transition must
+  // still map the unobservable yaw direction of the first estimate onto that of the propagated
+  // state: Phi N(x_fej) = N(x_1) with N(x) = [R^T e_z; -[p]x e_z; -[v]x e_z; 0; 0]. Checked
+  // through P: start from P = N N^T (no process noise worth mentioning) and compare.
+  test::WorldOptions wo;
+  wo.imu_noise = false;
+  wo.duration = 3.0;
+  wo.num_points = 10;
+  const test::World w = test::makeWorld(wo);
+  PropagatorOptions po;
+  po.noise.gyroscope_noise_density = po.noise.accelerometer_noise_density = 1e-12;
+  po.noise.gyroscope_random_walk = po.noise.accelerometer_random_walk = 1e-12;
+  auto N = [](const ImuState& x) {
+    Vec15 n = Vec15::Zero();
+    const Vec3 ez(0, 0, 1);
+    n.segment<3>(0) = x.R_ItoG().transpose() * ez;
+    n.segment<3>(3) = -core::skew(x.p_IinG) * ez;
+    n.segment<3>(6) = -core::skew(x.v_IinG) * ez;
+    return n;
+  };
+  const double t0 = w.imu.front().t + 0.5, t1 = t0 + 0.05;
+  double err[2] = {0, 0};
+  for (const bool fej : {true, false}) {
+    Propagator prop(po);
+    for (const auto& m : w.imu) ASSERT_TRUE(prop.feedImu(m));
+    StateOptions so;
+    so.fej = fej;
+    State s(so, w.rig, w.trueState(t0), Mat15::Identity());
+    // An "update" moved the estimate: 0.05 rad, 0.2 m, 0.3 m/s away from the first estimate.
+    const ImuState x_fej = s.imu;
+    Vec15 dx = Vec15::Zero();
+    dx.segment<3>(0) = Vec3(0.03, -0.02, 0.05);
+    dx.segment<3>(3) = Vec3(0.2, -0.1, 0.05);
+    dx.segment<3>(6) = Vec3(0.3, 0.1, -0.2);
+    s.imu = s.imu.boxplus(dx);
+    const Vec15 n0 = N(x_fej);
+    s.P = n0 * n0.transpose();
+    ASSERT_TRUE(prop.propagateTo(s, t1));
+    const Vec15 n1 = N(s.imu);
+    err[fej ? 0 : 1] = (s.P.block<15, 15>(0, 0) - n1 * n1.transpose()).norm() / n1.squaredNorm();
+  }
+  EXPECT_LT(err[0], 1e-9);
+  EXPECT_GT(err[1], 1e-3);  // the standard Jacobian at the updated estimate does not
+}
+
 TEST(State, CloneTimeOffsetJacobianMatchesFiniteDifferences) {
   test::WorldOptions wo;
   wo.imu_noise = false;
