@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace esvio::frontend {
@@ -21,6 +22,19 @@ cv::Point2f toPoint(const core::Vec2& v) {
   return cv::Point2f(static_cast<float>(v.x()), static_cast<float>(v.y()));
 }
 double dist(const cv::Point2f& a, const cv::Point2f& b) { return std::hypot(a.x - b.x, a.y - b.y); }
+
+/// ratio x the median of err over the entries with ok[k]; +inf when ratio is 0 (check off) or
+/// no entry is ok.
+float errorLimit(const std::vector<float>& err, const std::vector<uint8_t>& ok, double ratio) {
+  if (ratio <= 0.0) return std::numeric_limits<float>::infinity();
+  std::vector<float> v;
+  v.reserve(err.size());
+  for (size_t k = 0; k < err.size(); ++k)
+    if (ok[k]) v.push_back(err[k]);
+  if (v.empty()) return std::numeric_limits<float>::infinity();
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return static_cast<float>(ratio * v[v.size() / 2]);
+}
 }  // namespace
 
 std::string StereoTrackerOptions::validate() const {
@@ -38,6 +52,10 @@ std::string StereoTrackerOptions::validate() const {
   if (klt_iterations < 1) return "klt_iterations: must be at least 1";
   if (!positive(klt_epsilon)) return "klt_epsilon: must be positive";
   if (!positive(fb_threshold)) return "fb_threshold: must be positive";
+  if (!(std::isfinite(klt_error_ratio) && (klt_error_ratio == 0.0 || klt_error_ratio >= 1.0)))
+    return "klt_error_ratio: must be 0 (off) or >= 1";
+  if (!(std::isfinite(stereo_error_ratio) && (stereo_error_ratio == 0.0 || stereo_error_ratio >= 1.0)))
+    return "stereo_error_ratio: must be 0 (off) or >= 1";
   if (!positive(ransac_threshold)) return "ransac_threshold: must be positive";
   if (!(ransac_confidence > 0.0 && ransac_confidence < 1.0))
     return "ransac_confidence: must be in (0, 1)";
@@ -46,6 +64,8 @@ std::string StereoTrackerOptions::validate() const {
   if (!(stereo_min_depth >= 0.0)) return "stereo_min_depth: must be >= 0";
   if (!(stereo_max_depth > stereo_min_depth)) return "stereo_max_depth: must exceed stereo_min_depth";
   if (!positive(stereo_init_depth)) return "stereo_init_depth: must be positive";
+  if (!(std::isfinite(stereo_depth_change) && stereo_depth_change >= 0.0))
+    return "stereo_depth_change: must be >= 0 (0 = off)";
   return "";
 }
 
@@ -148,14 +168,15 @@ void StereoTracker::trackTemporal() {
   for (size_t k = 0; k < n; ++k) p0[k] = tracks_[k].uv;
   p1 = p0;
   std::vector<uint8_t> st, stb;
-  std::vector<float> err;
+  std::vector<float> err, errb;
   const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, opt_.klt_iterations,
                               opt_.klt_epsilon);
   cv::calcOpticalFlowPyrLK(prev_pyr_, cur_pyr_, p0, p1, st, err, win_, opt_.klt_levels, crit,
                            cv::OPTFLOW_USE_INITIAL_FLOW);
   pb = p0;
-  cv::calcOpticalFlowPyrLK(cur_pyr_, prev_pyr_, p1, pb, stb, err, win_, opt_.klt_levels, crit,
+  cv::calcOpticalFlowPyrLK(cur_pyr_, prev_pyr_, p1, pb, stb, errb, win_, opt_.klt_levels, crit,
                            cv::OPTFLOW_USE_INITIAL_FLOW);
+  const float err_limit = errorLimit(err, st, opt_.klt_error_ratio);
   std::vector<Track> kept;
   std::vector<cv::Point2f> kept_prev;  // position in the previous frame of each kept track
   kept.reserve(n);
@@ -166,6 +187,10 @@ void StereoTracker::trackTemporal() {
     }
     if (!stb[k] || dist(pb[k], p0[k]) > opt_.fb_threshold) {
       ++stats_.lost_fb;
+      continue;
+    }
+    if (err[k] > err_limit) {
+      ++stats_.lost_error;
       continue;
     }
     Track tr = tracks_[k];
@@ -320,14 +345,15 @@ void StereoTracker::matchStereo() {
     if (!std::isfinite(pr[k].x) || !std::isfinite(pr[k].y)) pr[k] = tr.uv;
   }
   std::vector<uint8_t> st, stb;
-  std::vector<float> err;
+  std::vector<float> err, errb;
   const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, opt_.klt_iterations,
                               opt_.klt_epsilon);
   cv::calcOpticalFlowPyrLK(cur_pyr_, right_pyr_, pl, pr, st, err, win_, opt_.klt_levels, crit,
                            cv::OPTFLOW_USE_INITIAL_FLOW);
   pb = pl;
-  cv::calcOpticalFlowPyrLK(right_pyr_, cur_pyr_, pr, pb, stb, err, win_, opt_.klt_levels, crit,
+  cv::calcOpticalFlowPyrLK(right_pyr_, cur_pyr_, pr, pb, stb, errb, win_, opt_.klt_levels, crit,
                            cv::OPTFLOW_USE_INITIAL_FLOW);
+  const float err_limit = errorLimit(err, st, opt_.stereo_error_ratio);
   std::vector<double> depths;
   for (size_t k = 0; k < n; ++k) {
     Track& tr = tracks_[k];
@@ -341,6 +367,10 @@ void StereoTracker::matchStereo() {
       ++stats_.stereo_lost_fb;
       continue;
     }
+    if (err[k] > err_limit) {
+      ++stats_.stereo_lost_error;
+      continue;
+    }
     core::Vec2 xr;
     if (!geom_[1].toNormalised(toVec(pr[k]), &xr) ||
         epipolarDistance(xl[k], xr) > opt_.stereo_epipolar_threshold) {
@@ -351,6 +381,13 @@ void StereoTracker::matchStereo() {
     if (!stereoDepth(xl[k], xr, &d0, &d1) || d0 < opt_.stereo_min_depth ||
         d0 > opt_.stereo_max_depth || d1 <= 0.0) {
       ++stats_.stereo_lost_depth;
+      continue;
+    }
+    // tr.depth is the previous frame's depth of this track (0 when it had no right match).
+    if (opt_.stereo_depth_change > 0.0 && tr.age > 1 && tr.depth > 0.0 &&
+        std::abs(d0 - tr.depth) > opt_.stereo_depth_change * tr.depth) {
+      ++stats_.stereo_lost_depth;
+      tr.depth = 0.0;  // the next frame starts this track's stereo afresh
       continue;
     }
     tr.has_right = true;

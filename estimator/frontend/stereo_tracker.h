@@ -2,15 +2,17 @@
 // Feature tracking on stereo time-surface images (paper Sec. "Tracking"):
 //  1. temporal: pyramidal KLT from the previous left image to the current one; features whose
 //     KLT fails are dropped at once; then a forward-backward check (track back, compare with the
-//     start) and RANSAC on the epipolar geometry between the two frames (fundamental matrix on
-//     normalised undistorted points, so it is an essential-matrix test);
+//     start), a residual check (KLT patch error against the frame's median) and RANSAC on the
+//     epipolar geometry between the two frames (fundamental matrix on normalised undistorted
+//     points, so it is an essential-matrix test);
 //  2. new features: the tracked ones are masked (a disc of min_distance) and Shi-Tomasi corners
 //     (the selection of cv::goodFeaturesToTrack, with the quality threshold taken over the whole
 //     image) are added from the unmasked regions until max_features exist;
 //  3. stereo: KLT left -> right for tracked and new features, a right -> left check, and the
 //     rig's epipolar constraint x1^T E x0 = 0 with E = [t]x R from T_C0toC1 (x_C1 = R x_C0 + t),
 //     measured as the distance of the right point to the epipolar line in pixels, plus positive
-//     triangulated depth in [stereo_min_depth, stereo_max_depth].
+//     triangulated depth in [stereo_min_depth, stereo_max_depth] and, for tracks matched in the
+//     previous frame, a bounded depth change (the same residual check as in 1. too).
 // Features keep one id across time and both cameras; right matches are redone every frame.
 // track() runs the stages in order; they are public for benchmarks.
 #include <opencv2/core.hpp>
@@ -39,21 +41,37 @@ struct StereoTrackerOptions {
   /// Tracked features closer than this to an older one are merged into the older [px].
   double duplicate_distance = 2.0;
 
-  int klt_window = 15;           ///< px, square
+  /// px, square. 21 rather than 15: time-surface patches are smooth ramps with little
+  /// structure, and the larger window cut the office scene's stereo outliers by a sixth.
+  int klt_window = 21;
   int klt_levels = 3;            ///< pyramid levels above the base
   int klt_iterations = 30;
   double klt_epsilon = 0.01;
-  double fb_threshold = 1.0;     ///< forward-backward distance [px]
+  /// Forward-backward distance [px]. 0.5 rather than 1: the tracks that come back within 1 px
+  /// but not within 0.5 px carry most of the temporal error tail (office: mean 1.01 -> 0.88 px).
+  double fb_threshold = 0.5;
+  /// KLT residual check: a track whose final patch residual (OpenCV's mean absolute grey
+  /// difference per window pixel) exceeds this many times the frame's median residual is
+  /// dropped (0 = off). Time-surface patches change shape with the motion, so the residual has
+  /// no fixed scale; relative to the median it flags the patches that no longer match (a
+  /// feature slid along an edge or onto another structure), which make the error tail.
+  double klt_error_ratio = 2.0;
 
   bool temporal_ransac = true;
   double ransac_threshold = 1.0;  ///< px (distance to the epipolar line)
   double ransac_confidence = 0.99;
 
   bool stereo = true;
-  double stereo_fb_threshold = 1.0;        ///< right -> left check [px]
-  double stereo_epipolar_threshold = 1.5;  ///< distance to the rig's epipolar line [px]
+  double stereo_fb_threshold = 0.5;        ///< right -> left check [px]
+  double stereo_error_ratio = 2.0;         ///< as klt_error_ratio, for the left -> right KLT
+  double stereo_epipolar_threshold = 1.0;  ///< distance to the rig's epipolar line [px]
   double stereo_min_depth = 0.1;           ///< m, left camera
   double stereo_max_depth = 200.0;         ///< m
+  /// A tracked feature matched in the previous frame must keep its depth within this relative
+  /// change (0 = off): between frames at 20-30 Hz the depth of a point changes by v dt / Z, a
+  /// few per cent, while a right match that slid along a repeated pattern or an edge parallel
+  /// to the baseline jumps by a whole period.
+  double stereo_depth_change = 0.1;
   /// Depth of the first right-camera guess for a new feature when the previous frame gave no
   /// stereo depths [m].
   double stereo_init_depth = 3.0;
@@ -71,14 +89,16 @@ struct TrackerStats {
   int tracked = 0;          ///< features carried over from the previous frame
   int lost_klt = 0;
   int lost_fb = 0;
+  int lost_error = 0;       ///< KLT residual above klt_error_ratio x median
   int lost_ransac = 0;
   int lost_duplicate = 0;
   int detected = 0;
   int stereo_matched = 0;
   int stereo_lost_klt = 0;
   int stereo_lost_fb = 0;
+  int stereo_lost_error = 0;
   int stereo_lost_epipolar = 0;
-  int stereo_lost_depth = 0;
+  int stereo_lost_depth = 0;       ///< depth out of range or jumped (stereo_depth_change)
 };
 
 class StereoTracker {

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
+#include <stdexcept>
 
 namespace esvio::render {
 
@@ -114,20 +115,23 @@ void rectanglesStyle(Painter& p) {
 }
 
 void checkerStyle(Painter& p) {
-  p.img.setTo(p.tone(100, 160));
-  p.noise(4, 2, 25);
+  p.img.setTo(p.tone(110, 160));
+  p.noise(4, 2, 16);
+  p.noise(32, 1, 3);  // faint roughness: no 32 x 32 block is perfectly flat
   const int n = p.img.cols;
-  for (int i = 0; i < 40; ++i) {
-    const int w = static_cast<int>(n * p.rng.uniform(0.06, 0.3));
-    const int h = static_cast<int>(n * p.rng.uniform(0.06, 0.3));
+  // A dozen checker patches (cells of at least n/64) on a plain background: calibration boards
+  // and chequered signs, not a wall covered in them.
+  for (int i = 0; i < 10; ++i) {
+    const int w = static_cast<int>(n * p.rng.uniform(0.12, 0.3));
+    const int h = static_cast<int>(n * p.rng.uniform(0.12, 0.3));
     const cv::Point c = p.point();
     const cv::Rect r = cv::Rect(c.x - w / 2, c.y - h / 2, w, h) & cv::Rect(0, 0, n, n);
     if (r.area() == 0) continue;
-    const int cell = std::max(3, static_cast<int>(std::min(w, h) / p.rng.uniform(2.0, 9.0)));
-    p.checkerPatch(r, cell, p.tone(10, 90), p.tone(160, 250));
+    const int cell = std::max(n / 48, static_cast<int>(std::min(w, h) / p.rng.uniform(2.5, 5.0)));
+    p.checkerPatch(r, cell, p.tone(60, 100), p.tone(160, 210));
   }
-  for (int i = 0; i < 25; ++i)
-    cv::circle(p.img, p.point(), static_cast<int>(n * p.rng.uniform(0.01, 0.06)), p.tone(0, 255),
+  for (int i = 0; i < 12; ++i)
+    cv::circle(p.img, p.point(), static_cast<int>(n * p.rng.uniform(0.015, 0.05)), p.tone(50, 210),
                cv::FILLED, cv::LINE_AA);
 }
 
@@ -135,58 +139,61 @@ void textStyle(Painter& p) {
   const int n = p.img.cols;
   p.img.setTo(p.tone(200, 245));
   p.noise(8, 4, 12);
-  // Faint graph-paper ruling: the page background has edges too.
-  const cv::Scalar rule = p.tone(150, 190);
-  for (int x = n / 32; x < n; x += n / 32) cv::line(p.img, {x, 0}, {x, n}, rule, 1);
-  for (int y = n / 32; y < n; y += n / 32) cv::line(p.img, {0, y}, {n, y}, rule, 1);
+  // Faint ruling: the page background has a few edges too (a graph-paper grid of n/32 would
+  // make most of a poster's events).
+  const cv::Scalar rule = p.tone(175, 200);
+  for (int x = n / 8; x < n; x += n / 8) cv::line(p.img, {x, 0}, {x, n}, rule, 1);
+  for (int y = n / 8; y < n; y += n / 8) cv::line(p.img, {0, y}, {n, y}, rule, 1);
   const int margin = n / 16;
   int y = margin;
   // A heading, then body text, with boxed "figures" (checker or rectangle blocks).
   while (y < n - margin) {
     const double r = p.rng.uniform();
-    if (r < 0.15) {
+    if (r < 0.2) {
       const double scale = n / 512.0 * p.rng.uniform(1.4, 2.4);
       y += static_cast<int>(30 * scale);
-      p.textLine({margin, y}, scale, std::max(2, static_cast<int>(2 * scale)), p.tone(0, 80), n - margin);
+      p.textLine({margin, y}, scale, std::max(2, static_cast<int>(2 * scale)), p.tone(40, 100), n - margin);
       y += static_cast<int>(12 * scale);
     } else if (r < 0.3) {
       const int h = static_cast<int>(n * p.rng.uniform(0.08, 0.2));
       const int x0 = margin + p.rng.integer(0, n / 3);
       const cv::Rect box(x0, y, std::min(n - margin - x0, static_cast<int>(n * p.rng.uniform(0.25, 0.6))), h);
-      if (p.rng.uniform() < 0.5)
-        p.checkerPatch(box, std::max(3, h / p.rng.integer(3, 8)), p.tone(0, 60), p.tone(180, 255));
+      if (p.rng.uniform() < 0.3)
+        p.checkerPatch(box, std::max(n / 64, h / p.rng.integer(2, 4)), p.tone(50, 90), p.tone(170, 230));
       else {
-        cv::rectangle(p.img, box, p.tone(60, 200), cv::FILLED);
-        for (int k = 0; k < 8; ++k) {
+        cv::rectangle(p.img, box, p.tone(90, 200), cv::FILLED);
+        for (int k = 0; k < 5; ++k) {
           const cv::Point a(box.x + p.rng.integer(0, box.width), box.y + p.rng.integer(0, box.height));
           cv::rectangle(p.img, cv::Rect(a, cv::Size(p.rng.integer(3, box.width / 3 + 3), p.rng.integer(3, box.height / 2 + 3))) & box,
-                        p.tone(0, 255), cv::FILLED);
+                        p.tone(60, 230), cv::FILLED);
         }
       }
-      cv::rectangle(p.img, box, cv::Scalar::all(20), 2);
+      cv::rectangle(p.img, box, cv::Scalar::all(60), 2);
       y += h + n / 40;
     } else {
-      const double scale = n / 512.0 * p.rng.uniform(0.35, 0.8);
-      y += static_cast<int>(26 * scale) + 2;
-      p.textLine({margin, y}, scale, 1, p.tone(0, 70), n - margin);
+      // Body text: one line, then white space (line spacing of 1.5-3 x the text height).
+      const double scale = n / 512.0 * p.rng.uniform(0.6, 1.0);
+      y += static_cast<int>(26 * scale * p.rng.uniform(1.5, 3.0)) + 2;
+      p.textLine({margin, y}, scale, std::max(1, static_cast<int>(std::lround(1.5 * scale))), p.tone(50, 110), n - margin);
     }
   }
 }
 
 void tilesStyle(Painter& p) {
   const int n = p.img.cols;
-  const int tiles = p.rng.integer(4, 8);
+  const int tiles = p.rng.integer(5, 7);
   const int t = n / tiles;
-  p.img.setTo(p.tone(50, 80));  // grout
+  p.img.setTo(p.tone(95, 115));  // grout
   for (int i = 0; i < tiles; ++i)
     for (int j = 0; j < tiles; ++j) {
       const int g = std::max(2, t / 24);
-      cv::rectangle(p.img, cv::Rect(i * t + g, j * t + g, t - 2 * g, t - 2 * g), p.tone(110, 220), cv::FILLED);
-      if (p.rng.uniform() < 0.35)  // inlaid motif
-        cv::rectangle(p.img, cv::Rect(i * t + t / 4, j * t + t / 4, t / 2, t / 2), p.tone(30, 250), p.rng.uniform() < 0.5 ? cv::FILLED : std::max(1, t / 20));
+      cv::rectangle(p.img, cv::Rect(i * t + g, j * t + g, t - 2 * g, t - 2 * g), p.tone(135, 185), cv::FILLED);
+      if (p.rng.uniform() < 0.25)  // inlaid motif
+        cv::rectangle(p.img, cv::Rect(i * t + t / 4, j * t + t / 4, t / 2, t / 2), p.tone(80, 210), p.rng.uniform() < 0.5 ? cv::FILLED : std::max(2, t / 20));
     }
-  p.noise(16, 2, 14);
-  p.speckle(n * n / 900, 40, 230, std::max(1, n / 256));
+  p.noise(16, 2, 8);
+  // A few stains and chips, not a speckle over every tile.
+  p.speckle(n * n / 4000, 70, 200, std::max(2, n / 128));
 }
 
 void planksStyle(Painter& p) {
@@ -202,11 +209,14 @@ void planksStyle(Painter& p) {
       cv::Scalar b = base;
       for (int c = 0; c < 3; ++c) b[c] = std::clamp(b[c] + p.rng.uniform(-25, 25), 0.0, 255.0);
       cv::rectangle(p.img, r, b, cv::FILLED);
-      for (int s = 0; s < h / 3; ++s) {  // grain streaks
+      for (int s = 0; s < h / 6; ++s) {  // grain streaks, a shade off the board
         const int yy = y + p.rng.integer(0, h - 1);
         const int x0 = x + p.rng.integer(0, len / 2);
+        cv::Scalar g = b;
+        const double shade = p.rng.uniform(0.6, 1.3);
+        for (int c = 0; c < 3; ++c) g[c] = std::clamp(g[c] * shade, 0.0, 255.0);
         cv::line(p.img, {x0, yy}, {x0 + p.rng.integer(len / 8, len / 2), yy + p.rng.integer(-2, 2)},
-                 p.tone(50, 210), 1, cv::LINE_AA);
+                 g, 1, cv::LINE_AA);
       }
       if (p.rng.uniform() < 0.4)
         cv::ellipse(p.img, {x + p.rng.integer(0, len), y + h / 2}, {p.rng.integer(3, h / 2 + 3), p.rng.integer(2, h / 3 + 2)}, 0, 0, 360,
@@ -254,17 +264,19 @@ void facadeStyle(Painter& p) {
 
 void asphaltStyle(Painter& p) {
   const int n = p.img.cols;
-  p.img.setTo(p.tone(70, 100));
-  p.noise(8, 4, 28);
-  p.speckle(n * n / 300, 30, 170, std::max(1, n / 300));
+  p.img.setTo(p.tone(75, 100));
+  // Fine grain of low contrast: real asphalt is a near-uniform grey at driving distances.
+  p.noise(8, 3, 14);
+  p.noise(64, 1, 4);
+  p.speckle(n * n / 1500, 45, 135, std::max(1, n / 300));
   for (int i = 0; i < 6; ++i)  // repair patches
     cv::rectangle(p.img, cv::Rect(p.point(), cv::Size(p.rng.integer(n / 16, n / 4), p.rng.integer(n / 16, n / 5))),
-                  p.tone(45, 115), cv::FILLED);
+                  p.tone(55, 115), cv::FILLED);
   for (int i = 0; i < 10; ++i) {  // cracks
     cv::Point a = p.point();
     for (int k = 0; k < 8; ++k) {
       const cv::Point b = a + cv::Point(p.rng.integer(-n / 12, n / 12), p.rng.integer(-n / 12, n / 12));
-      cv::line(p.img, a, b, p.tone(15, 45), 1 + (p.rng.uniform() < 0.3), cv::LINE_AA);
+      cv::line(p.img, a, b, p.tone(35, 60), 1 + (p.rng.uniform() < 0.3), cv::LINE_AA);
       a = b;
     }
   }
@@ -290,6 +302,49 @@ void skyStyle(Painter& p) {
     cv::circle(p.img, p.point(), std::max(1, n / 256), p.tone(40, 90), cv::FILLED);
 }
 
+// A painted office wall: most of the area is plain paint with soft shading; a few large boards and
+// frames, notes pinned in groups, light switches, a cable run and some round marks give corners
+// at 2-3 scales. Tones stay within a factor ~3 of each other (log contrast <= 1.1).
+void panelsStyle(Painter& p) {
+  const int n = p.img.cols;
+  const cv::Scalar paint = p.tone(140, 180);
+  p.img.setTo(paint);
+  p.noise(3, 3, 14);
+  for (int i = 0; i < 4; ++i) {  // boards and picture frames
+    const int w = static_cast<int>(n * p.rng.uniform(0.2, 0.4));
+    const int h = static_cast<int>(n * p.rng.uniform(0.15, 0.35));
+    const cv::Rect r(p.rng.integer(0, n - w), p.rng.integer(0, n - h), w, h);
+    const bool frame = p.rng.uniform() < 0.5;
+    cv::rectangle(p.img, r, p.tone(80, 215), frame ? std::max(3, n / 64) : cv::FILLED);
+    if (!frame) cv::rectangle(p.img, r, p.tone(60, 110), std::max(2, n / 128));
+  }
+  for (int g = 0; g < 9; ++g) {  // groups of notes / labels
+    const cv::Point c = p.point();
+    for (int k = p.rng.integer(2, 5); k > 0; --k) {
+      const int w = static_cast<int>(n * p.rng.uniform(0.03, 0.08));
+      const int h = static_cast<int>(n * p.rng.uniform(0.03, 0.08));
+      const cv::Point o = c + cv::Point(p.rng.integer(-n / 12, n / 12), p.rng.integer(-n / 12, n / 12));
+      cv::rectangle(p.img, cv::Rect(o.x, o.y, w, h), p.tone(70, 230), cv::FILLED);
+    }
+  }
+  for (int i = 0; i < 4; ++i) {  // switches / sockets: plate with a darker centre
+    const cv::Point c = p.point();
+    const int s = static_cast<int>(n * p.rng.uniform(0.025, 0.045));
+    cv::rectangle(p.img, cv::Rect(c.x - s, c.y - s, 2 * s, 2 * s), p.tone(190, 230), cv::FILLED);
+    cv::rectangle(p.img, cv::Rect(c.x - s / 3, c.y - s / 2, 2 * (s / 3) + 1, s), p.tone(80, 120), cv::FILLED);
+  }
+  {  // a cable run: one horizontal and one vertical segment
+    const cv::Point a = p.point(), b(p.rng.integer(0, n - 1), a.y);
+    const cv::Scalar c = p.tone(70, 110);
+    cv::line(p.img, a, b, c, std::max(2, n / 128), cv::LINE_AA);
+    cv::line(p.img, b, {b.x, p.rng.integer(0, n - 1)}, c, std::max(2, n / 128), cv::LINE_AA);
+  }
+  for (int i = 0; i < 10; ++i)
+    cv::circle(p.img, p.point(), static_cast<int>(n * p.rng.uniform(0.01, 0.035)), p.tone(70, 220),
+               cv::FILLED, cv::LINE_AA);
+  p.noise(32, 1, 4);  // faint roughness over everything: no 32 x 32 block is perfectly flat
+}
+
 }  // namespace
 
 bool parseTextureStyle(const std::string& name, TextureStyle* out) {
@@ -297,7 +352,8 @@ bool parseTextureStyle(const std::string& name, TextureStyle* out) {
       {"rectangles", TextureStyle::kRectangles}, {"checker", TextureStyle::kChecker},
       {"text", TextureStyle::kText},             {"tiles", TextureStyle::kTiles},
       {"planks", TextureStyle::kPlanks},         {"facade", TextureStyle::kFacade},
-      {"asphalt", TextureStyle::kAsphalt},       {"sky", TextureStyle::kSky}};
+      {"asphalt", TextureStyle::kAsphalt},       {"sky", TextureStyle::kSky},
+      {"panels", TextureStyle::kPanels}};
   for (const auto& [n, s] : kNames)
     if (name == n) {
       *out = s;
@@ -316,11 +372,14 @@ std::string toString(TextureStyle s) {
     case TextureStyle::kFacade: return "facade";
     case TextureStyle::kAsphalt: return "asphalt";
     case TextureStyle::kSky: return "sky";
+    case TextureStyle::kPanels: return "panels";
   }
   return "?";
 }
 
-cv::Mat makeTexture(TextureStyle style, int size, std::uint64_t seed, bool colour) {
+cv::Mat makeTexture(TextureStyle style, int size, std::uint64_t seed, bool colour, double contrast) {
+  if (!(contrast > 0.0 && contrast <= 1.0))
+    throw std::invalid_argument("makeTexture: contrast must be in (0, 1]");
   Painter p(size, seed, colour);
   switch (style) {
     case TextureStyle::kRectangles: rectanglesStyle(p); break;
@@ -331,6 +390,13 @@ cv::Mat makeTexture(TextureStyle style, int size, std::uint64_t seed, bool colou
     case TextureStyle::kFacade: facadeStyle(p); break;
     case TextureStyle::kAsphalt: asphaltStyle(p); break;
     case TextureStyle::kSky: skyStyle(p); break;
+    case TextureStyle::kPanels: panelsStyle(p); break;
+  }
+  if (contrast < 1.0) {
+    // I' = m + contrast (I - m) around the mean grey m, on all channels alike (keeps the tint).
+    const cv::Scalar mean = cv::mean(p.img);
+    const double m = (mean[0] + mean[1] + mean[2]) / 3.0;
+    p.img.convertTo(p.img, CV_8UC3, contrast, m * (1.0 - contrast));  // rounds and saturates
   }
   if (colour) return p.img;
   cv::Mat grey;

@@ -1,7 +1,8 @@
 find_package(nlohmann_json 3 REQUIRED)
 esvio_test(NAME test_frontend
-  SOURCES test_frontend_units.cpp test_frontend_sim.cpp test_track_report.cpp
-  DEPS VoxelESVIO::frontend VoxelESVIO::simulation nlohmann_json::nlohmann_json)
+  SOURCES test_frontend_units.cpp test_track_truth.cpp test_frontend_sim.cpp test_track_report.cpp
+  DEPS VoxelESVIO::frontend VoxelESVIO::frontend_eval VoxelESVIO::simulation
+       nlohmann_json::nlohmann_json)
 # The report test runs the built tool.
 if(TARGET esvio_track_report)
   add_dependencies(test_frontend esvio_track_report)

@@ -6,7 +6,7 @@
 
 #include "estimator/frontend/event_frontend.h"
 #include "simulator/render/renderer.h"
-#include "tests/frontend/track_truth.h"
+#include "estimator/frontend_eval/track_truth.h"
 #include "tests/simulation/sim_fixture.h"
 #include "tests/test_util.h"
 
@@ -103,7 +103,7 @@ TEST(FrontendSimulation, DefaultPresetMeetsErrorBounds) {
 }
 
 // The "extreme" preset (5 Hz/px background, hot pixels, 1 ms jitter, 5 % drops, slow pixels):
-// tracking degrades but stays usable (measured: ~1.1 px mean, 99 % stereo precision).
+// tracking degrades but stays usable (measured: 0.93 px mean, 100 % stereo precision).
 TEST(FrontendSimulation, ExtremePresetDegradesGracefully) {
   const SeqResult r = runSequence(test::scratchDir(), "extreme", 0.4, 3);
   ASSERT_GE(r.q.frames, 10u);

@@ -167,6 +167,16 @@ TEST(StereoTracker, OptionsValidateNamesTheField) {
   o.klt_window = 4;
   EXPECT_EQ(o.validate().rfind("klt_window", 0), 0u);
   o = StereoTrackerOptions{};
+  o.klt_error_ratio = 0.5;  // below 1 would drop half the tracks by construction
+  EXPECT_EQ(o.validate().rfind("klt_error_ratio", 0), 0u);
+  o.klt_error_ratio = 0.0;  // off
+  EXPECT_EQ(o.validate(), "");
+  o.stereo_error_ratio = -1.0;
+  EXPECT_EQ(o.validate().rfind("stereo_error_ratio", 0), 0u);
+  o = StereoTrackerOptions{};
+  o.stereo_depth_change = -0.1;
+  EXPECT_EQ(o.validate().rfind("stereo_depth_change", 0), 0u);
+  o = StereoTrackerOptions{};
   o.stereo_max_depth = 0.05;
   EXPECT_EQ(o.validate().rfind("stereo_max_depth", 0), 0u);
   try {

@@ -74,3 +74,18 @@ TEST(TrackReport, BadInputGivesOneLineError) {
   EXPECT_NE(log.find("missing"), std::string::npos) << log;
   EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 1) << log;
 }
+
+TEST(TrackReport, UnknownOrBadOptionOverrideGivesOneLineError) {
+  if (!fs::exists(kTool)) GTEST_SKIP() << "esvio_track_report not built";
+  const fs::path dir = test::scratchDir();
+  // Options are parsed before the dataset is opened, so no dataset is needed.
+  for (const char* set : {"no_such_option=1", "fb_threshold=abc", "fb_threshold"}) {
+    EXPECT_EQ(run("--dataset " + dir.string() + " --set " + std::string(set), dir / "log.txt"), 1) << set;
+    const std::string log = slurp(dir / "log.txt");
+    EXPECT_NE(log.find("esvio_track_report: error: --set"), std::string::npos) << log;
+    EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 1) << log;
+  }
+  // A valid name with an invalid value is caught by the options' validate().
+  EXPECT_EQ(run("--dataset " + dir.string() + " --set fb_threshold=-1", dir / "log.txt"), 1);
+  EXPECT_NE(slurp(dir / "log.txt").find("fb_threshold"), std::string::npos);
+}

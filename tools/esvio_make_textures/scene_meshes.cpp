@@ -26,14 +26,18 @@ void office(const std::string& dir) {
   materials(&w, {"floor_tiles", "ceiling", "wall_rect", "wall_checker", "wall_blocks", "poster_1",
                  "poster_2", "poster_3", "wood"});
   const double X = 3.0, Y = 2.5, Z = 3.0;
-  w.quad("floor_tiles", {-X, -Y, 0}, {X, -Y, 0}, {X, Y, 0}, {-X, Y, 0}, 2 * X / 1.0, 2 * Y / 1.0);
-  w.quad("ceiling", {-X, Y, Z}, {X, Y, Z}, {X, -Y, Z}, {-X, -Y, Z}, 2 * X / 1.5, 2 * Y / 1.5);
+  // Metres per texture repeat: a 512 px texture over 2.5 m of wall keeps its finest structure
+  // (n/64 = 4 cm) at 10+ px in a VGA view from 2 m, and the event rate of a handheld run at that
+  // of real sensors (a few M events/s) rather than 10x it.
+  const double wall_m = 2.5, floor_m = 2.0, ceiling_m = 2.5;
+  w.quad("floor_tiles", {-X, -Y, 0}, {X, -Y, 0}, {X, Y, 0}, {-X, Y, 0}, 2 * X / floor_m, 2 * Y / floor_m);
+  w.quad("ceiling", {-X, Y, Z}, {X, Y, Z}, {X, -Y, Z}, {-X, -Y, Z}, 2 * X / ceiling_m, 2 * Y / ceiling_m);
   // Walls face the room centre; p0 is the bottom-left corner seen from inside (looking along +x
   // the right-hand side is -y, along +y it is +x, and so on), so pictures are not mirrored.
-  w.quad("wall_rect", {X, Y, 0}, {X, -Y, 0}, {X, -Y, Z}, {X, Y, Z}, 2 * Y / 1.5, Z / 1.5);     // +x
-  w.quad("wall_checker", {-X, -Y, 0}, {-X, Y, 0}, {-X, Y, Z}, {-X, -Y, Z}, 2 * Y / 1.5, Z / 1.5);  // -x
-  w.quad("wall_blocks", {-X, Y, 0}, {X, Y, 0}, {X, Y, Z}, {-X, Y, Z}, 2 * X / 1.5, Z / 1.5);    // +y
-  w.quad("wall_rect", {X, -Y, 0}, {-X, -Y, 0}, {-X, -Y, Z}, {X, -Y, Z}, 2 * X / 1.5, Z / 1.5);  // -y
+  w.quad("wall_rect", {X, Y, 0}, {X, -Y, 0}, {X, -Y, Z}, {X, Y, Z}, 2 * Y / wall_m, Z / wall_m);     // +x
+  w.quad("wall_checker", {-X, -Y, 0}, {-X, Y, 0}, {-X, Y, Z}, {-X, -Y, Z}, 2 * Y / wall_m, Z / wall_m);  // -x
+  w.quad("wall_blocks", {-X, Y, 0}, {X, Y, 0}, {X, Y, Z}, {-X, Y, Z}, 2 * X / wall_m, Z / wall_m);    // +y
+  w.quad("wall_rect", {X, -Y, 0}, {-X, -Y, 0}, {-X, -Y, Z}, {X, -Y, Z}, 2 * X / wall_m, Z / wall_m);  // -y
   const double e = 0.01;
   // Posters on the +x wall, y in [y0, y0 + wdt] (seen from inside, +y is on the left).
   auto posterX = [&](const char* m, double y0, double z0, double wdt, double hgt) {
@@ -82,7 +86,7 @@ void street(const std::string& dir, std::uint64_t seed) {
   // the 8 m road so that the dashes run down the centre line.
   w.quad("asphalt", {-L, -4, 0}, {L, -4, 0}, {L, 4, 0}, {-L, 4, 0}, 2 * L / 8.0, 1.0);
   w.quad("ground", {-300, -300, -0.02}, {300, -300, -0.02}, {300, 300, -0.02}, {-300, 300, -0.02}, 150, 150);
-  for (double s : {-1.0, 1.0}) w.box("pavement", {0, s * 5.5, 0.075}, {2 * L, 3.0, 0.15}, 2.0, false, true);
+  for (double s : {-1.0, 1.0}) w.box("pavement", {0, s * 5.5, 0.075}, {2 * L, 3.0, 0.15}, 3.0, false, true);
   w.box("sky", {0, 0, 60}, {600, 600, 140}, 60.0, true, true);
   const char* facades[] = {"facade_1", "facade_2", "facade_3", "facade_4"};
   for (double s : {-1.0, 1.0}) {
@@ -116,8 +120,8 @@ void desk(const std::string& dir) {
   materials(&w, {"wood", "wall_rect", "wall_blocks", "floor_tiles", "ceiling", "poster_1",
                  "poster_2", "poster_3", "books", "wall_checker", "crate"});
   w.material("metal", "", Vector3d(0.3, 0.3, 0.32));
-  w.box("wall_blocks", {0, 0, 1.25}, {3.0, 3.0, 2.5}, 1.0, true, true);
-  w.quad("floor_tiles", {-1.5, -1.5, 0}, {1.5, -1.5, 0}, {1.5, 1.5, 0}, {-1.5, 1.5, 0}, 3.0, 3.0);
+  w.box("wall_blocks", {0, 0, 1.25}, {3.0, 3.0, 2.5}, 1.5, true, true);
+  w.quad("floor_tiles", {-1.5, -1.5, 0}, {1.5, -1.5, 0}, {1.5, 1.5, 0}, {-1.5, 1.5, 0}, 2.0, 2.0);
   // Poster on the wall behind the desk (+x wall, seen from the room).
   const double X = 1.5 - 0.01;
   w.quad("poster_2", {X, 0.6, 0.95}, {X, -0.6, 0.95}, {X, -0.6, 1.85}, {X, 0.6, 1.85});

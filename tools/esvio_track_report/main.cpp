@@ -1,8 +1,8 @@
 // esvio_track_report: front-end quality on a dataset written by esvio_sim.
 //   esvio_track_report --dataset DIR [--frame-rate 30] [--json OUT]
 // Runs EventFrontend over the stereo event files and scores every tracked frame against ground
-// truth (tests/frontend/track_truth.h): the left depth at each frame time is re-rendered from the
-// scene named in meta.yaml with the calibration's camera model at the ground-truth pose
+// truth (estimator/frontend_eval/track_truth.h): the left depth at each frame time is re-rendered
+// from the scene named in meta.yaml with the calibration's camera model at the ground-truth pose
 // T_ItoW(t + timeshift) * T_CtoI. With labels_{left,right}.h5 it also reports how much of the
 // event activity around tracked features is noise.
 #include <CLI/CLI.hpp>
@@ -17,13 +17,13 @@
 #include <optional>
 
 #include "estimator/frontend/event_frontend.h"
+#include "estimator/frontend_eval/track_truth.h"
 #include "estimator/io/calibration_io.h"
 #include "estimator/io/dataset.h"
 #include "estimator/io/dsec_h5.h"
 #include "estimator/io/input_error.h"
 #include "estimator/io/trajectory_io.h"
 #include "simulator/render/renderer.h"
-#include "tests/frontend/track_truth.h"
 
 using namespace esvio;
 namespace fs = std::filesystem;
@@ -44,6 +44,56 @@ std::optional<fs::path> findScene(const std::string& name, const fs::path& datas
   return std::nullopt;
 }
 
+// Tracker options settable with --set (numbers only; the rest have flags of their own).
+const std::map<std::string, double frontend::StereoTrackerOptions::*>& doubleOptions() {
+  using O = frontend::StereoTrackerOptions;
+  static const std::map<std::string, double O::*> m = {
+      {"min_distance", &O::min_distance},
+      {"quality_level", &O::quality_level},
+      {"fb_threshold", &O::fb_threshold},
+      {"klt_error_ratio", &O::klt_error_ratio},
+      {"ransac_threshold", &O::ransac_threshold},
+      {"stereo_fb_threshold", &O::stereo_fb_threshold},
+      {"stereo_error_ratio", &O::stereo_error_ratio},
+      {"stereo_epipolar_threshold", &O::stereo_epipolar_threshold},
+      {"stereo_depth_change", &O::stereo_depth_change}};
+  return m;
+}
+const std::map<std::string, int frontend::StereoTrackerOptions::*>& intOptions() {
+  using O = frontend::StereoTrackerOptions;
+  static const std::map<std::string, int O::*> m = {{"max_features", &O::max_features},
+                                                    {"klt_window", &O::klt_window},
+                                                    {"klt_levels", &O::klt_levels},
+                                                    {"smoothing_kernel", &O::smoothing_kernel},
+                                                    {"block_size", &O::block_size}};
+  return m;
+}
+std::string tunableNames() {
+  std::string s;
+  for (const auto& [k, v] : doubleOptions()) s += k + ", ";
+  for (const auto& [k, v] : intOptions()) s += k + ", ";
+  return s.substr(0, s.size() - 2);
+}
+/// "name=value" -> the option; throws std::invalid_argument naming the bad part.
+void applySet(const std::string& kv, frontend::EventFrontendOptions* fo) {
+  const size_t eq = kv.find('=');
+  if (eq == std::string::npos) throw std::invalid_argument("--set '" + kv + "': expected NAME=VALUE");
+  const std::string name = kv.substr(0, eq), value = kv.substr(eq + 1);
+  double v = 0.0;
+  try {
+    size_t used = 0;
+    v = std::stod(value, &used);
+    if (used != value.size()) throw std::invalid_argument("");
+  } catch (const std::exception&) {
+    throw std::invalid_argument("--set " + name + ": '" + value + "' is not a number");
+  }
+  if (name == "eta") fo->time_surface.eta = v;
+  else if (auto d = doubleOptions().find(name); d != doubleOptions().end()) fo->tracker.*(d->second) = v;
+  else if (auto i = intOptions().find(name); i != intOptions().end())
+    fo->tracker.*(i->second) = static_cast<int>(std::lround(v));
+  else throw std::invalid_argument("--set: unknown option '" + name + "' (known: eta, " + tunableNames() + ")");
+}
+
 std::string fmt(double v, int prec = 3) {
   char b[64];
   std::snprintf(b, sizeof(b), "%.*f", prec, v);
@@ -58,18 +108,31 @@ int main(int argc, char** argv) {
   double frame_rate = 30.0, duration = 0.0, radius = 3.0;
   int max_features = 0;
   bool undistort = false;
+  std::vector<std::string> sets;
+  frontend::truth::TruthOptions truth_opt;
   app.add_option("--dataset", dataset, "dataset directory written by esvio_sim")->required();
   app.add_option("--frame-rate", frame_rate, "time-surface frames per second")->capture_default_str();
   app.add_option("--json", json_out, "also write the numbers as JSON here");
   app.add_option("--duration", duration, "only the first this many seconds (0 = all)");
   app.add_option("--max-features", max_features, "features per frame (0 = scaled default)");
   app.add_flag("--undistort", undistort, "track on undistorted images");
+  app.add_option("--truth-edge-radius", truth_opt.edge_radius,
+                 "px around a feature that must be free of depth edges to score it")
+      ->capture_default_str();
+  app.add_option("--set", sets, "NAME=VALUE: override a front-end option (repeatable), e.g. "
+                 "fb_threshold=0.5; names: eta, " + tunableNames());
   app.add_option("--scene", scene_override, "scene YAML (default: meta.yaml's scene)");
   app.add_option("--noise-radius", radius, "px around tracked features for the noise fraction")
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
   try {
+    {  // --set errors first, before any file is read
+      frontend::EventFrontendOptions probe;
+      for (const std::string& kv : sets) applySet(kv, &probe);
+      if (const std::string e = probe.validate(); !e.empty())
+        throw std::invalid_argument("options: " + e);
+    }
     const io::DatasetPaths paths = io::DatasetPaths::fromDirectory(dataset);
     paths.checkComplete(true);
     const core::RigCalibration rig = io::readRigCalibration(paths.calib);
@@ -82,8 +145,9 @@ int main(int argc, char** argv) {
     fo.tracker = frontend::StereoTrackerOptions::forImageWidth(rig.cam[0].model.width());
     fo.tracker.undistort = undistort;
     if (max_features > 0) fo.tracker.max_features = max_features;
+    for (const std::string& kv : sets) applySet(kv, &fo);
     if (const std::string e = fo.validate(); !e.empty())
-      throw std::invalid_argument("options: " + e + " (check --frame-rate / --max-features)");
+      throw std::invalid_argument("options: " + e);
     frontend::EventFrontend fe(rig, fo);
 
     std::array<io::DsecEventReader, 2> reader{
@@ -118,7 +182,7 @@ int main(int argc, char** argv) {
       ro.supersampling = 1;  // depth comes from one representative sample anyway
       renderer = std::make_unique<render::Renderer>(std::make_shared<render::GlContext>(), scene, ro);
     }
-    frontend::truth::TrackEvaluator eval(rig);
+    frontend::truth::TrackEvaluator eval(rig, truth_opt);
 
     const double t0 = std::min(reader[0].tFirst(), reader[1].tFirst());
     double t_stop = std::max(reader[0].tLast(), reader[1].tLast());
@@ -129,6 +193,8 @@ int main(int argc, char** argv) {
            truth_frames = 0;
     double fe_seconds = 0.0;
     std::vector<double> features_per_frame;
+    frontend::TrackerStats lost;  // summed over frames: what each check removed
+    std::array<size_t, 2> events_in{0, 0};
     cv::Mat mask;
     for (double ta = t0; ta <= t_stop; ta += dt) {
       const double tb = std::min(ta + dt, t_stop + 1e-6);
@@ -138,6 +204,7 @@ int main(int argc, char** argv) {
         const auto r = reader[i].indexRange(ta, tb);
         if (i == 0) range0 = r;
         ev[i] = reader[i].readIndexRange(r.first, r.second);
+        events_in[i] += ev[i].size();
       }
       std::vector<uint8_t> lab;
       if (labels_left) lab = labels_left->read(range0.first, range0.second);
@@ -149,6 +216,24 @@ int main(int argc, char** argv) {
       fe_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
       for (const frontend::TrackedFrame& f : out) {
         ++frames;
+        // process() may return several frames per batch; the stats are of the last one only,
+        // which is exact at 10 ms batches and frame rates up to 100 Hz.
+        if (&f == &out.back()) {
+          const frontend::TrackerStats& s = fe.tracker().stats();
+          lost.tracked += s.tracked;
+          lost.lost_klt += s.lost_klt;
+          lost.lost_fb += s.lost_fb;
+          lost.lost_error += s.lost_error;
+          lost.lost_ransac += s.lost_ransac;
+          lost.lost_duplicate += s.lost_duplicate;
+          lost.detected += s.detected;
+          lost.stereo_matched += s.stereo_matched;
+          lost.stereo_lost_klt += s.stereo_lost_klt;
+          lost.stereo_lost_fb += s.stereo_lost_fb;
+          lost.stereo_lost_error += s.stereo_lost_error;
+          lost.stereo_lost_epipolar += s.stereo_lost_epipolar;
+          lost.stereo_lost_depth += s.stereo_lost_depth;
+        }
         features_per_frame.push_back(static_cast<double>(f.features.size()));
         // Noise around the tracked features during the frame interval.
         mask = cv::Mat::zeros(rig.cam[0].model.height(), rig.cam[0].model.width(), CV_8UC1);
@@ -190,10 +275,12 @@ int main(int argc, char** argv) {
     if (renderer) {
       row("temporal error mean [px]", fmt(q.temporal_error.mean));
       row("temporal error median [px]", fmt(q.temporal_error.p50));
-      row("temporal error p90 [px]", fmt(q.temporal_error.p90));
+      row("temporal error p90 / max [px]", fmt(q.temporal_error.p90) + " / " + fmt(q.temporal_error.max));
       row("temporal samples", std::to_string(q.temporal_error.n));
       row("stereo precision (<= 2 px)", fmt(q.stereo_precision));
-      row("stereo error median [px]", fmt(q.stereo_error.p50));
+      row("stereo error median / p90 / max [px]", fmt(q.stereo_error.p50) + " / " +
+                                                      fmt(q.stereo_error.p90) + " / " +
+                                                      fmt(q.stereo_error.max));
       row("stereo samples", std::to_string(q.stereo_error.n));
       row("detections without truth (depth edge)", std::to_string(q.no_truth));
     }
@@ -208,6 +295,17 @@ int main(int argc, char** argv) {
       row("noise fraction near features", fmt(noise_near));
       row("noise fraction of all left events", fmt(noise_all));
     }
+    const double span = std::max(t_stop - t0, 1e-9);
+    row("events/s left / right [M]", fmt(events_in[0] / span / 1e6, 2) + " / " +
+                                         fmt(events_in[1] / span / 1e6, 2));
+    row("temporal losses klt / fb / error / ransac / dup",
+        std::to_string(lost.lost_klt) + " / " + std::to_string(lost.lost_fb) + " / " +
+            std::to_string(lost.lost_error) + " / " + std::to_string(lost.lost_ransac) + " / " +
+            std::to_string(lost.lost_duplicate));
+    row("stereo losses klt / fb / error / epipolar / depth",
+        std::to_string(lost.stereo_lost_klt) + " / " + std::to_string(lost.stereo_lost_fb) + " / " +
+            std::to_string(lost.stereo_lost_error) + " / " +
+            std::to_string(lost.stereo_lost_epipolar) + " / " + std::to_string(lost.stereo_lost_depth));
     row("front-end wall time per frame [ms]", fmt(frames ? 1e3 * fe_seconds / frames : 0.0, 2));
 
     if (!json_out.empty()) {
@@ -219,12 +317,21 @@ int main(int argc, char** argv) {
       j["ground_truth"] = renderer != nullptr;
       j["truth_frames"] = truth_frames;
       j["temporal_error"] = {{"mean", q.temporal_error.mean}, {"median", q.temporal_error.p50},
-                             {"p90", q.temporal_error.p90}, {"n", q.temporal_error.n}};
+                             {"p90", q.temporal_error.p90}, {"max", q.temporal_error.max},
+                             {"n", q.temporal_error.n}};
       j["stereo"] = {{"precision", q.stereo_precision}, {"median_error", q.stereo_error.p50},
                      {"n", q.stereo_error.n}, {"match_ratio", q.stereo_ratio}};
-      j["track_length"] = {{"p50", q.track_length.p50}, {"p90", q.track_length.p90},
-                           {"max", q.track_length.max}, {"tracks", q.tracks}};
+      j["track_length"] = {{"mean", q.track_length.mean}, {"p50", q.track_length.p50},
+                           {"p90", q.track_length.p90}, {"max", q.track_length.max},
+                           {"tracks", q.tracks}};
       j["features_per_frame"] = fpf.mean;
+      j["events_per_second"] = {events_in[0] / span, events_in[1] / span};
+      j["losses"] = {{"klt", lost.lost_klt}, {"fb", lost.lost_fb}, {"error", lost.lost_error},
+                     {"ransac", lost.lost_ransac}, {"duplicate", lost.lost_duplicate},
+                     {"stereo_klt", lost.stereo_lost_klt}, {"stereo_fb", lost.stereo_lost_fb},
+                     {"stereo_error", lost.stereo_lost_error},
+                     {"stereo_epipolar", lost.stereo_lost_epipolar},
+                     {"stereo_depth", lost.stereo_lost_depth}};
       j["no_truth"] = q.no_truth;
       if (have_labels) j["noise_fraction"] = {{"near_features", noise_near}, {"all", noise_all}};
       j["frontend_ms_per_frame"] = frames ? 1e3 * fe_seconds / frames : 0.0;

@@ -1,0 +1,124 @@
+#include "estimator/frontend_eval/track_truth.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace esvio::frontend::truth {
+
+std::string TruthOptions::validate() const {
+  if (!(std::isfinite(stereo_tolerance) && stereo_tolerance > 0.0))
+    return "stereo_tolerance: must be positive";
+  if (!(std::isfinite(depth_edge_ratio) && depth_edge_ratio >= 0.0))
+    return "depth_edge_ratio: must be >= 0";
+  if (edge_radius < 1 || edge_radius > 32) return "edge_radius: must be in 1..32";
+  return "";
+}
+
+Percentiles percentiles(std::vector<double> v) {
+  Percentiles p;
+  p.n = v.size();
+  if (v.empty()) return p;
+  std::sort(v.begin(), v.end());
+  double s = 0;
+  for (double x : v) s += x;
+  p.mean = s / static_cast<double>(v.size());
+  auto at = [&](double q) {
+    return v[std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())))];
+  };
+  p.p50 = at(0.5);
+  p.p90 = at(0.9);
+  p.max = v.back();
+  return p;
+}
+
+bool depthAt(const cv::Mat& depth, const core::Vec2& uv, double edge_ratio, double* z,
+             int edge_radius) {
+  if (!std::isfinite(uv.x()) || !std::isfinite(uv.y())) return false;
+  const int x0 = static_cast<int>(std::floor(uv.x())), y0 = static_cast<int>(std::floor(uv.y()));
+  const int r = std::max(1, edge_radius);
+  if (x0 < r || y0 < r || x0 + 1 + r >= depth.cols || y0 + 1 + r >= depth.rows) return false;
+  float lo = std::numeric_limits<float>::infinity(), hi = 0.0f;
+  for (int y = y0 - r; y <= y0 + 1 + r; ++y)
+    for (int x = x0 - r; x <= x0 + 1 + r; ++x) {
+      const float d = depth.at<float>(y, x);
+      if (!std::isfinite(d) || d <= 0.0f) return false;
+      lo = std::min(lo, d);
+      hi = std::max(hi, d);
+    }
+  if (hi > lo * (1.0 + edge_ratio)) return false;
+  const double ax = uv.x() - x0, ay = uv.y() - y0;
+  *z = (1 - ay) * ((1 - ax) * depth.at<float>(y0, x0) + ax * depth.at<float>(y0, x0 + 1)) +
+       ay * ((1 - ax) * depth.at<float>(y0 + 1, x0) + ax * depth.at<float>(y0 + 1, x0 + 1));
+  return true;
+}
+
+TrackEvaluator::TrackEvaluator(const core::RigCalibration& rig, const TruthOptions& opt)
+    : rig_(rig), opt_(opt) {
+  if (const std::string e = opt_.validate(); !e.empty())
+    throw std::invalid_argument("TruthOptions." + e);
+}
+
+void TrackEvaluator::addFrame(const TrackedFrame& f, const std::array<core::Pose, 2>& T_CtoW,
+                              const cv::Mat& depth_left) {
+  if (depth_left.type() != CV_32FC1 || depth_left.cols != rig_.cam[0].model.width() ||
+      depth_left.rows != rig_.cam[0].model.height())
+    throw std::invalid_argument("TrackEvaluator::addFrame: depth_left must be CV_32FC1 of the left "
+                                "camera's size");
+  ++frames_;
+  features_ += f.features.size();
+  const core::Pose T_WtoC0 = T_CtoW[0].inverse();
+  const core::Pose T_C0toC1 = T_CtoW[1].inverse() * T_CtoW[0];
+  for (const TrackedFeature& feat : f.features) {
+    length_[feat.id] = feat.age;
+    auto it = landmark_.find(feat.id);
+    if (it == landmark_.end()) {
+      Landmark lm;
+      core::Vec2 xn;
+      double z = 0;
+      if (rig_.cam[0].model.undistort(feat.uv[0], &xn) &&
+          depthAt(depth_left, feat.uv[0], opt_.depth_edge_ratio, &z, opt_.edge_radius)) {
+        lm.valid = true;
+        lm.p_inW = T_CtoW[0] * core::Vec3(xn.x() * z, xn.y() * z, z);
+      } else {
+        ++no_truth_;
+      }
+      it = landmark_.emplace(feat.id, lm).first;
+    } else if (it->second.valid) {
+      core::Vec2 uv;
+      if (rig_.cam[0].model.project(T_WtoC0 * it->second.p_inW, &uv))
+        temporal_.push_back((uv - feat.uv[0]).norm());
+    }
+    if (feat.has_right) {
+      ++right_;
+      core::Vec2 xn, uv1;
+      double z = 0;
+      if (rig_.cam[0].model.undistort(feat.uv[0], &xn) &&
+          depthAt(depth_left, feat.uv[0], opt_.depth_edge_ratio, &z, opt_.edge_radius) &&
+          rig_.cam[1].model.project(T_C0toC1 * core::Vec3(xn.x() * z, xn.y() * z, z), &uv1))
+        stereo_.push_back((uv1 - feat.uv[1]).norm());
+    }
+  }
+}
+
+TrackQuality TrackEvaluator::summary() const {
+  TrackQuality q;
+  q.temporal_error = percentiles(temporal_);
+  q.stereo_error = percentiles(stereo_);
+  std::size_t good = 0;
+  for (double e : stereo_) good += e <= opt_.stereo_tolerance;
+  q.stereo_precision = stereo_.empty() ? 0.0 : static_cast<double>(good) / stereo_.size();
+  q.stereo_ratio = features_ ? static_cast<double>(right_) / features_ : 0.0;
+  std::vector<double> len;
+  len.reserve(length_.size());
+  for (const auto& [id, n] : length_) len.push_back(n);
+  q.track_length = percentiles(len);
+  q.frames = frames_;
+  q.tracks = length_.size();
+  q.features_per_frame = frames_ ? static_cast<double>(features_) / frames_ : 0.0;
+  q.no_truth = no_truth_;
+  return q;
+}
+
+}  // namespace esvio::frontend::truth

@@ -1,0 +1,135 @@
+// The track ground-truth evaluator (estimator/frontend_eval) on hand-made frames with known
+// answers: a fronto-parallel plane, exact and perturbed feature positions, a depth edge.
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+
+#include "estimator/frontend_eval/track_truth.h"
+
+using namespace esvio;
+using namespace esvio::frontend;
+
+namespace {
+
+constexpr int kW = 200, kH = 100;
+constexpr double kF = 100.0, kBaseline = 0.1, kZ = 2.0;
+
+/// Pinhole stereo, right camera 0.1 m along +x of the left one (x_C1 = x_C0 - (0.1, 0, 0)).
+core::RigCalibration rig() {
+  core::RigCalibration r;
+  for (int i = 0; i < 2; ++i)
+    r.cam[i].model = core::CameraModel(kW, kH, core::Vec4(kF, kF, (kW - 1) / 2.0, (kH - 1) / 2.0),
+                                       core::DistortionModel::kRadTan, core::Vec4::Zero());
+  r.cam[1].T_CtoI = core::Pose(core::Quat::Identity(), core::Vec3(kBaseline, 0, 0));
+  return r;
+}
+
+/// Camera poses in the world with the left camera at p_C0inW, axes aligned with the world.
+std::array<core::Pose, 2> poses(const core::Vec3& p_C0inW) {
+  const core::Pose T_C0toW(core::Quat::Identity(), p_C0inW);
+  return {T_C0toW, T_C0toW * core::Pose(core::Quat::Identity(), core::Vec3(kBaseline, 0, 0))};
+}
+
+TrackedFeature feature(uint64_t id, int age, const core::Vec2& uv0, const core::Vec2* uv1 = nullptr) {
+  TrackedFeature f;
+  f.id = id;
+  f.age = age;
+  f.uv[0] = uv0;
+  if (uv1) {
+    f.has_right = true;
+    f.uv[1] = *uv1;
+  }
+  return f;
+}
+
+}  // namespace
+
+TEST(TrackTruth, PercentilesAreNearestRank) {
+  const truth::Percentiles p = truth::percentiles({5, 1, 4, 2, 3, 6, 7, 8, 9, 10});
+  EXPECT_EQ(p.n, 10u);
+  EXPECT_DOUBLE_EQ(p.mean, 5.5);
+  EXPECT_DOUBLE_EQ(p.p50, 6.0);  // element 5 of 1..10
+  EXPECT_DOUBLE_EQ(p.p90, 10.0);
+  EXPECT_DOUBLE_EQ(p.max, 10.0);
+  EXPECT_EQ(truth::percentiles({}).n, 0u);
+}
+
+TEST(TrackTruth, DepthAtRejectsEdgesHolesAndBorders) {
+  cv::Mat depth(kH, kW, CV_32FC1, cv::Scalar(kZ));
+  depth(cv::Rect(100, 0, 100, kH)).setTo(4.0f);  // a step at x = 100
+  depth.at<float>(50, 20) = std::numeric_limits<float>::infinity();
+  double z = 0;
+  ASSERT_TRUE(truth::depthAt(depth, {50.3, 40.7}, 0.05, &z));
+  EXPECT_DOUBLE_EQ(z, kZ);
+  EXPECT_FALSE(truth::depthAt(depth, {99.5, 40}, 0.05, &z));  // neighbourhood spans the step
+  EXPECT_TRUE(truth::depthAt(depth, {99.5, 40}, 1.5, &z));     // 4 / 2 - 1 = 1 < 1.5
+  EXPECT_FALSE(truth::depthAt(depth, {20.5, 49.5}, 0.05, &z)); // no surface
+  EXPECT_FALSE(truth::depthAt(depth, {0.5, 40}, 0.05, &z));    // border
+  EXPECT_FALSE(truth::depthAt(depth, {kW - 1.5, 40}, 0.05, &z));
+}
+
+// A plane at Z = 2 m; the camera moves 0.2 m along +x, so a landmark's image moves by
+// -f * 0.2 / 2 = -10 px. Exact tracks score 0 px, a track 3 px off scores 3 px; stereo: the true
+// right pixel is f * b / Z = 5 px to the left.
+TEST(TrackTruth, ScoresTemporalAndStereoErrorsExactly) {
+  const cv::Mat depth(kH, kW, CV_32FC1, cv::Scalar(kZ));
+  truth::TrackEvaluator ev(rig());
+  const core::Vec2 a(60, 40), b(120, 70);
+  const core::Vec2 a_r = a - core::Vec2(5, 0), b_r_bad = b - core::Vec2(5, 0) + core::Vec2(0, 2.5);
+  TrackedFrame f0;
+  f0.t = 0.0;
+  f0.features = {feature(1, 1, a, &a_r), feature(2, 1, b, &b_r_bad)};
+  ev.addFrame(f0, poses(core::Vec3::Zero()), depth);
+  EXPECT_TRUE(ev.temporalErrors().empty());  // new features have no temporal error
+
+  TrackedFrame f1;
+  f1.t = 0.1;
+  const core::Vec2 shift(-10, 0);
+  f1.features = {feature(1, 2, a + shift), feature(2, 2, b + shift + core::Vec2(0, 3)),
+                 feature(3, 1, {150, 20})};
+  ev.addFrame(f1, poses(core::Vec3(0.2, 0, 0)), depth);
+  ASSERT_EQ(ev.temporalErrors().size(), 2u);
+  EXPECT_NEAR(ev.temporalErrors()[0], 0.0, 1e-9);
+  EXPECT_NEAR(ev.temporalErrors()[1], 3.0, 1e-9);
+  ASSERT_EQ(ev.stereoErrors().size(), 2u);
+  EXPECT_NEAR(ev.stereoErrors()[0], 0.0, 1e-9);
+  EXPECT_NEAR(ev.stereoErrors()[1], 2.5, 1e-9);
+
+  const truth::TrackQuality q = ev.summary();
+  EXPECT_EQ(q.frames, 2u);
+  EXPECT_EQ(q.tracks, 3u);
+  EXPECT_DOUBLE_EQ(q.features_per_frame, 2.5);
+  EXPECT_DOUBLE_EQ(q.stereo_precision, 0.5);  // 2.5 px > 2 px tolerance
+  EXPECT_DOUBLE_EQ(q.stereo_ratio, 2.0 / 5.0);
+  EXPECT_NEAR(q.temporal_error.mean, 1.5, 1e-9);
+  EXPECT_DOUBLE_EQ(q.track_length.max, 2.0);
+  EXPECT_EQ(q.no_truth, 0u);
+}
+
+TEST(TrackTruth, FeaturesDetectedOnDepthEdgesAreCountedNotScored) {
+  cv::Mat depth(kH, kW, CV_32FC1, cv::Scalar(kZ));
+  depth(cv::Rect(100, 0, 100, kH)).setTo(4.0f);
+  truth::TrackEvaluator ev(rig());
+  TrackedFrame f0;
+  f0.features = {feature(7, 1, {100.0, 50.0})};
+  ev.addFrame(f0, poses(core::Vec3::Zero()), depth);
+  TrackedFrame f1;
+  f1.features = {feature(7, 2, {90.0, 50.0})};
+  ev.addFrame(f1, poses(core::Vec3(0.2, 0, 0)), depth);
+  EXPECT_TRUE(ev.temporalErrors().empty());
+  EXPECT_EQ(ev.summary().no_truth, 1u);
+}
+
+TEST(TrackTruth, BadInputThrowsNamingTheProblem) {
+  truth::TruthOptions o;
+  o.stereo_tolerance = 0.0;
+  try {
+    truth::TrackEvaluator ev(rig(), o);
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("stereo_tolerance"), std::string::npos) << e.what();
+  }
+  truth::TrackEvaluator ev(rig());
+  EXPECT_THROW(ev.addFrame(TrackedFrame{}, poses(core::Vec3::Zero()), cv::Mat(10, 10, CV_32FC1)),
+               std::invalid_argument);
+}
