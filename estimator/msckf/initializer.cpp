@@ -4,8 +4,36 @@
 
 namespace esvio::msckf {
 
+const char* toString(InitMode m) {
+  switch (m) {
+    case InitMode::kAuto:
+      return "auto";
+    case InitMode::kStatic:
+      return "static";
+    case InitMode::kDynamic:
+      return "dynamic";
+  }
+  return "?";
+}
+
+const char* toString(InitMethod m) {
+  switch (m) {
+    case InitMethod::kNone:
+      return "none";
+    case InitMethod::kExternal:
+      return "external";
+    case InitMethod::kStatic:
+      return "static";
+    case InitMethod::kDynamic:
+      return "dynamic";
+  }
+  return "?";
+}
+
 std::string InitializerOptions::validate() const {
   auto pos = [](double v) { return std::isfinite(v) && v > 0.0; };
+  if (mode != InitMode::kAuto && mode != InitMode::kStatic && mode != InitMode::kDynamic)
+    return "mode: not one of auto / static / dynamic";
   if (!pos(window)) return "window: must be > 0";
   if (!pos(max_accel_std)) return "max_accel_std: must be > 0";
   if (!pos(max_gyro_std)) return "max_gyro_std: must be > 0";
@@ -15,7 +43,38 @@ std::string InitializerOptions::validate() const {
   if (!pos(sigma_velocity)) return "sigma_velocity: must be > 0";
   if (!pos(sigma_bg)) return "sigma_bg: must be > 0";
   if (!pos(sigma_ba)) return "sigma_ba: must be > 0";
+  const std::string e = dynamic.validate();
+  if (!e.empty()) return "dynamic." + e;
   return "";
+}
+
+Mat3 gravityAlignedR_GtoI(const Vec3& up_in_I) {
+  // Columns of R_GtoI are G's axes expressed in I.
+  const Vec3 z = up_in_I.normalized();
+  Vec3 x = Vec3::UnitX() - z * z.x();
+  if (x.norm() < 0.1) x = Vec3::UnitY() - z * z.y();
+  x.normalize();
+  Mat3 R_GtoI;
+  R_GtoI.col(0) = x;
+  R_GtoI.col(1) = z.cross(x);
+  R_GtoI.col(2) = z;
+  return R_GtoI;
+}
+
+Mat15 gravityAlignedPrior(const Mat3& R_GtoI, double sigma_tilt, double sigma_yaw,
+                          double sigma_position, double sigma_velocity, double sigma_bg,
+                          double sigma_ba) {
+  // Roll/pitch about G's horizontal axes, yaw about G's z. In the right-perturbation (IMU-frame)
+  // error dtheta_I = R_GtoI dtheta_G.
+  Mat3 Pth_G = Mat3::Zero();
+  Pth_G.diagonal() << sigma_tilt * sigma_tilt, sigma_tilt * sigma_tilt, sigma_yaw * sigma_yaw;
+  Mat15 P0 = Mat15::Zero();
+  P0.block<3, 3>(0, 0) = R_GtoI * Pth_G * R_GtoI.transpose();
+  P0.block<3, 3>(3, 3).diagonal().setConstant(sigma_position * sigma_position);
+  P0.block<3, 3>(6, 6).diagonal().setConstant(sigma_velocity * sigma_velocity);
+  P0.block<3, 3>(9, 9).diagonal().setConstant(sigma_bg * sigma_bg);
+  P0.block<3, 3>(12, 12).diagonal().setConstant(sigma_ba * sigma_ba);
+  return P0;
 }
 
 bool StaticInitializer::initialize(const std::deque<core::ImuSample>& buf, double t_end,
@@ -47,32 +106,15 @@ bool StaticInitializer::initialize(const std::deque<core::ImuSample>& buf, doubl
   if (std::sqrt(vw / (n - 1)) > opt_.max_gyro_std) return fail("gyroscope not at rest");
   if (std::abs(a_mean.norm() - gravity) > 0.1 * gravity)
     return fail("mean specific force far from gravity");
-  // Columns of R_GtoI are G's axes in I: z_G = up = a_mean direction.
-  const Vec3 z = a_mean.normalized();
-  Vec3 x = Vec3::UnitX() - z * z.x();
-  if (x.norm() < 0.1) x = Vec3::UnitY() - z * z.y();
-  x.normalize();
-  const Vec3 y = z.cross(x);
-  Mat3 R_GtoI;
-  R_GtoI.col(0) = x;
-  R_GtoI.col(1) = y;
-  R_GtoI.col(2) = z;
+  // z_G = up = a_mean direction.
+  const Mat3 R_GtoI = gravityAlignedR_GtoI(a_mean);
   ImuState s;
   s.t = t_end;
   s.q_ItoG = Quat(Mat3(R_GtoI.transpose())).normalized();
   s.bg = w_mean;
   *imu = s;
-  // Prior: roll/pitch about G's horizontal axes, yaw about G's z. In the right-perturbation
-  // (IMU-frame) error dtheta_I = R_GtoI dtheta_G.
-  Mat3 Pth_G = Mat3::Zero();
-  Pth_G.diagonal() << opt_.sigma_tilt * opt_.sigma_tilt, opt_.sigma_tilt * opt_.sigma_tilt,
-      opt_.sigma_yaw * opt_.sigma_yaw;
-  P0->setZero();
-  P0->block<3, 3>(0, 0) = R_GtoI * Pth_G * R_GtoI.transpose();
-  P0->block<3, 3>(3, 3).diagonal().setConstant(opt_.sigma_position * opt_.sigma_position);
-  P0->block<3, 3>(6, 6).diagonal().setConstant(opt_.sigma_velocity * opt_.sigma_velocity);
-  P0->block<3, 3>(9, 9).diagonal().setConstant(opt_.sigma_bg * opt_.sigma_bg);
-  P0->block<3, 3>(12, 12).diagonal().setConstant(opt_.sigma_ba * opt_.sigma_ba);
+  *P0 = gravityAlignedPrior(R_GtoI, opt_.sigma_tilt, opt_.sigma_yaw, opt_.sigma_position,
+                            opt_.sigma_velocity, opt_.sigma_bg, opt_.sigma_ba);
   return true;
 }
 

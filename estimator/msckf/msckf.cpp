@@ -1,5 +1,6 @@
 #include "estimator/msckf/msckf.h"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <stdexcept>
@@ -36,7 +37,8 @@ Msckf::Msckf(const MsckfOptions& opt, const core::RigCalibration& rig)
       propagator_(opt_.propagator),
       updater_(opt_.updater),
       keyframes_(opt_.keyframe),
-      initializer_(opt_.initializer) {
+      initializer_(opt_.initializer),
+      dynamic_initializer_(opt_.initializer.dynamic) {
   std::string e = opt_.validate();
   if (!e.empty()) throw std::invalid_argument("MsckfOptions." + e);
   e = rig.validate();
@@ -53,15 +55,52 @@ void Msckf::initialize(const ImuState& imu, const Mat15& P0) {
   state_ = State(opt_.state, rig_, imu, P0, opt_.sigma_ext_rot, opt_.sigma_ext_pos,
                  opt_.sigma_focal_center, opt_.sigma_distortion, opt_.sigma_time_offset);
   initialized_ = true;
+  init_frames_.clear();
+  last_init_failure_.clear();
+  stats_.init_method = InitMethod::kExternal;
+  stats_.init_time = imu.t;
 }
 
-bool Msckf::tryStaticInit(double t_imu) {
+bool Msckf::tryInit(double t_cam, double t_imu, std::vector<FeatureObservation> obs) {
+  const InitMode mode = opt_.initializer.mode;
+  const DynamicInitializerOptions& dyn = opt_.initializer.dynamic;
+  if (mode != InitMode::kStatic) {
+    // Bounded buffer: the dynamic window in camera time, and at most kMaxInitFrames frames (a
+    // hard cap against absurd frame rates; 1000 frames are 2 s at 500 Hz). A frame not after the
+    // buffered ones (replayed or restarted stream) replaces them.
+    constexpr size_t kMaxInitFrames = 1000;
+    while (!init_frames_.empty() && !(init_frames_.back().t_cam < t_cam)) init_frames_.pop_back();
+    init_frames_.push_back(InitFrame{t_cam, std::move(obs)});
+    while (init_frames_.size() > 1 && (init_frames_.front().t_cam < t_cam - dyn.window ||
+                                       init_frames_.size() > kMaxInitFrames))
+      init_frames_.pop_front();
+  }
   ImuState imu;
   Mat15 P0;
-  if (!initializer_.initialize(propagator_.buffer(), t_imu, rig_.imu.gravity_magnitude, &imu,
-                               &P0))
+  std::string why;
+  InitMethod method = InitMethod::kNone;
+  last_init_failure_.clear();
+  if (mode != InitMode::kDynamic) {
+    if (initializer_.initialize(propagator_.buffer(), t_imu, rig_.imu.gravity_magnitude, &imu, &P0,
+                                &why))
+      method = InitMethod::kStatic;
+    else
+      last_init_failure_ = "static: " + why;
+  }
+  if (method == InitMethod::kNone && mode != InitMode::kStatic) {
+    if (dynamic_initializer_.initialize(propagator_.buffer(), init_frames_, rig_, &imu, &P0, &why,
+                                        &dynamic_report_))
+      method = InitMethod::kDynamic;
+    else
+      last_init_failure_ += (last_init_failure_.empty() ? "dynamic: " : "; dynamic: ") + why;
+  }
+  if (method == InitMethod::kNone) {
+    // Keep the IMU buffer bounded while waiting: the initialisers look back at most one window.
+    propagator_.prune(t_imu - std::max(opt_.initializer.window, dyn.window) - 0.1);
     return false;
+  }
   initialize(imu, P0);
+  stats_.init_method = method;
   return true;
 }
 
@@ -72,8 +111,20 @@ bool Msckf::feedFrame(double t_cam, const std::vector<FeatureObservation>& obs) 
   }
   const double t_imu = t_cam + (initialized_ ? state_.dt_cam_imu : rig_.timeshift_cam_imu);
   if (!initialized_) {
-    if (!tryStaticInit(t_imu)) {
+    // Invalid observations of a frame are counted once: here when the frame stays before
+    // initialisation, below when it becomes the first clone.
+    std::vector<FeatureObservation> valid;
+    valid.reserve(obs.size());
+    uint64_t invalid = 0;
+    for (const FeatureObservation& o : obs) {
+      if ((o.cam == 0 || o.cam == 1) && o.uv.allFinite() && std::abs(o.t - t_cam) <= 1e-9)
+        valid.push_back(o);
+      else
+        ++invalid;
+    }
+    if (!tryInit(t_cam, t_imu, std::move(valid))) {
       ++stats_.frames_before_init;
+      stats_.obs_dropped_invalid += invalid;
       return false;
     }
   }

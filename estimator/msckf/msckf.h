@@ -6,6 +6,7 @@
 //   -> keyframe: marginalise the oldest clone if the window is full; otherwise drop the new clone.
 // Never throws on data: bad samples / observations / frames are dropped and counted in stats().
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <string>
 #include <vector>
@@ -41,7 +42,9 @@ struct MsckfStats {
   uint64_t imu_accepted = 0;
   uint64_t imu_rejected = 0;          ///< non-finite or out of order
   uint64_t frames_processed = 0;
-  uint64_t frames_before_init = 0;
+  uint64_t frames_before_init = 0;   ///< frames fed before the filter was initialised
+  InitMethod init_method = InitMethod::kNone;  ///< which initialiser produced the state
+  double init_time = 0.0;             ///< IMU time of the initial state (when initialised)
   uint64_t frames_dropped = 0;        ///< out of order, or IMU does not cover the frame
   uint64_t obs_dropped_invalid = 0;   ///< NaN/inf pixel, bad camera index or time mismatch
   uint64_t keyframes = 0;
@@ -63,11 +66,14 @@ class Msckf {
   bool feedImu(const core::ImuSample& m);
 
   /// One stereo frame at camera time t_cam. Observations must carry t == t_cam (else dropped).
-  /// Returns true when the frame updated the filter.
+  /// Returns true when the frame updated the filter. Before initialisation the frame is buffered
+  /// (the newest initializer.dynamic.window seconds) and the initialisers selected by
+  /// initializer.mode are tried; the frame that initialises the filter is its first clone.
   bool feedFrame(double t_cam, const std::vector<FeatureObservation>& obs);
 
   /// Explicit initialisation (e.g. from ground truth in tests): IMU state at imu.t and its 15x15
-  /// covariance. The calibration starts at the rig passed to the constructor.
+  /// covariance. The calibration starts at the rig passed to the constructor (or the one given
+  /// to setInitialCalibration).
   void initialize(const ImuState& imu, const Mat15& P0);
   /// Replaces the calibration starting point (before initialisation only; e.g. perturbed values).
   void setInitialCalibration(const core::RigCalibration& rig) { rig_ = rig; }
@@ -81,15 +87,28 @@ class Msckf {
   const MsckfStats& stats() const { return stats_; }
   const FeatureDatabase& features() const { return db_; }
   const MsckfOptions& options() const { return opt_; }
+  /// Why the last initialisation attempt failed ("static: ...; dynamic: ..."), empty after
+  /// success.
+  const std::string& lastInitFailure() const { return last_init_failure_; }
+  /// IMU samples held for propagation / initialisation (bounded while waiting for init).
+  std::size_t imuBufferSize() const { return propagator_.buffer().size(); }
+  /// What the dynamic initialiser measured in its last run (frames, residuals, |g|, motion).
+  const DynamicInitReport& lastDynamicInitReport() const { return dynamic_report_; }
 
  private:
-  bool tryStaticInit(double t_imu);
+  /// Buffers the (validated) frame for the dynamic initialiser and tries the initialisers that
+  /// initializer.mode allows; true when the filter is now initialised at t_imu.
+  bool tryInit(double t_cam, double t_imu, std::vector<FeatureObservation> obs);
   MsckfOptions opt_;
   core::RigCalibration rig_;
   Propagator propagator_;
   UpdaterMsckf updater_;
   KeyframePolicy keyframes_;
   StaticInitializer initializer_;
+  DynamicInitializer dynamic_initializer_;
+  std::deque<InitFrame> init_frames_;  ///< frames before initialisation (bounded, see tryInit)
+  std::string last_init_failure_;
+  DynamicInitReport dynamic_report_;
   FeatureDatabase db_;
   State state_;
   std::shared_ptr<UpdaterMapPoints> map_updater_;

@@ -57,9 +57,13 @@ class Propagator {
   const std::deque<core::ImuSample>& buffer() const { return buf_; }
   const PropagatorOptions& options() const { return opt_; }
 
+  /// Drops samples older than t_state - buffer_keep (keeping one at or before it so
+  /// interpolation still brackets). propagateTo calls it; the facade also calls it while it
+  /// waits for initialisation, so the buffer stays bounded.
+  void prune(double t_state);
+
  private:
   bool collect(double t0, double t1, std::vector<core::ImuSample>* seq) const;
-  void prune(double t_state);
 
   PropagatorOptions opt_;
   std::deque<core::ImuSample> buf_;
