@@ -1,0 +1,145 @@
+#pragma once
+// The estimator facade: IMU samples, stereo events (or ready-made feature frames) in, the
+// trajectory T_ItoG out. EventFrontend -> Msckf, with per-module timing.
+//
+// Clocks: events, TrackedFrame::t and FeatureObservation::t are the camera clock; IMU samples,
+// the trajectory and the ground truth are the IMU clock, t_imu = t_cam + rig.timeshift_cam_imu
+// (Kalibr).
+//
+// Ordering: each stream (IMU, events, feature frames) must be fed in time order (a decreasing
+// time is std::invalid_argument); the streams need not be interleaved exactly. A frame waits in
+// a queue until the IMU has reached its IMU time + imu_margin and is then handed to the filter,
+// so the caller may feed events ahead of the IMU or the other way round. finish() hands over
+// what is still queued.
+//
+// Timing (steady clock, per frame): "events" is the time-surface update (paper eq. 1) of the
+// events since the previous frame, "tracking" the rendering of both time surfaces plus the
+// stereo KLT tracking of one frame, "filter" Msckf::feedFrame (propagation, cloning, update,
+// marginalisation). In FrameMode::kFixedRate the frame times are known in advance
+// (t_first + k / rate, the front-end's rule), so each batch is cut at the frame times and the two
+// stages are timed apart; in kEventCount a call that produced frames is counted as tracking
+// (it includes the insertion of its events).
+#include <chrono>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "estimator/core/events.h"
+#include "estimator/core/imu.h"
+#include "estimator/core/pose.h"
+#include "estimator/frontend/event_frontend.h"
+#include "estimator/frontend/tracked_frame.h"
+#include "estimator/msckf/msckf.h"
+#include "estimator/pipeline/ground_truth_init.h"
+#include "estimator/pipeline/pipeline_options.h"
+
+namespace esvio::pipeline {
+
+/// Per-frame wall times [ms] of the three modules.
+struct ModuleTiming {
+  std::vector<double> events_ms;    ///< one per front-end frame
+  std::vector<double> tracking_ms;  ///< one per front-end frame
+  std::vector<double> filter_ms;    ///< one per frame handed to the filter
+  double events_total_s = 0.0, tracking_total_s = 0.0, filter_total_s = 0.0;
+};
+
+struct OdometryStats {
+  uint64_t imu_samples = 0;
+  uint64_t events[2] = {0, 0};
+  uint64_t frames = 0;               ///< frames produced by the front-end or fed as features
+  uint64_t frames_to_filter = 0;     ///< handed to Msckf::feedFrame
+  uint64_t frames_filtered = 0;      ///< feedFrame returned true (the filter moved)
+  uint64_t frames_before_init = 0;   ///< waited for initialisation
+  uint64_t observations = 0;         ///< FeatureObservations handed to the filter (both cameras)
+  bool initialized = false;
+  double t_init = 0.0;               ///< IMU time of the initialisation
+  double t_first = 0.0;              ///< IMU time of the first datum fed (any stream)
+  double t_last = 0.0;               ///< IMU time of the last datum fed
+  bool have_data = false;
+};
+
+/// TrackedFrame -> the filter's observations: one per camera a feature is seen in (the right one
+/// only when has_right), same id, raw pixels, t = frame.t.
+std::vector<msckf::FeatureObservation> toObservations(const frontend::TrackedFrame& frame);
+
+/// Median of v (0 for an empty vector; the mean of the two middle values for an even size).
+double median(std::vector<double> v);
+
+class Odometry {
+ public:
+  /// Throws std::invalid_argument("PipelineOptions.<field>: ...") for bad options and whatever
+  /// EventFrontend / Msckf throw for a bad rig.
+  Odometry(const core::RigCalibration& rig, const PipelineOptions& options);
+  ~Odometry();
+
+  /// Ground truth for InitMode::kGroundTruth (required then; ignored otherwise).
+  void setGroundTruthInitializer(std::shared_ptr<const GroundTruthInitializer> gt);
+
+  /// Called for every frame as it enters the queue (camera time, its observations): for tools
+  /// that log or draw the tracks, and for tests.
+  using FrameObserver =
+      std::function<void(double t_cam, const std::vector<msckf::FeatureObservation>& obs)>;
+  void setFrameObserver(FrameObserver f) { observer_ = std::move(f); }
+
+  void feedImu(const core::ImuSample& m);
+  /// Both cameras' events (each sorted, camera clock) with the promise of EventFrontend::process:
+  /// every event with t <= t_end is in this or an earlier call. Only with FeatureSource::kEvents.
+  void feedEvents(const core::EventArray& left, const core::EventArray& right, double t_end);
+  /// A frame of the front-end (or another tracker).
+  void feedTrackedFrame(const frontend::TrackedFrame& frame);
+  /// A frame of observations at camera time t_cam (every obs.t is set to t_cam).
+  void feedFeatureFrame(double t_cam, std::vector<msckf::FeatureObservation> obs);
+  /// Hands the queued frames to the filter (the IMU may not cover the last ones: the Msckf then
+  /// extrapolates a little or drops them).
+  void finish();
+
+  /// T_ItoG at the IMU time of every processed frame (thinned to options().output_rate).
+  const core::Trajectory& trajectory() const { return traj_; }
+  const msckf::Msckf& filter() const { return *msckf_; }
+  const frontend::EventFrontend* frontend() const { return frontend_.get(); }
+  const ModuleTiming& timing() const { return timing_; }
+  const OdometryStats& stats() const { return stats_; }
+  const PipelineOptions& options() const { return opt_; }
+  const core::RigCalibration& rig() const { return rig_; }
+
+ private:
+  struct PendingFrame {
+    double t_cam;
+    std::vector<msckf::FeatureObservation> obs;
+  };
+  using Clock = std::chrono::steady_clock;
+
+  void noteTime(double t_imu);
+  void runFrontend(const core::EventArray& left, const core::EventArray& right, double t_end,
+                   bool count_as_tracking);
+  void enqueue(double t_cam, std::vector<msckf::FeatureObservation> obs);
+  void drain(bool all);
+  void toFilter(PendingFrame& f);
+
+  core::RigCalibration rig_;
+  PipelineOptions opt_;
+  std::unique_ptr<frontend::EventFrontend> frontend_;
+  std::unique_ptr<msckf::Msckf> msckf_;
+  std::shared_ptr<const GroundTruthInitializer> gt_init_;
+  FrameObserver observer_;
+
+  std::deque<PendingFrame> queue_;
+  double last_imu_t_ = -1e300;
+  double last_frame_t_ = -1e300;   // camera clock, last frame enqueued
+  double last_event_t_[2] = {-1e300, -1e300};
+  double last_t_end_ = -1e300;
+  // The front-end's frame clock (kFixedRate), mirrored to cut batches at frame times.
+  bool fe_started_ = false;
+  double fe_t_first_ = 0.0;
+  long fe_index_ = 1;
+  double pending_events_s_ = 0.0;  // time-surface time since the last frame
+  double last_out_t_ = -1e300;
+
+  core::Trajectory traj_;
+  ModuleTiming timing_;
+  OdometryStats stats_;
+};
+
+}  // namespace esvio::pipeline

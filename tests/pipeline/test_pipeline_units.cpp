@@ -1,0 +1,342 @@
+// Unit tests of the pipeline pieces: observation conversion, config file mapping, the
+// gt_features.csv reader, the ground-truth initialiser and the front-end batch cutting.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "estimator/io/input_error.h"
+#include "estimator/pipeline/ground_truth_init.h"
+#include "estimator/pipeline/gt_features_csv.h"
+#include "estimator/pipeline/odometry.h"
+#include "estimator/pipeline/pipeline_config.h"
+#include "tests/pipeline/pipeline_fixture.h"
+#include "tests/test_util.h"
+
+using namespace esvio;
+using namespace esvio::pipeline;
+namespace test = esvio::test;
+
+namespace {
+
+std::string errorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(PipelineUnits, TrackedFrameBecomesOneObservationPerCameraWithTheSameId) {
+  frontend::TrackedFrame f;
+  f.t = 3.25;
+  frontend::TrackedFeature a, b;
+  a.id = 7;
+  a.uv[0] = core::Vec2(10, 20);
+  a.uv[1] = core::Vec2(4, 20.5);
+  a.has_right = true;
+  b.id = 9;
+  b.uv[0] = core::Vec2(30, 40);
+  b.uv[1] = core::Vec2(99, 99);  // not matched: must not be used
+  b.has_right = false;
+  f.features = {a, b};
+  const auto obs = toObservations(f);
+  ASSERT_EQ(obs.size(), 3u);
+  EXPECT_EQ(obs[0].id, 7u);
+  EXPECT_EQ(obs[0].cam, 0);
+  EXPECT_EQ(obs[0].uv, core::Vec2(10, 20));
+  EXPECT_EQ(obs[1].id, 7u);
+  EXPECT_EQ(obs[1].cam, 1);
+  EXPECT_EQ(obs[1].uv, core::Vec2(4, 20.5));
+  EXPECT_EQ(obs[2].id, 9u);
+  EXPECT_EQ(obs[2].cam, 0);
+  for (const auto& o : obs) EXPECT_EQ(o.t, 3.25);
+}
+
+TEST(PipelineUnits, MedianOfOddEvenAndEmpty) {
+  EXPECT_EQ(median({}), 0.0);
+  EXPECT_EQ(median({3, 1, 2}), 2.0);
+  EXPECT_EQ(median({4, 1, 3, 2}), 2.5);
+}
+
+TEST(PipelineUnits, ConfigMapsNestedKeysOntoTheOptions) {
+  PipelineOptions o;
+  RunnerOptions r;
+  applyConfigText(
+      "features: gt\ninit: groundtruth\noutput_rate: 20\n"
+      "frontend:\n  mode: event_count\n  events_per_frame: 5000\n"
+      "  tracker: {max_features: 77, undistort: true}\n"
+      "msckf:\n  max_clones: 7\n  updater:\n    pixel_sigma: 1.5\n"
+      "    triangulator: {max_depth: 33}\n"
+      "runner: {event_window: 0.02}\n",
+      "cfg.yaml", &o, &r);
+  EXPECT_EQ(o.features, FeatureSource::kGtFeatures);
+  EXPECT_EQ(o.init, InitMode::kGroundTruth);
+  EXPECT_EQ(o.output_rate, 20.0);
+  EXPECT_EQ(o.frontend.mode, frontend::FrameMode::kEventCount);
+  EXPECT_EQ(o.frontend.events_per_frame, 5000);
+  EXPECT_EQ(o.frontend.tracker.max_features, 77);
+  EXPECT_TRUE(o.frontend.tracker.undistort);
+  EXPECT_EQ(o.msckf.max_clones, 7);
+  EXPECT_EQ(o.msckf.updater.pixel_sigma, 1.5);
+  EXPECT_EQ(o.msckf.updater.triangulator.max_depth, 33.0);
+  EXPECT_EQ(r.event_window, 0.02);
+  // Untouched keys keep their values.
+  EXPECT_EQ(o.msckf.keyframe.min_parallax_px, msckf::KeyframeOptions().min_parallax_px);
+  EXPECT_EQ(o.validate(), "");
+}
+
+TEST(PipelineUnits, ConfigErrorsNameTheFileTheKeyAndTheLine) {
+  PipelineOptions o;
+  RunnerOptions r;
+  auto err = [&](const std::string& yaml) {
+    return errorOf([&] { applyConfigText(yaml, "opts.yaml", &o, &r); });
+  };
+  EXPECT_EQ(err("msckf:\n  updater:\n    pixel_sigmaa: 2\n"),
+            "opts.yaml:msckf.updater.pixel_sigmaa: unknown key (line 3)");
+  EXPECT_EQ(err("frontendd: {frame_rate: 30}\n"), "opts.yaml:frontendd: unknown key (line 1)");
+  EXPECT_EQ(err("frontend:\n  frame_rate: fast\n"),
+            "opts.yaml:frontend.frame_rate: expected a number, got 'fast' (line 2)");
+  EXPECT_EQ(err("frontend:\n  tracker: 3\n"),
+            "opts.yaml:frontend.tracker: expected a map of options (line 2)");
+  EXPECT_EQ(err("msckf:\n  max_clones: [1, 2]\n"),
+            "opts.yaml:msckf.max_clones: expected an integer (line 2)");
+  EXPECT_EQ(err("features: lines\n"),
+            "opts.yaml:features: expected events or gt, got 'lines' (line 1)");
+  EXPECT_EQ(err("frontend:\n  tracker:\n    stereo: yes\n"),
+            "opts.yaml:frontend.tracker.stereo: expected true or false, got 'yes' (line 3)");
+  EXPECT_NE(err("a: [1, 2\n").find("opts.yaml:line 2: bad YAML"), std::string::npos);
+  // runner.* only exists when a RunnerOptions is given.
+  EXPECT_EQ(errorOf([&] { applyConfigText("runner: {event_window: 1}\n", "x.yaml", &o, nullptr); }),
+            "x.yaml:runner: unknown key (line 1)");
+  // A missing file names the file.
+  EXPECT_EQ(errorOf([&] { applyConfigFile("/nonexistent/o.yaml", &o, &r); }),
+            "/nonexistent/o.yaml: cannot open config file");
+}
+
+TEST(PipelineUnits, ConfigValuesReadBackToTheSameOptions) {
+  PipelineOptions a;
+  a.msckf.updater.pixel_sigma = 0.7;
+  a.frontend.tracker.klt_window = 21;
+  a.init = InitMode::kGroundTruth;
+  RunnerOptions ra;
+  ra.imu_lookahead = 0.125;
+  std::string yaml;
+  for (const auto& [k, v] : configValues(a, ra)) {
+    // Dotted keys as one flow map per leaf would need nesting; YAML accepts "a: {b: {c: v}}".
+    std::string line, close;
+    std::size_t start = 0, dot;
+    while ((dot = k.find('.', start)) != std::string::npos) {
+      line += k.substr(start, dot - start) + ": {";
+      close += "}";
+      start = dot + 1;
+    }
+    yaml += "---\n" + line + k.substr(start) + ": " + v + close + "\n";
+  }
+  // Apply each document separately (a key may appear in many leaves' maps).
+  PipelineOptions b;
+  RunnerOptions rb;
+  std::size_t pos = 0;
+  while ((pos = yaml.find("---\n", pos)) != std::string::npos) {
+    const std::size_t next = yaml.find("---\n", pos + 4);
+    applyConfigText(yaml.substr(pos + 4, next == std::string::npos ? std::string::npos
+                                                                   : next - pos - 4),
+                    "round.yaml", &b, &rb);
+    pos = pos + 4;
+  }
+  EXPECT_EQ(configValues(b, rb), configValues(a, ra));
+  EXPECT_EQ(b.msckf.updater.pixel_sigma, 0.7);
+  EXPECT_EQ(rb.imu_lookahead, 0.125);
+}
+
+TEST(PipelineUnits, OptionsValidateNamesTheNestedField) {
+  PipelineOptions o;
+  o.msckf.updater.pixel_sigma = -1;
+  EXPECT_EQ(o.validate().rfind("msckf.updater.pixel_sigma", 0), 0u) << o.validate();
+  o = PipelineOptions();
+  o.frontend.frame_rate = 0;
+  EXPECT_EQ(o.validate().rfind("frontend.frame_rate", 0), 0u) << o.validate();
+  o = PipelineOptions();
+  o.output_rate = -1;
+  EXPECT_EQ(o.validate().rfind("output_rate", 0), 0u);
+  o = PipelineOptions();
+  o.groundtruth_init.sigma_velocity = 0;
+  EXPECT_EQ(o.validate().rfind("groundtruth_init.sigma_velocity", 0), 0u);
+  RunnerOptions r;
+  r.event_window = 0;
+  EXPECT_EQ(r.validate().rfind("event_window", 0), 0u);
+  EXPECT_THROW(Odometry(sim::fixture::smallRig(), o), std::invalid_argument);
+}
+
+TEST(PipelineUnits, GtFeatureReaderGroupsFramesAndNamesBadLines) {
+  const auto dir = test::scratchDir();
+  const std::string head = "t,id,cam,u,v,u_true,v_true\n";
+  const std::string good = head +
+                           "1.0,3,0,10.5,20,10,20\n1.0,3,1,5,20,5,20\n1.0,4,0,1,2,1,2\n"
+                           "1.05,3,0,11,20,11,20\n";
+  {
+    GtFeatureCsvReader r(test::writeFile(dir, "a.csv", good));
+    GtFeatureFrame f;
+    double t;
+    ASSERT_TRUE(r.peekTime(&t));
+    EXPECT_EQ(t, 1.0);
+    ASSERT_TRUE(r.next(&f));
+    EXPECT_EQ(f.t_imu, 1.0);
+    ASSERT_EQ(f.obs.size(), 3u);
+    EXPECT_EQ(f.obs[1].cam, 1);
+    EXPECT_EQ(f.obs[0].uv, core::Vec2(10.5, 20));
+    EXPECT_EQ(f.uv_true[0], core::Vec2(10, 20));
+    ASSERT_TRUE(r.next(&f));
+    EXPECT_EQ(f.t_imu, 1.05);
+    EXPECT_EQ(f.obs.size(), 1u);
+    EXPECT_FALSE(r.next(&f));
+  }
+  auto err = [&](const std::string& name, const std::string& text) {
+    const std::string path = test::writeFile(dir, name, text);
+    return errorOf([&] {
+      GtFeatureCsvReader r(path);
+      GtFeatureFrame f;
+      while (r.next(&f)) {
+      }
+    });
+  };
+  const std::string p = (dir / "").string();
+  EXPECT_EQ(err("h.csv", "t,id,cam,u,v\n"),
+            p + "h.csv:1: expected the header 't,id,cam,u,v,u_true,v_true'");
+  EXPECT_EQ(err("n.csv", head + "1.0,3,0,10,20,10,20\n1.0,4,0,abc,20,10,20\n"),
+            p + "n.csv:3: column 4 (u) is not a number: 'abc'");
+  EXPECT_EQ(err("c.csv", head + "1.0,3,2,10,20,10,20\n"),
+            p + "c.csv:2: column 3 (cam) must be 0 or 1, got 2");
+  EXPECT_EQ(err("o.csv", head + "1.1,3,0,10,20,10,20\n1.0,3,0,10,20,10,20\n"),
+            p + "o.csv:3: t 1 is before the previous line's 1.1 (lines must be in time order)");
+  EXPECT_EQ(err("d.csv", head + "1.0,3,0,10,20,10,20\n1.0,3,0,11,20,10,20\n"),
+            p + "d.csv:3: id 3 cam 0 appears twice at t 1");
+  EXPECT_NE(err("m.csv", head + "1.0,3,0,10,20,10\n").find("m.csv:2: column 7 (v_true) missing"),
+            std::string::npos);
+  EXPECT_NE(err("t.csv", head + "1.0,3,0,10,20,10,20").find("t.csv:2: truncated last line"),
+            std::string::npos);
+}
+
+TEST(PipelineUnits, GroundTruthInitGivesPoseVelocityAndBiases) {
+  // Constant velocity (1, -2, 0.5) m/s and a constant yaw rate, sampled at 200 Hz.
+  core::Trajectory gt;
+  const core::Vec3 v(1.0, -2.0, 0.5);
+  for (int k = 0; k <= 400; ++k) {
+    const double t = 5.0 + k * 0.005;
+    gt.push_back({t, core::Pose(core::expQuat(core::Vec3(0, 0, 0.3 * (t - 5.0))),
+                                core::Vec3(0.1, 0.2, 0.3) + v * (t - 5.0))});
+  }
+  std::vector<BiasSample> bias(2);
+  bias[0].t = 5.0;
+  bias[0].bg = core::Vec3(1e-3, 0, 0);
+  bias[1].t = 6.0;
+  bias[1].bg = core::Vec3(2e-3, 0, 0);
+  GroundTruthInitOptions opt;
+  GroundTruthInitializer init(gt, bias, opt);
+  msckf::ImuState x;
+  msckf::Mat15 P0;
+  ASSERT_TRUE(init.stateAt(5.5123, &x, &P0));
+  EXPECT_EQ(x.t, 5.5123);
+  EXPECT_LT((x.v_IinG - v).norm(), 1e-9);
+  EXPECT_LT((x.p_IinG - (core::Vec3(0.1, 0.2, 0.3) + v * 0.5123)).norm(), 1e-9);
+  EXPECT_NEAR(x.q_ItoG.angularDistance(core::expQuat(core::Vec3(0, 0, 0.3 * 0.5123))), 0.0, 1e-9);
+  EXPECT_EQ(x.bg.x(), 1e-3);
+  EXPECT_EQ(P0(0, 0), opt.sigma_theta * opt.sigma_theta);
+  EXPECT_EQ(P0(8, 8), opt.sigma_velocity * opt.sigma_velocity);
+  // One-sided at the very start, still exact for constant velocity.
+  ASSERT_TRUE(init.stateAt(5.0, &x, &P0));
+  EXPECT_LT((x.v_IinG - v).norm(), 1e-9);
+  ASSERT_TRUE(init.stateAt(6.5, &x, &P0));
+  EXPECT_EQ(x.bg.x(), 2e-3);
+  EXPECT_FALSE(init.stateAt(4.9, &x, &P0));
+  EXPECT_FALSE(init.stateAt(7.1, &x, &P0));
+}
+
+// The Odometry cuts event batches at the frame times to time the time-surface update and the
+// tracking apart; the frames must be exactly those of one EventFrontend::process per batch.
+TEST(PipelineUnits, CuttingBatchesAtFrameTimesChangesNoFrame) {
+  const core::RigCalibration rig = sim::fixture::smallRig();
+  // Edges of bright squares drifting right at 200 px/s, both cameras (the right one shifted):
+  // enough structure for corners and tracks.
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> U(0, 1);
+  auto makeEvents = [&](double t0, double t1, int shift) {
+    core::EventArray a;
+    const double t1_us = std::round(t1 * 1e6);  // events stay inside [t0, t1)
+    for (double t = t0; t < t1; t += 2e-4) {
+      const double off = 200.0 * t;
+      for (int s = 0; s < 6; ++s) {
+        const int x0 = static_cast<int>(std::fmod(20 + 25 * s + off, 150.0)) - shift;
+        const int y0 = 15 + 15 * (s % 4);
+        for (int d = 0; d < 12; ++d) {
+          const int xs[4] = {x0 + d, x0 + d, x0, x0 + 12};
+          const int ys[4] = {y0, y0 + 12, y0 + d, y0 + d};
+          for (int k = 0; k < 4; ++k)
+            if (xs[k] >= 0 && xs[k] < 160 && ys[k] >= 0 && ys[k] < 120 && U(rng) < 0.3)
+              a.push_back({std::min(std::round((t + 1e-4 * U(rng)) * 1e6), t1_us - 1.0) / 1e6,
+                           static_cast<uint16_t>(xs[k]), static_cast<uint16_t>(ys[k]),
+                           static_cast<int8_t>(1)});
+        }
+      }
+    }
+    std::vector<size_t> idx(a.size());
+    for (size_t i = 0; i < idx.size(); ++i) idx[i] = i;
+    std::stable_sort(idx.begin(), idx.end(), [&](size_t i, size_t j) { return a.t[i] < a.t[j]; });
+    core::EventArray s;
+    for (size_t i : idx) s.push_back({a.t[i], a.x[i], a.y[i], a.p[i]});
+    return s;
+  };
+  PipelineOptions opt = PipelineOptions::defaultsFor(rig);
+  opt.frontend.frame_rate = 40.0;
+  Odometry odo(rig, opt);
+  std::vector<std::pair<double, std::vector<msckf::FeatureObservation>>> seen;
+  odo.setFrameObserver([&](double t, const std::vector<msckf::FeatureObservation>& o) {
+    seen.emplace_back(t, o);
+  });
+  frontend::EventFrontend fe(rig, opt.frontend);
+  std::vector<frontend::TrackedFrame> ref;
+  const double window = 0.013;  // not a multiple of the frame period
+  for (int k = 0; k < 40; ++k) {
+    const double ta = 1.0 + k * window, tb = ta + window;
+    const core::EventArray l = makeEvents(ta, tb, 0), r = makeEvents(ta, tb, 6);
+    odo.feedEvents(l, r, tb - 0.5e-6);
+    for (auto& f : fe.process(l, r, tb - 0.5e-6)) ref.push_back(f);
+  }
+  ASSERT_GE(ref.size(), 18u);
+  ASSERT_EQ(seen.size(), ref.size());
+  size_t total = 0;
+  for (size_t i = 0; i < ref.size(); ++i) {
+    EXPECT_EQ(seen[i].first, ref[i].t);
+    const auto expect = toObservations(ref[i]);
+    ASSERT_EQ(seen[i].second.size(), expect.size()) << "frame " << i;
+    for (size_t j = 0; j < expect.size(); ++j) {
+      EXPECT_EQ(seen[i].second[j].id, expect[j].id);
+      EXPECT_EQ(seen[i].second[j].cam, expect[j].cam);
+      EXPECT_EQ(seen[i].second[j].uv, expect[j].uv);
+    }
+    total += expect.size();
+  }
+  EXPECT_GT(total, 100u);  // the comparison is about real tracks, not empty frames
+  // One events and one tracking time per frame; the frames were not fed IMU, so none reached
+  // the filter.
+  EXPECT_EQ(odo.timing().events_ms.size(), ref.size());
+  EXPECT_EQ(odo.timing().tracking_ms.size(), ref.size());
+  EXPECT_EQ(odo.stats().frames_to_filter, 0u);
+  EXPECT_THROW(odo.feedEvents(core::EventArray(), core::EventArray(), 1.0), std::invalid_argument);
+}
+
+TEST(PipelineUnits, OutOfOrderFeedsAreRejected) {
+  PipelineOptions opt = PipelineOptions::defaultsFor(sim::fixture::smallRig());
+  opt.features = FeatureSource::kGtFeatures;
+  Odometry odo(sim::fixture::smallRig(), opt);
+  core::ImuSample m;
+  m.t = 1.0;
+  m.a = core::Vec3(0, 0, 9.81);
+  odo.feedImu(m);
+  EXPECT_THROW(odo.feedImu(m), std::invalid_argument);
+  odo.feedFeatureFrame(0.5, {});
+  EXPECT_THROW(odo.feedFeatureFrame(0.5, {}), std::invalid_argument);
+  EXPECT_THROW(odo.feedEvents(core::EventArray(), core::EventArray(), 1.0), std::logic_error);
+}

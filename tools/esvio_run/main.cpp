@@ -1,0 +1,279 @@
+// esvio_run: runs the odometry (event front-end -> MSCKF) on a dataset directory and writes the
+// estimated trajectory as TUM (t tx ty tz qx qy qz qw, T_ItoG, IMU clock), which evo and
+// esvio_eval read.
+//
+//   esvio_run --dataset DIR --out traj.tum [--features events|gt] [--config options.yaml]
+//             [--init auto|groundtruth] [--stats stats.json] [--max-duration S] [--quiet]
+//
+// --features gt runs the filter on the simulator's gt_features.csv instead of the front-end.
+// --init groundtruth (test-only) starts the filter at the ground-truth state of the first frame
+// (estimator/pipeline/ground_truth_init.h); auto leaves initialisation to the Msckf.
+// Command-line values override the config file's. Progress goes to stderr, the summary to
+// stdout. Bad input (missing files, malformed lines, unknown config keys, out-of-order times)
+// exits 1 with one line on stderr and writes nothing; the outputs are written atomically (temp +
+// rename) only after a complete run.
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <string>
+
+#include "estimator/io/input_error.h"
+#include "estimator/io/text_parse.h"
+#include "estimator/io/trajectory_io.h"
+#include "estimator/pipeline/dataset_runner.h"
+#include "estimator/pipeline/odometry.h"
+#include "estimator/pipeline/pipeline_config.h"
+
+using namespace esvio;
+namespace fs = std::filesystem;
+
+namespace {
+
+double now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+std::string clock(double seconds) {
+  const long s = std::lround(std::max(0.0, seconds));
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%02ld:%02ld:%02ld", s / 3600, (s / 60) % 60, s % 60);
+  return buf;
+}
+
+// One line on stderr, rewritten at most twice a second (as esvio_sim's).
+class Progress {
+ public:
+  explicit Progress(const pipeline::Odometry& odo) : odo_(odo), start_(now()) {}
+  void update(double done, double total, bool force = false) {
+    const double wall = now() - start_;
+    if (!force && wall - last_ < 0.5) return;
+    last_ = wall;
+    const double rt = wall > 0 ? done / wall : 0.0;
+    const auto& st = odo_.stats();
+    if (std::isfinite(total) && total > 0) {
+      const double frac = std::clamp(done / total, 0.0, 1.0);
+      const int width = 30, fill = static_cast<int>(std::round(frac * width));
+      const double eta = rt > 0 ? (total - done) / rt : 0.0;
+      std::fprintf(stderr, "\r[%s%s] %6.2f/%.2f s data | %6llu frames | %s | %5.2fx real time | ETA %s ",
+                   std::string(fill, '#').c_str(), std::string(width - fill, '.').c_str(), done,
+                   total, static_cast<unsigned long long>(st.frames),
+                   st.initialized ? "running " : "init... ", rt, clock(eta).c_str());
+    } else {
+      std::fprintf(stderr, "\r%6.2f s data | %6llu frames | %s | %5.2fx real time ", done,
+                   static_cast<unsigned long long>(st.frames),
+                   st.initialized ? "running " : "init... ", rt);
+    }
+    std::fflush(stderr);
+  }
+  double elapsed() const { return now() - start_; }
+
+ private:
+  const pipeline::Odometry& odo_;
+  double start_, last_ = -1.0;
+};
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const std::size_t i = static_cast<std::size_t>(pos);
+  const double f = pos - static_cast<double>(i);
+  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
+}
+
+nlohmann::json timingJson(const std::vector<double>& ms, double total_s) {
+  return {{"median_ms", pipeline::median(ms)}, {"p90_ms", percentile(ms, 0.9)},
+          {"max_ms", ms.empty() ? 0.0 : *std::max_element(ms.begin(), ms.end())},
+          {"total_s", total_s}, {"n", ms.size()}};
+}
+
+// The folder the output goes to must exist: checked before the run, not after an hour of it.
+void checkOutputPath(const std::string& opt, const std::string& path) {
+  const fs::path p(path);
+  const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
+  if (!fs::is_directory(dir))
+    throw std::invalid_argument(opt + ": folder '" + dir.string() + "' does not exist");
+  if (fs::is_directory(p)) throw std::invalid_argument(opt + ": '" + path + "' is a folder");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Run the event-based stereo VIO on a dataset directory and write a TUM trajectory",
+               "esvio_run"};
+  std::string dataset, out, features_name, config, init_name, stats_path;
+  double max_duration = 0.0;
+  bool quiet = false;
+  app.add_option("--dataset", dataset, "dataset directory (esvio_sim output or converted recording)")
+      ->required();
+  app.add_option("--out", out, "estimated trajectory, TUM (T_ItoG, IMU clock)")->required();
+  app.add_option("--features", features_name,
+                 "events (front-end on events_*.h5) | gt (gt_features.csv of a simulation); "
+                 "default: the config's, else events");
+  app.add_option("--config", config, "YAML options (keys as in estimator/pipeline/pipeline_config.h)");
+  app.add_option("--init", init_name,
+                 "auto (the filter's own initialisation) | groundtruth (test-only: start at the "
+                 "ground truth); default: the config's, else auto");
+  app.add_option("--stats", stats_path, "also write timing and counters as JSON here");
+  CLI::Option* max_duration_opt =
+      app.add_option("--max-duration", max_duration, "only the first this many seconds of data");
+  app.add_flag("--quiet", quiet, "no progress line");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "esvio_run: error: %s\n", e.what());
+    return e.get_exit_code() != 0 ? e.get_exit_code() : 2;
+  }
+
+  bool progress_shown = false;
+  try {
+    checkOutputPath("--out", out);
+    if (!stats_path.empty()) checkOutputPath("--stats", stats_path);
+
+    const core::RigCalibration rig = pipeline::readDatasetRig(dataset);
+    pipeline::PipelineOptions opt = pipeline::PipelineOptions::defaultsFor(rig);
+    pipeline::RunnerOptions ropt;
+    if (!config.empty()) pipeline::applyConfigFile(config, &opt, &ropt);
+    if (!features_name.empty() && !pipeline::parseFeatureSource(features_name, &opt.features))
+      throw std::invalid_argument("--features: expected events or gt, got '" + features_name + "'");
+    if (!init_name.empty() && !pipeline::parseInitMode(init_name, &opt.init))
+      throw std::invalid_argument("--init: expected auto or groundtruth, got '" + init_name + "'");
+    if (max_duration_opt->count() > 0) ropt.max_duration = max_duration;
+    const std::string where = config.empty() ? "options" : config;
+    if (const std::string e = opt.validate(); !e.empty())
+      throw std::invalid_argument(where + ": " + e);
+    if (const std::string e = ropt.validate(); !e.empty())
+      throw std::invalid_argument((max_duration_opt->count() > 0 ? "--max-duration / " : "") +
+                                  where + ": runner." + e);
+
+    pipeline::DatasetRunner runner(dataset, rig, opt, ropt);
+    pipeline::Odometry odo(rig, opt);
+    Progress progress(odo);
+    runner.run(odo, [&](double done, double total) {
+      if (quiet) return;
+      progress.update(done, total);
+      progress_shown = true;
+    });
+    const double wall = progress.elapsed();
+    if (progress_shown) {
+      const double done = odo.stats().have_data ? odo.stats().t_last - odo.stats().t_first : 0.0;
+      progress.update(done, done, true);
+      std::fprintf(stderr, "\n");
+      progress_shown = false;
+    }
+
+    const pipeline::OdometryStats& st = odo.stats();
+    const msckf::MsckfStats& fs_ = odo.filter().stats();
+    const core::Trajectory& traj = odo.trajectory();
+    if (traj.empty()) {
+      if (st.initialized)
+        throw std::runtime_error("no pose estimated: the filter initialised at t " +
+                                 std::to_string(st.t_init) + " but processed none of the " +
+                                 std::to_string(st.frames) +
+                                 " frames (does the IMU cover them?)");
+      throw std::runtime_error(
+          "no pose estimated: the filter never initialised on " + std::to_string(st.frames) +
+          " frames" +
+          (opt.init == pipeline::InitMode::kAuto
+               ? " (msckf.initializer.mode " +
+                     std::string(msckf::toString(opt.msckf.initializer.mode)) +
+                     "; last attempt: " +
+                     (odo.filter().lastInitFailure().empty() ? std::string("none")
+                                                             : odo.filter().lastInitFailure()) +
+                     ")"
+               : std::string(" (the ground truth does not cover the frames?)")));
+    }
+    io::writeTumTrajectory(out, traj);
+
+    const double data_s = st.have_data ? st.t_last - st.t_first : 0.0;
+    const double rtf = wall > 0 ? data_s / wall : 0.0;
+    const pipeline::ModuleTiming& tm = odo.timing();
+    const bool events = opt.features == pipeline::FeatureSource::kEvents;
+    std::printf("esvio_run: %s -> %s (%s features, init %s)\n", dataset.c_str(), out.c_str(),
+                pipeline::toString(opt.features), pipeline::toString(opt.init));
+    std::printf("  frames %llu (to filter %llu, filtered %llu, before init %llu), poses %zu\n",
+                static_cast<unsigned long long>(st.frames),
+                static_cast<unsigned long long>(st.frames_to_filter),
+                static_cast<unsigned long long>(st.frames_filtered),
+                static_cast<unsigned long long>(st.frames_before_init), traj.size());
+    std::printf("  observations %llu, features used %llu (chi2-rejected %llu, "
+                "triangulation-rejected %llu), updates %llu, keyframes %llu\n",
+                static_cast<unsigned long long>(st.observations),
+                static_cast<unsigned long long>(fs_.features_used),
+                static_cast<unsigned long long>(fs_.features_rejected_chi2),
+                static_cast<unsigned long long>(fs_.features_rejected_triangulation),
+                static_cast<unsigned long long>(fs_.updates),
+                static_cast<unsigned long long>(fs_.keyframes));
+    std::printf("  initialised at t %.3f s (%.3f s after the data start, %s)\n", st.t_init,
+                st.t_init - st.t_first,
+                opt.init == pipeline::InitMode::kGroundTruth ? "ground truth"
+                                                             : msckf::toString(fs_.init_method));
+    if (events)
+      std::printf("  timing median per frame: events %.3f ms, tracking %.3f ms, filter %.3f ms\n",
+                  pipeline::median(tm.events_ms), pipeline::median(tm.tracking_ms),
+                  pipeline::median(tm.filter_ms));
+    else
+      std::printf("  timing median per frame: filter %.3f ms\n", pipeline::median(tm.filter_ms));
+    std::printf("  %.2f s of data in %.2f s wall (%.2f s reading files): %.2fx real time\n",
+                data_s, wall, runner.readSeconds(), rtf);
+
+    if (!stats_path.empty()) {
+      nlohmann::json j;
+      j["dataset"] = dataset;
+      j["out"] = out;
+      j["features"] = pipeline::toString(opt.features);
+      j["init"] = pipeline::toString(opt.init);
+      j["frames"] = st.frames;
+      j["frames_to_filter"] = st.frames_to_filter;
+      j["frames_filtered"] = st.frames_filtered;
+      j["frames_before_init"] = st.frames_before_init;
+      j["poses"] = traj.size();
+      j["observations"] = st.observations;
+      j["events"] = {st.events[0], st.events[1]};
+      j["imu_samples"] = st.imu_samples;
+      j["initialized"] = st.initialized;
+      j["t_init"] = st.t_init;
+      j["init_delay_s"] = st.t_init - st.t_first;
+      j["init_method"] = opt.init == pipeline::InitMode::kGroundTruth
+                             ? std::string("groundtruth")
+                             : std::string(msckf::toString(fs_.init_method));
+      j["data_duration_s"] = data_s;
+      j["wall_s"] = wall;
+      j["read_s"] = runner.readSeconds();
+      j["real_time_factor"] = rtf;
+      j["timing"] = {{"events", timingJson(tm.events_ms, tm.events_total_s)},
+                     {"tracking", timingJson(tm.tracking_ms, tm.tracking_total_s)},
+                     {"filter", timingJson(tm.filter_ms, tm.filter_total_s)}};
+      j["msckf"] = {{"imu_accepted", fs_.imu_accepted},
+                    {"imu_rejected", fs_.imu_rejected},
+                    {"frames_processed", fs_.frames_processed},
+                    {"frames_before_init", fs_.frames_before_init},
+                    {"frames_dropped", fs_.frames_dropped},
+                    {"obs_dropped_invalid", fs_.obs_dropped_invalid},
+                    {"keyframes", fs_.keyframes},
+                    {"updates", fs_.updates},
+                    {"features_used", fs_.features_used},
+                    {"features_rejected_chi2", fs_.features_rejected_chi2},
+                    {"features_rejected_triangulation", fs_.features_rejected_triangulation},
+                    {"covariance_repairs", fs_.covariance_repairs}};
+      nlohmann::json cfg = nlohmann::json::object();
+      for (const auto& [k, v] : pipeline::configValues(opt, ropt)) cfg[k] = v;
+      j["options"] = cfg;
+      io::writeTextFileAtomically(stats_path, j.dump(2) + "\n");
+    }
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%sesvio_run: error: %s\n", progress_shown ? "\n" : "", e.what());
+    return 1;
+  }
+}
