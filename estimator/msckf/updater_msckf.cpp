@@ -41,35 +41,39 @@ bool projectClone(const State& s, const Clone& cl, const CameraState& cam, const
 }
 }  // namespace
 
-bool UpdaterMsckf::linearize(const State& s, const FeatureTrack& f, const Vec3& p_FinG,
-                             FeatureSystem* sys) const {
-  // Local column layout: clones first (in time order), then per-camera extrinsics/intrinsics.
-  std::vector<Block> blocks;
-  std::map<int, int> col_of;  // global offset -> local column
-  int ncols = 0;
-  auto addBlock = [&](const Block& b) {
-    if (!b.active() || col_of.count(b.offset)) return;
-    col_of[b.offset] = ncols;
-    ncols += b.dim;
-    blocks.push_back(b);
+// One camera observation of a feature linearised at p_FinG: r ~ J dx_J + B dp_F, where J packs
+// the columns of the clone (6), extrinsics (6) and intrinsics (8) blocks that are estimated and
+// col maps each packed column to the update-local column.
+struct ObsLin {
+  struct Run {
+    int local = 0;   // first update-local column
+    int packed = 0;  // first packed column
+    int len = 0;
   };
-  int nrows = 0;
-  for (const auto& [t, so] : f.obs) {
-    auto it = s.clones.find(t);
-    if (it == s.clones.end()) continue;
-    addBlock(it->second.block);
-    for (int c = 0; c < 2; ++c) {
-      if (!so.has[c]) continue;
-      addBlock(s.cam[c].extrinsics);
-      addBlock(s.cam[c].intrinsics);
-      nrows += 2;
-    }
+  Eigen::Matrix<double, 2, 20> J = Eigen::Matrix<double, 2, 20>::Zero();
+  std::array<Run, 3> runs{};  // the packed columns as contiguous local ranges (one per block)
+  int n = 0;
+  int nruns = 0;
+  Mat23 B;
+  core::Vec2 r;
+};
+
+namespace {
+
+// Local column layout of a set of blocks (each block once, in the order added).
+struct LocalLayout {
+  std::vector<int> cols;         // local column -> state index
+  std::map<int, int> local_of;   // block offset -> first local column
+  void add(const Block& b) {
+    if (!b.active() || local_of.count(b.offset)) return;
+    local_of[b.offset] = static_cast<int>(cols.size());
+    for (int k = 0; k < b.dim; ++k) cols.push_back(b.offset + k);
   }
-  if (nrows == 0) return false;
-  sys->r.resize(nrows);
-  sys->H_x = Eigen::MatrixXd::Zero(nrows, ncols);
-  sys->H_f.resize(nrows, 3);
-  int row = 0;
+};
+
+bool linearizeSparse(const State& s, const FeatureTrack& f, const Vec3& p_FinG,
+                     const LocalLayout& lay, std::vector<ObsLin>* out) {
+  out->clear();
   ProjectionJacobians J;
   for (const auto& [t, so] : f.obs) {
     auto it = s.clones.find(t);
@@ -79,15 +83,61 @@ bool UpdaterMsckf::linearize(const State& s, const FeatureTrack& f, const Vec3& 
       const CameraState& cam = s.cam[c];
       core::Vec2 uv;
       if (!projectClone(s, it->second, cam, p_FinG, &uv, &J)) return false;
-      sys->r.segment<2>(row) = so.uv[c] - uv;
-      sys->H_x.block<2, 6>(row, col_of[it->second.block.offset]) = J.H_clone;
-      if (cam.extrinsics.active())
-        sys->H_x.block<2, 6>(row, col_of[cam.extrinsics.offset]) = J.H_ext;
-      if (cam.intrinsics.active())
-        sys->H_x.block<2, 8>(row, col_of[cam.intrinsics.offset]) = J.H_intr;
-      sys->H_f.block<2, 3>(row, 0) = J.H_f;
-      row += 2;
+      ObsLin o;
+      o.r = so.uv[c] - uv;
+      o.B = J.H_f;
+      auto put = [&](const Block& b, const auto& Jb) {
+        if (!b.active()) return;
+        const int l0 = lay.local_of.at(b.offset);
+        o.runs[o.nruns++] = ObsLin::Run{l0, o.n, b.dim};
+        o.J.middleCols(o.n, b.dim) = Jb;
+        o.n += b.dim;
+      };
+      put(it->second.block, J.H_clone);
+      put(cam.extrinsics, J.H_ext);
+      put(cam.intrinsics, J.H_intr);
+      out->push_back(o);
     }
+  }
+  return !out->empty();
+}
+
+}  // namespace
+
+bool UpdaterMsckf::linearize(const State& s, const FeatureTrack& f, const Vec3& p_FinG,
+                             FeatureSystem* sys) const {
+  // Local column layout: the feature's blocks in the order met (clone, then that camera's
+  // extrinsics and intrinsics), filled densely from the sparse linearisation.
+  LocalLayout lay;
+  std::vector<Block> blocks;
+  auto addBlock = [&](const Block& b) {
+    if (!b.active() || lay.local_of.count(b.offset)) return;
+    lay.add(b);
+    blocks.push_back(b);
+  };
+  for (const auto& [t, so] : f.obs) {
+    auto it = s.clones.find(t);
+    if (it == s.clones.end()) continue;
+    addBlock(it->second.block);
+    for (int c = 0; c < 2; ++c) {
+      if (!so.has[c]) continue;
+      addBlock(s.cam[c].extrinsics);
+      addBlock(s.cam[c].intrinsics);
+    }
+  }
+  std::vector<ObsLin> obs;
+  if (!linearizeSparse(s, f, p_FinG, lay, &obs)) return false;
+  const int nrows = 2 * static_cast<int>(obs.size());
+  sys->r.resize(nrows);
+  sys->H_x = Eigen::MatrixXd::Zero(nrows, static_cast<int>(lay.cols.size()));
+  sys->H_f.resize(nrows, 3);
+  for (int k = 0; k < static_cast<int>(obs.size()); ++k) {
+    const ObsLin& o = obs[k];
+    sys->r.segment<2>(2 * k) = o.r;
+    sys->H_f.middleRows<2>(2 * k) = o.B;
+    for (int q = 0; q < o.nruns; ++q)
+      sys->H_x.block(2 * k, o.runs[q].local, 2, o.runs[q].len) =
+          o.J.middleCols(o.runs[q].packed, o.runs[q].len);
   }
   sys->blocks = std::move(blocks);
   return true;
@@ -128,23 +178,6 @@ bool UpdaterMsckf::ekfUpdate(State& s, const Eigen::MatrixXd& H, const Eigen::Ve
   return true;
 }
 
-// One camera observation of a feature linearised at p_FinG: r ~ J dx_J + B dp_F, where J packs
-// the columns of the clone (6), extrinsics (6) and intrinsics (8) blocks that are estimated and
-// col maps each packed column to the update-local column.
-struct ObsLin {
-  struct Run {
-    int local = 0;   // first update-local column
-    int packed = 0;  // first packed column
-    int len = 0;
-  };
-  Eigen::Matrix<double, 2, 20> J = Eigen::Matrix<double, 2, 20>::Zero();
-  std::array<Run, 3> runs{};  // the packed columns as contiguous local ranges (one per block)
-  int n = 0;
-  int nruns = 0;
-  Mat23 B;
-  core::Vec2 r;
-};
-
 // Scratch buffers reused across updates so the hot loop does not allocate (large frees also
 // make glibc return memory to the OS and fault it back in on the next update).
 struct GateScratch {
@@ -165,48 +198,6 @@ struct UpdaterWorkspace {
 };
 
 namespace {
-
-// Update-local column layout: every clone and estimated camera block, in offset order.
-struct LocalLayout {
-  std::vector<int> cols;         // local column -> state index
-  std::map<int, int> local_of;   // block offset -> first local column
-  void add(const Block& b) {
-    if (!b.active()) return;
-    local_of[b.offset] = static_cast<int>(cols.size());
-    for (int k = 0; k < b.dim; ++k) cols.push_back(b.offset + k);
-  }
-};
-
-bool linearizeSparse(const State& s, const FeatureTrack& f, const Vec3& p_FinG,
-                     const LocalLayout& lay, std::vector<ObsLin>* out) {
-  out->clear();
-  ProjectionJacobians J;
-  for (const auto& [t, so] : f.obs) {
-    auto it = s.clones.find(t);
-    if (it == s.clones.end()) continue;
-    for (int c = 0; c < 2; ++c) {
-      if (!so.has[c]) continue;
-      const CameraState& cam = s.cam[c];
-      core::Vec2 uv;
-      if (!projectClone(s, it->second, cam, p_FinG, &uv, &J)) return false;
-      ObsLin o;
-      o.r = so.uv[c] - uv;
-      o.B = J.H_f;
-      auto put = [&](const Block& b, const auto& Jb) {
-        if (!b.active()) return;
-        const int l0 = lay.local_of.at(b.offset);
-        o.runs[o.nruns++] = ObsLin::Run{l0, o.n, b.dim};
-        o.J.middleCols(o.n, b.dim) = Jb;
-        o.n += b.dim;
-      };
-      put(it->second.block, J.H_clone);
-      put(cam.extrinsics, J.H_ext);
-      put(cam.intrinsics, J.H_intr);
-      out->push_back(o);
-    }
-  }
-  return !out->empty();
-}
 
 // Mahalanobis distance of the nullspace-projected residual (see the header for the identity)
 // and its degrees of freedom; false when S is not positive definite.
