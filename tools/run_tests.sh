@@ -18,6 +18,13 @@ echo "== AddressSanitizer + UndefinedBehaviorSanitizer build =="
 cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE=-O1 \
   -DCMAKE_C_FLAGS_RELEASE=-O1 -DESVIO_SANITIZE=ON -DESVIO_BUILD_BENCH=OFF >/dev/null
 cmake --build build/asan -j"$jobs"
+# The longest system runs (20-60 s each under the sanitizers) are left to the Release stage above
+# to keep the whole run under 30 minutes on 2 cores; the same code paths run under the
+# sanitizers in the shorter tests of the same suites (DynamicInit.NoiseFree*, MsckfSystem.*,
+# EsvioRun.Gt*).
+asan_skip='DynamicInit\.NoisyMovingStartWithinBounds|MsckfInit\.FullRunFromMovingStartWithAutoInit'
+asan_skip+='|EsvioRun\.EventsWithGroundTruthInitStayNearTheTrajectory|DynamicInit\.RejectsNoMotion'
+asan_skip+='|MsckfSystem\.OnlineCalibrationConverges|MsckfSystem\.NoiseFreeHandheldDrift'
 (cd build/asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest -j"$jobs" --output-on-failure --timeout 1200)
+  ctest -j"$jobs" --output-on-failure --timeout 1200 -E "$asan_skip")
