@@ -475,6 +475,8 @@ struct Preintegrated {
   Vec3 dp = Vec3::Zero();
   Vec3 dv = Vec3::Zero();
   Mat3 J_bg = Mat3::Zero();  ///< d Log(dR) (right perturbation) / d bg
+  Mat3 J_p_ba = Mat3::Zero();  ///< d dp / d ba (first-order, from the same Phi)
+  Mat3 J_v_ba = Mat3::Zero();  ///< d dv / d ba
 };
 
 /// The filter's discrete IMU model (Propagator::step) from the identity with zero gravity and
@@ -495,6 +497,8 @@ Preintegrated preintegrate(const std::vector<ImuSample>& seq, const Vec3& bg) {
   out.dp = x.p_IinG;
   out.dv = x.v_IinG;
   out.J_bg = Phi_tot.block<3, 3>(0, 9);
+  out.J_p_ba = Phi_tot.block<3, 3>(3, 12);
+  out.J_v_ba = Phi_tot.block<3, 3>(6, 12);
   return out;
 }
 
@@ -785,56 +789,81 @@ bool DynamicInitializer::initialize(const std::deque<core::ImuSample>& imu,
     return fail(msg);
   }
 
-  // ---- Velocities and gravity in W: linear least squares, then |g| known.
+  // ---- Velocities, gravity (and ba) in W: linear least squares, then |g| known.
+  // Unknowns [v_0..v_{n-1} (3n), g_W (3), ba (3, when estimated)]. With ba, dp = dp0 + J_p_ba ba
+  // and dv = dv0 + J_v_ba ba (first order about ba = 0; |ba| ~ 0.05 m/s^2 makes the second order
+  // negligible), and a zero-mean prior row ba / sigma_ba: on a drive without rotation ba and the
+  // tilt are not separable (a ba of g * 1 deg looks like 1 deg of tilt), and the prior keeps the
+  // solve well posed; over a 2 s hand-held window ignoring ba (~0.04 m/s^2) costs ~2 cm/s of
+  // velocity error at the newest frame.
   const int nv = 3 * n;
-  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(6 * (n - 1), nv + 3);
-  Eigen::VectorXd y = Eigen::VectorXd::Zero(6 * (n - 1));
+  const int nb = opt_.estimate_ba ? 3 : 0;
+  const int ng = nv;       // first gravity column
+  const int nba = nv + 3;  // first ba column
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(6 * (n - 1) + nb, nv + 3 + nb);
+  Eigen::VectorXd y = Eigen::VectorXd::Zero(A.rows());
   const double sa = rig.imu.accelerometer_noise_density;
   for (int k = 0; k + 1 < n; ++k) {
     const double dt = pre[k].dt;
     const Mat3 Rk = T_ItoW[k].R();
     const double wp = 1.0 / opt_.sigma_vision_position;
-    const double wv =
-        1.0 / std::sqrt(sa * sa * dt + opt_.sigma_ba * opt_.sigma_ba * dt * dt + 1e-12);
+    // Without ba in the unknowns its prior enters the velocity rows as noise.
+    const double sb = opt_.estimate_ba ? 0.0 : opt_.sigma_ba;
+    const double wv = 1.0 / std::sqrt(sa * sa * dt + sb * sb * dt * dt + 1e-12);
     const int r0 = 6 * k;
-    // p_{k+1} - p_k - R_k dp = v_k dt + g dt^2 / 2
+    // p_{k+1} - p_k - R_k dp0 = v_k dt + g dt^2 / 2 + R_k J_p_ba ba
     A.block<3, 3>(r0, 3 * k) = wp * dt * Mat3::Identity();
-    A.block<3, 3>(r0, nv) = wp * 0.5 * dt * dt * Mat3::Identity();
+    A.block<3, 3>(r0, ng) = wp * 0.5 * dt * dt * Mat3::Identity();
     y.segment<3>(r0) = wp * (T_ItoW[k + 1].p - T_ItoW[k].p - Rk * pre[k].dp);
-    // R_k dv = v_{k+1} - v_k - g dt
+    // R_k dv0 = v_{k+1} - v_k - g dt - R_k J_v_ba ba
     A.block<3, 3>(r0 + 3, 3 * (k + 1)) = wv * Mat3::Identity();
     A.block<3, 3>(r0 + 3, 3 * k) = -wv * Mat3::Identity();
-    A.block<3, 3>(r0 + 3, nv) = -wv * dt * Mat3::Identity();
+    A.block<3, 3>(r0 + 3, ng) = -wv * dt * Mat3::Identity();
     y.segment<3>(r0 + 3) = wv * Rk * pre[k].dv;
+    if (nb) {
+      A.block<3, 3>(r0, nba) = wp * Rk * pre[k].J_p_ba;
+      A.block<3, 3>(r0 + 3, nba) = -wv * Rk * pre[k].J_v_ba;
+    }
   }
+  if (nb) A.block<3, 3>(6 * (n - 1), nba) = Mat3::Identity() / opt_.sigma_ba;
   Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(A);
   if (qr.rank() < A.cols()) return fail("velocity / gravity least squares is rank deficient");
   Eigen::VectorXd x = qr.solve(y);
   if (!x.allFinite()) return fail("velocity / gravity solution is not finite");
-  rep.gravity_magnitude = x.tail<3>().norm();
+  rep.gravity_magnitude = x.segment<3>(ng).norm();
   if (!(std::abs(rep.gravity_magnitude - gravity) <= opt_.max_gravity_error)) {
     std::snprintf(msg, sizeof msg, "gravity magnitude %.3f m/s^2, expected %.3f +- %.3f",
                   rep.gravity_magnitude, gravity, opt_.max_gravity_error);
     return fail(msg);
   }
-  Vec3 gdir = x.tail<3>().normalized();
-  Eigen::MatrixXd Ar(A.rows(), nv + 2);
+  // |g| known: g = |g| (b + B dg), the unknowns [v, dg (2), ba] re-solved a few times.
+  Vec3 gdir = x.segment<3>(ng).normalized();
+  Eigen::MatrixXd Ar(A.rows(), nv + 2 + nb);
   Ar.leftCols(nv) = A.leftCols(nv);
+  if (nb) Ar.rightCols(nb) = A.rightCols(nb);
   for (int it = 0; it < 4; ++it) {
     // Tangent basis of the current direction.
     Vec3 tmp = std::abs(gdir.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
     Eigen::Matrix<double, 3, 2> B;
     B.col(0) = (tmp - gdir * gdir.dot(tmp)).normalized();
     B.col(1) = gdir.cross(B.col(0));
-    Ar.rightCols<2>() = A.rightCols<3>() * gravity * B;
-    const Eigen::VectorXd yr = y - A.rightCols<3>() * (gravity * gdir);
+    Ar.middleCols<2>(nv) = A.middleCols<3>(ng) * gravity * B;
+    const Eigen::VectorXd yr = y - A.middleCols<3>(ng) * (gravity * gdir);
     const Eigen::VectorXd xr = Ar.colPivHouseholderQr().solve(yr);
     if (!xr.allFinite()) return fail("gravity refinement is not finite");
-    gdir = (gdir + B * xr.tail<2>()).normalized();
+    gdir = (gdir + B * xr.segment<2>(nv)).normalized();
   }
   const Vec3 g_W = gravity * gdir;
-  x.head(nv) = A.leftCols(nv).colPivHouseholderQr().solve(y - A.rightCols<3>() * g_W);
+  {
+    Eigen::MatrixXd Af(A.rows(), nv + nb);
+    Af.leftCols(nv) = A.leftCols(nv);
+    if (nb) Af.rightCols(nb) = A.rightCols(nb);
+    const Eigen::VectorXd xf = Af.colPivHouseholderQr().solve(y - A.middleCols<3>(ng) * g_W);
+    x.head(nv) = xf.head(nv);
+    if (nb) x.tail(nb) = xf.tail(nb);
+  }
   if (!x.allFinite()) return fail("velocity solution is not finite");
+  const Vec3 ba = nb ? Vec3(x.tail<3>()) : Vec3::Zero();
 
   // ---- Output at the newest frame, G gravity-aligned (z up), yaw as the static initialiser.
   const Mat3 R_INtoW = T_ItoW[n - 1].R();
@@ -846,7 +875,9 @@ bool DynamicInitializer::initialize(const std::deque<core::ImuSample>& imu,
   s.q_ItoG = Quat(R_ItoG).normalized();
   s.v_IinG = R_WtoG * x.segment<3>(3 * (n - 1));
   s.bg = bg;
-  if (!s.q_ItoG.coeffs().allFinite() || !s.v_IinG.allFinite() || !s.bg.allFinite())
+  s.ba = ba;
+  if (!s.q_ItoG.coeffs().allFinite() || !s.v_IinG.allFinite() || !s.bg.allFinite() ||
+      !s.ba.allFinite())
     return fail("non-finite initial state");
   *imu_state = s;
   *P0 = gravityAlignedPrior(R_GtoI, opt_.sigma_tilt, opt_.sigma_yaw, opt_.sigma_position,

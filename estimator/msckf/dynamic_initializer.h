@@ -20,16 +20,18 @@
 //     a rotation / translation / depth ambiguity of 1-3 mrad and 5-10 mm per frame at 1 px noise
 //     (measured), which would dominate the gravity error; the gyro pins the rotations up to a
 //     bias ramp (gravity error 2.5x smaller, measured).
-//  3. Velocities v_k (in W) of every frame and gravity g_W, with the pair preintegration
-//     (dp, dv: integrated in I_k with zero gravity and ba = 0):
-//        p_{k+1} - p_k - R_k dp_k = v_k dt + g dt^2 / 2,     R_k dv_k = v_{k+1} - v_k - g dt,
+//  3. Velocities v_k (in W) of every frame, gravity g_W and the accelerometer bias ba, with the
+//     pair preintegration (dp, dv: integrated in I_k with zero gravity and ba = 0, first-order
+//     in ba through J_p_ba, J_v_ba):
+//        p_{k+1} - p_k - R_k (dp_k + J_p_ba ba) = v_k dt + g dt^2 / 2,
+//        R_k (dv_k + J_v_ba ba) = v_{k+1} - v_k - g dt,      ba / sigma_ba = 0 (prior),
 //     rows weighted by the vision position std and the IMU velocity std. First unconstrained
 //     (|g_W| checks the solution), then with |g| known: g = |g| (b + B dg), B a tangent basis of
 //     the current direction b, re-solved for (v, dg) a few times (VINS-Mono's RefineGravity).
 //  4. Output at the newest frame (t_imu = t_cam + timeshift_cam_imu): R_ItoG with G gravity-
 //     aligned, z up, yaw as the static initialiser (gravityAlignedR_GtoI), p = 0, v = R_WtoG v_N,
-//     bg, ba = 0 (poorly separable from gravity tilt over a 1 s window), and a prior from the
-//     option stds.
+//     bg, ba from step 3 (held near 0 by its prior where it is not separable from the tilt), and
+//     a prior from the option stds.
 // Rejections (false + a one-line reason): too few frames / time span, IMU not covering the
 // window, too few stereo features, a frame that cannot be posed, too little motion (checked on
 // the incremental poses, before the bundle adjustments: a resting rig is cheap), a large
@@ -55,11 +57,13 @@ struct InitFrame {
 
 struct DynamicInitializerOptions {
   /// s (camera time): frames in [t_newest - window, t_newest] are used. Measured (README): with
-  /// 1 px noise, 0.5 s gives 2x the gravity and 1.4x the velocity error of 1 s.
-  double window = 1.0;
-  double min_span = 0.8;         ///< s, newest minus oldest frame time actually used
+  /// 1 px noise, 0.5 s gives 2x the gravity and 1.4x the velocity error of 1 s on hand-held
+  /// starts; on a driving start (far points, forward motion, almost no rotation) a 0.8 s window
+  /// leaves 0.35-1.7 deg of tilt and 2 s 0.04-0.3 deg, so the default is 2 s.
+  double window = 2.0;
+  double min_span = 1.9;         ///< s, newest minus oldest frame time actually used
   int min_frames = 6;            ///< frames in the window
-  int max_frames = 20;           ///< more are subsampled evenly (oldest and newest kept)
+  int max_frames = 40;           ///< more are subsampled evenly (oldest and newest kept)
   int min_stereo_features = 20;  ///< triangulated stereo points in the oldest frame
   int min_pose_inliers = 15;     ///< map points within inlier_px in every frame
   double min_depth = 0.2;        ///< m, stereo points (in both cameras)
@@ -90,7 +94,10 @@ struct DynamicInitializerOptions {
   double sigma_position = 1e-3;  ///< m (gauge freedom)
   double sigma_velocity = 0.03;  ///< m/s
   double sigma_bg = 0.003;       ///< rad/s
-  double sigma_ba = 0.05;        ///< m/s^2 (ba starts at 0; also weights step 3's velocity rows)
+  double sigma_ba = 0.05;        ///< m/s^2: prior of ba (zero mean) in step 3 and in P0
+  /// Estimate ba in step 3 (with the sigma_ba prior); off: ba = 0 and its prior is noise of
+  /// the velocity rows.
+  bool estimate_ba = true;
   /// Empty when valid, else "field: reason".
   std::string validate() const;
 };

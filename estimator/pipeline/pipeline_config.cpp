@@ -205,6 +205,10 @@ std::vector<Binding> bindings(PipelineOptions* o, RunnerOptions* r) {
   b.push_back(bind(dp + "sigma_velocity", &dy.sigma_velocity));
   b.push_back(bind(dp + "sigma_bg", &dy.sigma_bg));
   b.push_back(bind(dp + "sigma_ba", &dy.sigma_ba));
+  b.push_back(bind(dp + "estimate_ba", &dy.estimate_ba));
+  b.push_back(bind(dp + "gyro_in_ba", &dy.gyro_in_ba));
+  b.push_back(bind(dp + "sigma_gyro_floor", &dy.sigma_gyro_floor));
+  b.push_back(bind(dp + "ba_iterations", &dy.ba_iterations));
 
   if (r) {
     b.push_back(bind("runner.event_window", &r->event_window));

@@ -61,6 +61,7 @@ struct WorldOptions {
   double max_depth = 40.0;      ///< m, visibility
   int num_points = 2500;        ///< room points (hand-held)
   double points_per_metre = 8;  ///< scene points per metre of road (driving)
+  double angular_speed = 1.0;   ///< rad/s, RMS body rotation rate (hand-held)
   uint64_t seed = 1;
 };
 
@@ -113,6 +114,7 @@ inline World makeWorld(const WorldOptions& o) {
   if (o.kind == WorldOptions::Kind::kHandheld) {
     sim::HandheldOptions h;
     h.duration = o.duration + 1.0;
+    h.angular_speed = o.angular_speed;
     h.look_axis_in_I = R_CtoI * Vec3(0, 0, 1);
     h.up_axis_in_I = R_CtoI * Vec3(0, -1, 0);
     w.traj = sim::handheldTrajectory(h, o.seed);

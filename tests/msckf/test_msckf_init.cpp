@@ -154,9 +154,9 @@ int feedUntilInitialised(msckf::Msckf& f, const World& w, size_t* k_imu) {
 // (1) Exact tracks and IMU: the vision poses, the bias and the linear solve are exact up to the
 // IMU discretisation (trapezoidal model at 200 Hz against the spline).
 TEST(DynamicInit, NoiseFreeMovingStartIsAccurate) {
-  const World w = makeWorld(handheld(6.0, 21, false));
+  const World w = makeWorld(handheld(8.0, 21, false));
   double worst_g = 0, worst_v = 0, worst_bg = 0;
-  for (double t : {1.2, 2.0, 2.8, 3.6, 4.4, 5.2, 5.9}) {
+  for (double t : {2.2, 3.0, 3.8, 4.6, 5.4, 6.2, 7.9}) {
     const InitErrors e = dynamicInitAt(w, t);
     ASSERT_TRUE(e.ok) << "t " << t << ": " << e.why;
     printInit("noise-free", t, e);
@@ -178,8 +178,8 @@ TEST(DynamicInit, NoisyMovingStartWithinBounds) {
   double worst_g = 0, worst_v = 0, worst_bg = 0, sum_g = 0, sum_v = 0, sum_bg = 0;
   int n = 0;
   for (uint64_t seed : {31, 32, 33}) {
-    const World w = makeWorld(handheld(5.0, seed, true));
-    for (double t : {1.2, 2.1, 3.0, 3.9, 4.8}) {
+    const World w = makeWorld(handheld(7.0, seed, true));
+    for (double t : {2.2, 3.1, 4.0, 4.9, 6.8}) {
       const InitErrors e = dynamicInitAt(w, t);
       ASSERT_TRUE(e.ok) << "seed " << seed << " t " << t << ": " << e.why;
       printInit("noisy", t, e);
@@ -196,21 +196,51 @@ TEST(DynamicInit, NoisyMovingStartWithinBounds) {
       "noisy (%d windows): mean gravity %.3f deg velocity %.4f m/s bg %.5f rad/s; worst "
       "gravity %.3f deg velocity %.4f m/s bg %.5f rad/s\n",
       n, sum_g / n, sum_v / n, sum_bg / n, worst_g, worst_v, worst_bg);
-  // Bounds of the issue: gravity < 1 deg, velocity < 5 cm/s (measured worst 0.38 deg, 3.3 cm/s;
-  // mean 0.16 deg, 1.6 cm/s). The gyro bias is weakly observable from 1 s of vision: errors are
-  // of the order of the bias itself (mean ~2e-3, worst 4.5e-3 rad/s; prior sigma_bg 3e-3); the
-  // filter refines it.
+  // Bounds of the issue: gravity < 1 deg, velocity < 5 cm/s. Measured with the 2 s window and ba
+  // estimated: worst 0.19 deg, 2.3 cm/s; mean 0.11 deg, 1.0 cm/s (1 s window without ba: worst
+  // 0.38 deg, 3.3 cm/s, mean 0.16 deg, 1.6 cm/s; 2 s without ba: mean 0.12 deg, 2.5 cm/s). The gyro
+  // bias is weakly observable from vision: errors are of the order of the bias itself (mean
+  // ~1e-3, worst 3e-3 rad/s; prior sigma_bg 3e-3); the filter refines it.
   EXPECT_LT(worst_g, 1.0);
   EXPECT_LT(worst_v, 0.05);
-  EXPECT_LT(sum_g / n, 0.3);
-  EXPECT_LT(sum_v / n, 0.025);
-  EXPECT_LT(sum_bg / n, 0.003);
+  EXPECT_LT(sum_g / n, 0.2);
+  EXPECT_LT(sum_v / n, 0.015);
+  EXPECT_LT(sum_bg / n, 0.002);
   EXPECT_LT(worst_bg, 0.006);
+}
+
+// (2b) Driving start: far points, forward motion, almost no rotation. The 0.8 s window of the
+// first version left 0.35-1.7 deg of tilt on these worlds (0.9 deg on the bundled street drive);
+// with the 2 s window and ba in the linear solve it is 0.06-0.43 deg.
+TEST(DynamicInit, DrivingStartTiltBelowHalfADegree) {
+  double worst = 0.0, sum = 0.0;
+  int n = 0;
+  for (uint64_t seed : {1, 2, 3, 4, 5}) {
+    WorldOptions wo;
+    wo.kind = WorldOptions::Kind::kDriving;
+    wo.duration = 8.0;
+    wo.seed = seed;
+    const World w = makeWorld(wo);
+    for (double t : {2.3, 5.0, 7.7}) {
+      const InitErrors e = dynamicInitAt(w, t);
+      ASSERT_TRUE(e.ok) << "seed " << seed << ": " << e.why;
+      printInit("driving", t, e);
+      worst = std::max(worst, e.gravity_deg);
+      sum += e.gravity_deg;
+      ++n;
+      // Speed is 10-15 m/s; vision velocities from far points: measured up to 0.18 m/s.
+      EXPECT_LT(e.velocity, 0.3);
+    }
+  }
+  std::printf("driving (%d windows): mean tilt %.3f deg, worst %.3f deg\n", n, sum / n, worst);
+  // Measured mean 0.23 deg, worst 0.43 deg over 15 windows.
+  EXPECT_LT(sum / n, 0.3);
+  EXPECT_LT(worst, 0.6);
 }
 
 // (3) auto mode: a resting start uses the static initialiser, a moving one the dynamic one.
 TEST(MsckfInit, AutoModePicksStaticAtRestAndDynamicWhenMoving) {
-  const World moving = makeWorld(handheld(3.0, 41, true));
+  const World moving = makeWorld(handheld(4.0, 41, true));
   const World rest = makeRestingWorld(moving, 3.0, true, 41);
   {
     msckf::Msckf f(msckf::MsckfOptions{}, rest.rig);
@@ -265,7 +295,7 @@ TEST(MsckfInit, AutoModePicksStaticAtRestAndDynamicWhenMoving) {
 
 // (4) Rejections: no motion in dynamic mode, too few features, garbage input.
 TEST(DynamicInit, RejectsNoMotionTooFewFeaturesAndGarbage) {
-  const World moving = makeWorld(handheld(3.0, 51, false));
+  const World moving = makeWorld(handheld(4.0, 51, false));
   {
     const World rest = makeRestingWorld(moving, 3.0, false, 51);
     msckf::MsckfOptions mo;
@@ -279,9 +309,9 @@ TEST(DynamicInit, RejectsNoMotionTooFewFeaturesAndGarbage) {
   }
   {
     // Few features: 8 tracks per frame (stereo points < min_stereo_features = 20).
-    WorldOptions wo = handheld(3.0, 52, false);
+    WorldOptions wo = handheld(4.0, 52, false);
     wo.max_tracks = 8;
-    const InitErrors e = dynamicInitAt(makeWorld(wo), 1.5);
+    const InitErrors e = dynamicInitAt(makeWorld(wo), 2.5);
     EXPECT_FALSE(e.ok);
     EXPECT_EQ(e.why.rfind("too few stereo features", 0), 0u) << e.why;
   }
@@ -297,7 +327,7 @@ TEST(DynamicInit, RejectsNoMotionTooFewFeaturesAndGarbage) {
     EXPECT_FALSE(init.initialize(imu, frames, moving.rig, &s, &P0, &why));
     EXPECT_EQ(why.rfind("too few frames", 0), 0u) << why;
     frames.clear();
-    for (size_t i = 0; i < 21; ++i)
+    for (size_t i = 0; i < 41; ++i)  // a window's worth of frames (2 s at 20 Hz)
       frames.push_back({moving.frames[i].t_cam, moving.frames[i].obs});
     std::deque<core::ImuSample> late;
     for (const auto& m : moving.imu)
@@ -354,7 +384,7 @@ TEST(DynamicInit, RejectsNoMotionTooFewFeaturesAndGarbage) {
     // Frames of pure garbage (every pixel random): rejected, never a crash or a NaN state.
     std::deque<msckf::InitFrame> frames;
     std::deque<core::ImuSample> imu(moving.imu.begin(), moving.imu.end());
-    for (size_t fi = 0; fi < 21; ++fi) {
+    for (size_t fi = 0; fi < 41; ++fi) {
       msckf::InitFrame fr{moving.frames[fi].t_cam, moving.frames[fi].obs};
       for (auto& o : fr.obs) o.uv = core::Vec2(640 * U(rng), 480 * U(rng));
       frames.push_back(fr);
@@ -377,7 +407,7 @@ TEST(DynamicInit, OptionsValidateNamesTheBadField) {
   mo.initializer.dynamic.sigma_velocity = NAN;
   EXPECT_EQ(mo.validate().rfind("initializer.dynamic.sigma_velocity", 0), 0u);
   mo = {};
-  mo.initializer.dynamic.min_span = 2.0;  // > window
+  mo.initializer.dynamic.min_span = mo.initializer.dynamic.window + 0.1;
   EXPECT_EQ(mo.validate().rfind("initializer.dynamic.min_span", 0), 0u);
   mo = {};
   mo.initializer.mode = static_cast<msckf::InitMode>(7);
@@ -387,7 +417,7 @@ TEST(DynamicInit, OptionsValidateNamesTheBadField) {
 
 // (5) Full runs from a moving start: auto init (dynamic), no ground truth anywhere in the
 // filter; ATE after position + yaw alignment (roll/pitch are observable, so an initial gravity
-// error stays in the result). Measured 0.036-0.046 %, bound 0.1 %. Reference: the same world run
+// error stays in the result). Measured 0.034-0.041 % (2 s window), bound 0.1 %. Reference: the same world run
 // from the perturbed true state (msckf_runner.h, sigma 0.29 deg / 2 cm/s; the system tests
 // bound that ATE at 0.05 %): the self-initialised run must stay within 2x of it.
 TEST(MsckfInit, FullRunFromMovingStartWithAutoInit) {
@@ -442,8 +472,8 @@ TEST(MsckfInit, FullRunFromMovingStartWithAutoInit) {
 
 // Same input, same result (RANSAC has a fixed seed).
 TEST(DynamicInit, Deterministic) {
-  const World w = makeWorld(handheld(2.0, 71, true));
-  const InitErrors a = dynamicInitAt(w, 1.5), b = dynamicInitAt(w, 1.5);
+  const World w = makeWorld(handheld(3.0, 71, true));
+  const InitErrors a = dynamicInitAt(w, 2.5), b = dynamicInitAt(w, 2.5);
   ASSERT_TRUE(a.ok && b.ok);
   ASSERT_EQ(a.report.T_ItoW.size(), b.report.T_ItoW.size());
   for (size_t i = 0; i < a.report.T_ItoW.size(); ++i) {
@@ -469,8 +499,8 @@ TEST(MsckfInit, ImuBufferStaysBoundedWhileInitialisationFails) {
   }
   EXPECT_FALSE(f.initialized());
   EXPECT_EQ(f.stats().frames_before_init, 1200u);
-  // Window 1 s + 0.1 s margin + buffer_keep 1 s behind the newest frame, plus the 50 ms of
-  // samples after it: about 2.15 s = 430 samples.
-  EXPECT_LE(f.imuBufferSize(), 440u);
-  EXPECT_GE(f.imuBufferSize(), 400u);
+  // Window 2 s + 0.1 s margin + buffer_keep 1 s behind the newest frame, plus the 50 ms of
+  // samples after it: about 3.15 s = 630 samples.
+  EXPECT_LE(f.imuBufferSize(), 640u);
+  EXPECT_GE(f.imuBufferSize(), 600u);
 }

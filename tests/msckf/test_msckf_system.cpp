@@ -96,8 +96,16 @@ TEST(MsckfSystem, CovarianceStaysSymmetricPositiveDefinite) {
   EXPECT_EQ(r.stats.covariance_repairs, 0u);
 }
 
+// Online calibration from a perturbed start. The IMU-to-camera translation is observable only
+// through the lever arm under rotation, so this run uses a calibration motion: the hand-held
+// generator at 2 rad/s RMS rotation (default 1), 200 tracks, 90 s. Measured (cam0 / cam1
+// position error, filter 1-sigma per axis 0.5-0.9 mm): seeds 1-3 1.07/1.17, 1.51/1.64,
+// 0.88/0.84 mm. On the default hand-held motion (1 rad/s, 120 tracks, 45 s) the filter's own
+// sigma is 1.4-1.8 mm per axis and the errors are 1.7-3.6 mm: the data do not hold 2 mm there.
 TEST(MsckfSystem, OnlineCalibrationConverges) {
-  WorldOptions wo = handheld(45.0, 1);
+  WorldOptions wo = handheld(90.0, 2);
+  wo.angular_speed = 2.0;
+  wo.max_tracks = 200;
   wo.time_offset = 0.005;  // true t_imu = t_cam + 5 ms; the filter starts at 0
   const World w = makeWorld(wo);
   core::RigCalibration r0 = w.rig;
@@ -124,10 +132,8 @@ TEST(MsckfSystem, OnlineCalibrationConverges) {
     std::printf("cam%d: rotation %.4f deg, position %.2f mm, intrinsics %.3f %% (max rel)\n", c,
                 erot * 180 / M_PI, 1e3 * epos, 100 * eF);
     EXPECT_LT(erot, 0.1 * M_PI / 180.0) << "cam" << c;  // a tenth of 1 deg
-    // Target a tenth of 2 cm; measured 1.7-2.6 mm in 45 s (translation is the weakest
-    // calibration direction), guarded at 3 mm.
-    EXPECT_LT(epos, 0.003) << "cam" << c;
-    EXPECT_LT(eF, 0.1 * 0.02) << "cam" << c;                     // a tenth of 2 %
+    EXPECT_LT(epos, 0.1 * 0.02) << "cam" << c;          // a tenth of 2 cm
+    EXPECT_LT(eF, 0.1 * 0.02) << "cam" << c;            // a tenth of 2 %
   }
   std::printf("time offset: %.4f ms (true 5 ms)\n", 1e3 * s.dt_cam_imu);
   EXPECT_LT(std::abs(s.dt_cam_imu - 0.005), 0.1 * 0.005);

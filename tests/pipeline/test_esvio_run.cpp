@@ -105,10 +105,13 @@ TEST(EsvioRun, EventsWithGroundTruthInitStayNearTheTrajectory) {
 
   // The same with --init auto: the Msckf's own initialisation (a handheld start is moving, so
   // its dynamic initialiser) takes over after a few frames; the poses before it are missing.
+  // The default dynamic window (2 s) is the whole dataset: a 1 s window, set through the config.
+  const std::string cfg_init = test::writeFile(
+      dir, "init.yaml", "msckf: {initializer: {dynamic: {window: 1.0, min_span: 0.8}}}\n");
   const fs::path out_auto = dir / "auto.tum";
   const tp::ToolResult ra = tp::runTool(
       "esvio_run", {"--dataset", ds.string(), "--out", out_auto.string(), "--features", "events",
-                    "--init", "auto", "--quiet"},
+                    "--init", "auto", "--config", cfg_init, "--quiet"},
       dir);
   ASSERT_EQ(ra.exit_code, 0) << ra.err;
   const Score sa = score(ds, out_auto);
