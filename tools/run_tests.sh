@@ -24,7 +24,7 @@ cmake --build build/asan -j"$jobs"
 # EsvioRun.Gt*).
 asan_skip='DynamicInit\.NoisyMovingStartWithinBounds|MsckfInit\.FullRunFromMovingStartWithAutoInit'
 asan_skip+='|EsvioRun\.EventsWithGroundTruthInitStayNearTheTrajectory|DynamicInit\.RejectsNoMotion'
-asan_skip+='|MsckfSystem\.OnlineCalibrationConverges|MsckfSystem\.NoiseFreeHandheldDrift|DynamicInit\.DrivingStart'
+asan_skip+='|MsckfSystem\.OnlineCalibrationConverges|MsckfSystem\.NoiseFreeHandheldDrift|DynamicInit\.DrivingStart|BundledScene\.'
 (cd build/asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest -j"$jobs" --output-on-failure --timeout 1200 -E "$asan_skip")
