@@ -29,13 +29,13 @@ using core::Vec3;
 
 /// Cameras look along the IMU x axis (x forward, y left, z up): camera z = I x, camera x = -I y,
 /// camera y = -I z, plus a small fixed misalignment so that nothing is exactly axis-aligned.
-inline core::RigCalibration makeRig(double baseline = 0.17) {
+inline core::RigCalibration makeRig(double baseline = 0.17, double focal = 320.0) {
   Mat3 R_CtoI_base;
   R_CtoI_base.col(0) = Vec3(0, -1, 0);
   R_CtoI_base.col(1) = Vec3(0, 0, -1);
   R_CtoI_base.col(2) = Vec3(1, 0, 0);
   core::RigCalibration rig;
-  const core::Vec4 F(320.0, 320.0, 320.0, 240.0);
+  const core::Vec4 F(focal, focal, 320.0, 240.0);
   const core::Vec4 D(-0.03, 0.005, 2e-4, -1e-4);
   for (int i = 0; i < 2; ++i) {
     rig.cam[i].model = core::CameraModel(640, 480, F, core::DistortionModel::kRadTan, D);
@@ -62,6 +62,8 @@ struct WorldOptions {
   int num_points = 2500;        ///< room points (hand-held)
   double points_per_metre = 8;  ///< scene points per metre of road (driving)
   double angular_speed = 1.0;   ///< rad/s, RMS body rotation rate (hand-held)
+  double baseline = 0.17;       ///< m, stereo baseline (VECtor-like; DSEC's car rig: 0.6)
+  double focal = 320.0;         ///< px, fx = fy at 640x480 (90 deg FOV; DSEC: 553, 60 deg)
   uint64_t seed = 1;
 };
 
@@ -104,7 +106,7 @@ struct World {
 
 inline World makeWorld(const WorldOptions& o) {
   World w;
-  w.rig = makeRig();
+  w.rig = makeRig(o.baseline, o.focal);
   w.rig.timeshift_cam_imu = o.time_offset;
   std::mt19937_64 rng(o.seed * 7919 + 13);
   std::uniform_real_distribution<double> U(0.0, 1.0);

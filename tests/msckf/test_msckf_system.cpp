@@ -45,20 +45,31 @@ TEST(MsckfSystem, HandheldAteWithPixelAndImuNoise) {
   EXPECT_EQ(r.stats.covariance_repairs, 0u);
 }
 
+// Driving with a car rig like DSEC's (640x480, fx 553 = 60 deg FOV, 0.6 m baseline). Measured
+// ATE over seeds 1-5: 0.047 / 0.032 / 0.031 / 0.026 / 0.029 %. The hand-held rig of the other
+// tests (fx 320 = 90 deg FOV, 0.17 m) on the same drives: 0.067-0.113 % -- far points (6-40 m)
+// need the baseline and the angular resolution.
 TEST(MsckfSystem, DrivingAteWithPixelAndImuNoise) {
-  WorldOptions wo;
-  wo.kind = WorldOptions::Kind::kDriving;
-  wo.duration = 30.0;
-  wo.seed = 3;
-  const World w = makeWorld(wo);
-  msckf::MsckfOptions mo;
-  mo.keyframe.min_parallax_px = 10.0;  // forward motion: far points move slowly in the image
-  const RunResult r = runMsckf(w, mo, RunOptions{});
-  printResult("driving 30 s", r);
-  EXPECT_GT(r.distance, 150.0);
-  // Measured 0.066 % (target 0.05 % not reached for driving, see README); guard at 0.12 %.
-  EXPECT_LE(r.ate, 0.0012 * r.distance);
-  EXPECT_EQ(r.stats.covariance_repairs, 0u);
+  double sum = 0.0;
+  const int seeds = 5;
+  for (int seed = 1; seed <= seeds; ++seed) {
+    WorldOptions wo;
+    wo.kind = WorldOptions::Kind::kDriving;
+    wo.duration = 30.0;
+    wo.seed = seed;
+    wo.baseline = 0.6;
+    wo.focal = 553.0;
+    const World w = makeWorld(wo);
+    msckf::MsckfOptions mo;
+    mo.keyframe.min_parallax_px = 10.0;  // forward motion: far points move slowly in the image
+    const RunResult r = runMsckf(w, mo, RunOptions{});
+    printResult("driving 30 s", r);
+    EXPECT_GT(r.distance, 150.0);
+    EXPECT_LE(r.ate, 0.0005 * r.distance) << "seed " << seed;  // ATE <= 0.05 % of the distance
+    EXPECT_EQ(r.stats.covariance_repairs, 0u);
+    sum += 100.0 * r.ate / r.distance;
+  }
+  std::printf("driving: mean ATE %.4f %% over %d seeds\n", sum / seeds, seeds);
 }
 
 TEST(MsckfSystem, NeesOfPositionAndOrientationOverSeeds) {
