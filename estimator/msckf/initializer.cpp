@@ -37,6 +37,9 @@ std::string InitializerOptions::validate() const {
   if (!pos(window)) return "window: must be > 0";
   if (!pos(max_accel_std)) return "max_accel_std: must be > 0";
   if (!pos(max_gyro_std)) return "max_gyro_std: must be > 0";
+  if (!(std::isfinite(max_rest_disparity_px) && max_rest_disparity_px >= 0.0))
+    return "max_rest_disparity_px: must be >= 0";
+  if (min_rest_disparity_features < 1) return "min_rest_disparity_features: must be >= 1";
   if (!pos(sigma_tilt)) return "sigma_tilt: must be > 0";
   if (!pos(sigma_yaw)) return "sigma_yaw: must be > 0";
   if (!pos(sigma_position)) return "sigma_position: must be > 0";

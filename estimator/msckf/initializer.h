@@ -36,6 +36,13 @@ struct InitializerOptions {
   double window = 1.0;           ///< s of IMU data averaged
   double max_accel_std = 0.08;   ///< m/s^2; above: moving, no initialisation
   double max_gyro_std = 0.02;    ///< rad/s
+  /// Image check of the at-rest decision (the IMU cannot tell rest from constant velocity): mean
+  /// left-camera pixel motion of the features shared by the oldest and the newest frame of the
+  /// static window. Above it the rig is moving and the static initialiser is not used. 1 px
+  /// tracking noise alone gives ~1.8 px (Rayleigh mean of the difference of two noisy pixels).
+  /// 0 disables the check (IMU only).
+  double max_rest_disparity_px = 4.0;
+  int min_rest_disparity_features = 10;  ///< fewer shared features: the check does not apply
   double sigma_tilt = 0.02;      ///< rad, prior std of roll/pitch
   double sigma_yaw = 1e-3;       ///< rad, prior std of yaw (gauge freedom)
   double sigma_position = 1e-3;  ///< m (gauge freedom)

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <map>
 #include <set>
 #include <stdexcept>
 
@@ -61,17 +63,50 @@ void Msckf::initialize(const ImuState& imu, const Mat15& P0) {
   stats_.init_time = imu.t;
 }
 
+namespace {
+/// Mean left-camera pixel motion of the features shared by the oldest frame at or after
+/// t_from and the newest frame; *shared receives their number.
+double restDisparity(const std::deque<InitFrame>& frames, double t_from, int* shared) {
+  *shared = 0;
+  if (frames.size() < 2) return 0.0;
+  const InitFrame* first = nullptr;
+  for (const InitFrame& f : frames)
+    if (f.t_cam >= t_from) {
+      first = &f;
+      break;
+    }
+  const InitFrame& last = frames.back();
+  if (!first || first == &last) return 0.0;
+  std::map<uint64_t, core::Vec2> uv0;
+  for (const FeatureObservation& o : first->obs)
+    if (o.cam == 0) uv0.emplace(o.id, o.uv);
+  double sum = 0.0;
+  for (const FeatureObservation& o : last.obs) {
+    if (o.cam != 0) continue;
+    auto it = uv0.find(o.id);
+    if (it == uv0.end()) continue;
+    sum += (o.uv - it->second).norm();
+    uv0.erase(it);  // duplicated observations count once
+    ++*shared;
+  }
+  return *shared ? sum / *shared : 0.0;
+}
+}  // namespace
+
 bool Msckf::tryInit(double t_cam, double t_imu, std::vector<FeatureObservation> obs) {
   const InitMode mode = opt_.initializer.mode;
   const DynamicInitializerOptions& dyn = opt_.initializer.dynamic;
-  if (mode != InitMode::kStatic) {
-    // Bounded buffer: the dynamic window in camera time, and at most kMaxInitFrames frames (a
-    // hard cap against absurd frame rates; 1000 frames are 2 s at 500 Hz). A frame not after the
+  const double static_window = opt_.initializer.window;
+  {
+    // Bounded buffer: the longer of the dynamic window and the static one (the image check of
+    // the static initialiser) in camera time, and at most kMaxInitFrames frames (a hard cap
+    // against absurd frame rates; 1000 frames are 2 s at 500 Hz). A frame not after the
     // buffered ones (replayed or restarted stream) replaces them.
     constexpr size_t kMaxInitFrames = 1000;
+    const double keep = std::max(mode != InitMode::kStatic ? dyn.window : 0.0, static_window);
     while (!init_frames_.empty() && !(init_frames_.back().t_cam < t_cam)) init_frames_.pop_back();
     init_frames_.push_back(InitFrame{t_cam, std::move(obs)});
-    while (init_frames_.size() > 1 && (init_frames_.front().t_cam < t_cam - dyn.window ||
+    while (init_frames_.size() > 1 && (init_frames_.front().t_cam < t_cam - keep ||
                                        init_frames_.size() > kMaxInitFrames))
       init_frames_.pop_front();
   }
@@ -81,11 +116,23 @@ bool Msckf::tryInit(double t_cam, double t_imu, std::vector<FeatureObservation> 
   InitMethod method = InitMethod::kNone;
   last_init_failure_.clear();
   if (mode != InitMode::kDynamic) {
-    if (initializer_.initialize(propagator_.buffer(), t_imu, rig_.imu.gravity_magnitude, &imu, &P0,
-                                &why))
+    // The IMU alone cannot tell rest from constant velocity: the features must not move either.
+    int shared = 0;
+    const double disparity = restDisparity(init_frames_, t_cam - static_window + 1e-9, &shared);
+    const double max_disparity = opt_.initializer.max_rest_disparity_px;
+    if (max_disparity > 0.0 && shared >= opt_.initializer.min_rest_disparity_features &&
+        disparity > max_disparity) {
+      char msg[160];
+      std::snprintf(msg, sizeof msg,
+                    "static: image disparity %.1f px (%d features) above %.1f px: moving", disparity,
+                    shared, max_disparity);
+      last_init_failure_ = msg;
+    } else if (initializer_.initialize(propagator_.buffer(), t_imu, rig_.imu.gravity_magnitude,
+                                       &imu, &P0, &why)) {
       method = InitMethod::kStatic;
-    else
+    } else {
       last_init_failure_ = "static: " + why;
+    }
   }
   if (method == InitMethod::kNone && mode != InitMode::kStatic) {
     if (dynamic_initializer_.initialize(propagator_.buffer(), init_frames_, rig_, &imu, &P0, &why,

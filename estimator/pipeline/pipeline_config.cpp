@@ -169,6 +169,8 @@ std::vector<Binding> bindings(PipelineOptions* o, RunnerOptions* r) {
   b.push_back(bind(ip + "window", &in.window));
   b.push_back(bind(ip + "max_accel_std", &in.max_accel_std));
   b.push_back(bind(ip + "max_gyro_std", &in.max_gyro_std));
+  b.push_back(bind(ip + "max_rest_disparity_px", &in.max_rest_disparity_px));
+  b.push_back(bind(ip + "min_rest_disparity_features", &in.min_rest_disparity_features));
   b.push_back(bind(ip + "sigma_tilt", &in.sigma_tilt));
   b.push_back(bind(ip + "sigma_yaw", &in.sigma_yaw));
   b.push_back(bind(ip + "sigma_position", &in.sigma_position));

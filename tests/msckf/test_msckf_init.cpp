@@ -33,15 +33,14 @@ WorldOptions handheld(double duration, uint64_t seed, bool noisy) {
   return wo;
 }
 
-/// The rig at rest (one pose for the whole run) in the hand-held room of `base`: IMU from the
+/// The rig on `traj` (valid from t = 0) in the hand-held room of `base`: IMU from the
 /// synthesizer (noise as in makeWorld), frames with every visible point tracked (id = index + 1).
-World makeRestingWorld(const World& base, double duration, bool noisy, uint64_t seed) {
+World makeWorldOnSpline(const World& base, sim::Se3Spline traj, double duration, bool noisy,
+                        uint64_t seed) {
   World w;
   w.rig = base.rig;
   w.points = base.points;
-  const Pose T = base.traj.pose(base.traj.t0() + 1.0);
-  w.traj = sim::Se3Spline::fromControlPoses(
-      0.0, 0.1, std::vector<Pose>(static_cast<size_t>(duration / 0.1) + 8, T));
+  w.traj = std::move(traj);
   sim::ImuSynthOptions io;
   io.rate = 200.0;
   io.enable_noise = io.enable_bias_walk = noisy;
@@ -55,8 +54,10 @@ World makeRestingWorld(const World& base, double duration, bool noisy, uint64_t 
   w.t_begin = w.imu.front().t;
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> N(0.0, 1.0);
-  const Pose T_GtoC[2] = {(T * w.rig.cam[0].T_CtoI).inverse(), (T * w.rig.cam[1].T_CtoI).inverse()};
   for (double t = 0.05; t <= duration; t += 0.05) {
+    const Pose T = w.traj.pose(t);
+    const Pose T_GtoC[2] = {(T * w.rig.cam[0].T_CtoI).inverse(),
+                            (T * w.rig.cam[1].T_CtoI).inverse()};
     Frame f;
     f.t_cam = t;
     int tracked = 0;
@@ -83,6 +84,28 @@ World makeRestingWorld(const World& base, double duration, bool noisy, uint64_t 
     w.frames.push_back(std::move(f));
   }
   return w;
+}
+
+/// The rig at rest (one pose for the whole run).
+World makeRestingWorld(const World& base, double duration, bool noisy, uint64_t seed) {
+  const Pose T = base.traj.pose(base.traj.t0() + 1.0);
+  return makeWorldOnSpline(
+      base,
+      sim::Se3Spline::fromControlPoses(
+          0.0, 0.1, std::vector<Pose>(static_cast<size_t>(duration / 0.1) + 8, T)),
+      duration, noisy, seed);
+}
+
+/// Constant velocity v_IinG, no rotation: the accelerometer reads -g and the gyro zero, exactly
+/// as at rest; only the images show the motion.
+World makeConstantVelocityWorld(const World& base, double duration, const Vec3& v_IinG,
+                                bool noisy, uint64_t seed) {
+  const Pose T0 = base.traj.pose(base.traj.t0() + 1.0);
+  std::vector<Pose> knots;
+  for (size_t i = 0; i < static_cast<size_t>(duration / 0.1) + 8; ++i)
+    knots.emplace_back(T0.q, T0.p + v_IinG * (0.1 * (static_cast<double>(i) - 1.0)));
+  return makeWorldOnSpline(base, sim::Se3Spline::fromControlPoses(0.0, 0.1, knots), duration,
+                           noisy, seed);
 }
 
 struct InitErrors {
@@ -290,6 +313,53 @@ TEST(MsckfInit, AutoModePicksStaticAtRestAndDynamicWhenMoving) {
     EXPECT_EQ(feedUntilInitialised(f, moving, &k), -1);
     EXPECT_NE(f.lastInitFailure().find("static: "), std::string::npos) << f.lastInitFailure();
     EXPECT_EQ(f.lastInitFailure().find("dynamic"), std::string::npos);
+  }
+}
+
+// (3b) A start at constant velocity without rotation passes the IMU's at-rest test (the
+// accelerometer reads -g, the gyro zero); the image check must refuse the static initialiser,
+// and auto mode must then initialise dynamically with the true velocity.
+TEST(MsckfInit, ConstantVelocityStartIsNotTakenForRest) {
+  const World base = makeWorld(handheld(4.0, 42, true));
+  const Vec3 v(0.3, -0.2, 0.05);  // m/s, in G
+  const World w = makeConstantVelocityWorld(base, 4.0, v, true, 42);
+  {
+    msckf::MsckfOptions mo;
+    mo.initializer.mode = msckf::InitMode::kStatic;
+    msckf::Msckf f(mo, w.rig);
+    size_t k = 0;
+    EXPECT_EQ(feedUntilInitialised(f, w, &k), -1);
+    EXPECT_EQ(f.lastInitFailure().rfind("static: image disparity", 0), 0u) << f.lastInitFailure();
+    // The IMU alone would have accepted: with the check off the static initialiser runs and
+    // starts at zero velocity (0.37 m/s off).
+    mo.initializer.max_rest_disparity_px = 0.0;
+    msckf::Msckf g(mo, w.rig);
+    k = 0;
+    ASSERT_GE(feedUntilInitialised(g, w, &k), 0) << g.lastInitFailure();
+    EXPECT_EQ(g.stats().init_method, msckf::InitMethod::kStatic);
+    EXPECT_NEAR((g.state().imu.v_IinG - v).norm(), v.norm(), 1e-9);
+  }
+  {
+    msckf::Msckf f(msckf::MsckfOptions{}, w.rig);
+    size_t k = 0;
+    const int i = feedUntilInitialised(f, w, &k);
+    ASSERT_GE(i, 0) << f.lastInitFailure();
+    EXPECT_EQ(f.stats().init_method, msckf::InitMethod::kDynamic);
+    InitErrors e;
+    compareToTruth(w, f.state().imu, &e);
+    std::printf("[constant velocity] frame %d (t %.2f): dynamic, gravity %.4f deg velocity %.4f "
+                "m/s\n",
+                i, w.frames[i].t_cam, e.gravity_deg, e.velocity);
+    EXPECT_LT(e.gravity_deg, 1.0);
+    EXPECT_LT(e.velocity, 0.05);
+  }
+  {
+    // At rest the check passes (1 px noise: ~1.8 px mean disparity) and static is used.
+    const World rest = makeRestingWorld(base, 3.0, true, 42);
+    msckf::Msckf f(msckf::MsckfOptions{}, rest.rig);
+    size_t k = 0;
+    ASSERT_GE(feedUntilInitialised(f, rest, &k), 0) << f.lastInitFailure();
+    EXPECT_EQ(f.stats().init_method, msckf::InitMethod::kStatic);
   }
 }
 
