@@ -35,6 +35,30 @@ float errorLimit(const std::vector<float>& err, const std::vector<uint8_t>& ok, 
   std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
   return static_cast<float>(ratio * v[v.size() / 2]);
 }
+
+/// Pyramidal KLT from `from` to `to` and back, per point k: the forward track p0[k] -> (*p1)[k]
+/// (starting at the guess in *p1), then the backward track (*p1)[k] -> back[k] (starting at
+/// p0[k]). A good track comes back to where it started: |back[k] - p0[k]| is the forward-backward
+/// error (Kalal et al. 2010) the callers threshold.
+struct FbFlow {
+  std::vector<uint8_t> status, back_status;  ///< KLT found the point: forward / backward
+  std::vector<float> err;                    ///< forward KLT error (mean abs. patch difference)
+  std::vector<cv::Point2f> back;
+};
+FbFlow forwardBackwardKlt(const std::vector<cv::Mat>& from, const std::vector<cv::Mat>& to,
+                          const std::vector<cv::Point2f>& p0, std::vector<cv::Point2f>* p1,
+                          const cv::Size& win, const StereoTrackerOptions& opt) {
+  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, opt.klt_iterations,
+                              opt.klt_epsilon);
+  FbFlow fb;
+  std::vector<float> back_err;
+  cv::calcOpticalFlowPyrLK(from, to, p0, *p1, fb.status, fb.err, win, opt.klt_levels, crit,
+                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  fb.back = p0;
+  cv::calcOpticalFlowPyrLK(to, from, *p1, fb.back, fb.back_status, back_err, win, opt.klt_levels,
+                           crit, cv::OPTFLOW_USE_INITIAL_FLOW);
+  return fb;
+}
 }  // namespace
 
 std::string StereoTrackerOptions::validate() const {
@@ -164,32 +188,24 @@ void StereoTracker::trackTemporal() {
     return;
   }
   const size_t n = tracks_.size();
-  std::vector<cv::Point2f> p0(n), p1, pb;
+  std::vector<cv::Point2f> p0(n), p1;
   for (size_t k = 0; k < n; ++k) p0[k] = tracks_[k].uv;
   p1 = p0;
-  std::vector<uint8_t> st, stb;
-  std::vector<float> err, errb;
-  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, opt_.klt_iterations,
-                              opt_.klt_epsilon);
-  cv::calcOpticalFlowPyrLK(prev_pyr_, cur_pyr_, p0, p1, st, err, win_, opt_.klt_levels, crit,
-                           cv::OPTFLOW_USE_INITIAL_FLOW);
-  pb = p0;
-  cv::calcOpticalFlowPyrLK(cur_pyr_, prev_pyr_, p1, pb, stb, errb, win_, opt_.klt_levels, crit,
-                           cv::OPTFLOW_USE_INITIAL_FLOW);
-  const float err_limit = errorLimit(err, st, opt_.klt_error_ratio);
+  const FbFlow fb = forwardBackwardKlt(prev_pyr_, cur_pyr_, p0, &p1, win_, opt_);
+  const float err_limit = errorLimit(fb.err, fb.status, opt_.klt_error_ratio);
   std::vector<Track> kept;
   std::vector<cv::Point2f> kept_prev;  // position in the previous frame of each kept track
   kept.reserve(n);
   for (size_t k = 0; k < n; ++k) {
-    if (!st[k] || !inside(p1[k])) {
+    if (!fb.status[k] || !inside(p1[k])) {
       ++stats_.lost_klt;
       continue;
     }
-    if (!stb[k] || dist(pb[k], p0[k]) > opt_.fb_threshold) {
+    if (!fb.back_status[k] || dist(fb.back[k], p0[k]) > opt_.fb_threshold) {
       ++stats_.lost_fb;
       continue;
     }
-    if (err[k] > err_limit) {
+    if (fb.err[k] > err_limit) {
       ++stats_.lost_error;
       continue;
     }
@@ -330,7 +346,7 @@ void StereoTracker::matchStereo() {
   buildPyramid(work_[1], &right_pyr_);
   const size_t n = tracks_.size();
   const double d_guess = last_median_depth_ > 0.0 ? last_median_depth_ : opt_.stereo_init_depth;
-  std::vector<cv::Point2f> pl(n), pr(n), pb;
+  std::vector<cv::Point2f> pl(n), pr(n);
   std::vector<core::Vec2> xl(n);
   std::vector<uint8_t> valid(n, 1);
   for (size_t k = 0; k < n; ++k) {
@@ -344,30 +360,22 @@ void StereoTracker::matchStereo() {
     pr[k] = p1.z() > 1e-6 ? toPoint(geom_[1].fromNormalised(p1.head<2>() / p1.z())) : tr.uv;
     if (!std::isfinite(pr[k].x) || !std::isfinite(pr[k].y)) pr[k] = tr.uv;
   }
-  std::vector<uint8_t> st, stb;
-  std::vector<float> err, errb;
-  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, opt_.klt_iterations,
-                              opt_.klt_epsilon);
-  cv::calcOpticalFlowPyrLK(cur_pyr_, right_pyr_, pl, pr, st, err, win_, opt_.klt_levels, crit,
-                           cv::OPTFLOW_USE_INITIAL_FLOW);
-  pb = pl;
-  cv::calcOpticalFlowPyrLK(right_pyr_, cur_pyr_, pr, pb, stb, errb, win_, opt_.klt_levels, crit,
-                           cv::OPTFLOW_USE_INITIAL_FLOW);
-  const float err_limit = errorLimit(err, st, opt_.stereo_error_ratio);
+  const FbFlow fb = forwardBackwardKlt(cur_pyr_, right_pyr_, pl, &pr, win_, opt_);
+  const float err_limit = errorLimit(fb.err, fb.status, opt_.stereo_error_ratio);
   std::vector<double> depths;
   for (size_t k = 0; k < n; ++k) {
     Track& tr = tracks_[k];
     const double b = opt_.border;
-    if (!valid[k] || !st[k] || pr[k].x < b || pr[k].y < b || pr[k].x > geom_[1].width() - 1 - b ||
-        pr[k].y > geom_[1].height() - 1 - b) {
+    if (!valid[k] || !fb.status[k] || pr[k].x < b || pr[k].y < b ||
+        pr[k].x > geom_[1].width() - 1 - b || pr[k].y > geom_[1].height() - 1 - b) {
       ++stats_.stereo_lost_klt;
       continue;
     }
-    if (!stb[k] || dist(pb[k], pl[k]) > opt_.stereo_fb_threshold) {
+    if (!fb.back_status[k] || dist(fb.back[k], pl[k]) > opt_.stereo_fb_threshold) {
       ++stats_.stereo_lost_fb;
       continue;
     }
-    if (err[k] > err_limit) {
+    if (fb.err[k] > err_limit) {
       ++stats_.stereo_lost_error;
       continue;
     }

@@ -11,6 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
+#include <type_traits>
 
 #include "estimator/io/input_error.h"
 
@@ -144,42 +145,18 @@ Hid makeDcpl(std::size_t chunk, H5Compression compression, int level, const std:
   return dcpl;
 }
 
+/// HDF5 types of the unsigned integer T: in memory (native) and in the file (little-endian).
+struct UintTypes {
+  hid_t native, file;
+};
 template <typename T>
-hid_t nativeType();
-template <>
-hid_t nativeType<uint8_t>() {
-  return H5T_NATIVE_UINT8;
-}
-template <>
-hid_t nativeType<uint16_t>() {
-  return H5T_NATIVE_UINT16;
-}
-template <>
-hid_t nativeType<uint32_t>() {
-  return H5T_NATIVE_UINT32;
-}
-template <>
-hid_t nativeType<uint64_t>() {
-  return H5T_NATIVE_UINT64;
-}
-
-template <typename T>
-hid_t fileType();
-template <>
-hid_t fileType<uint8_t>() {
-  return H5T_STD_U8LE;
-}
-template <>
-hid_t fileType<uint16_t>() {
-  return H5T_STD_U16LE;
-}
-template <>
-hid_t fileType<uint32_t>() {
-  return H5T_STD_U32LE;
-}
-template <>
-hid_t fileType<uint64_t>() {
-  return H5T_STD_U64LE;
+UintTypes uintTypes() {
+  // H5T_* are run-time ids (they need the library open), hence a function, not a constant.
+  static_assert(std::is_unsigned_v<T> && sizeof(T) <= 8, "an unsigned integer of <= 64 bits");
+  if constexpr (sizeof(T) == 1) return {H5T_NATIVE_UINT8, H5T_STD_U8LE};
+  else if constexpr (sizeof(T) == 2) return {H5T_NATIVE_UINT16, H5T_STD_U16LE};
+  else if constexpr (sizeof(T) == 4) return {H5T_NATIVE_UINT32, H5T_STD_U32LE};
+  else return {H5T_NATIVE_UINT64, H5T_STD_U64LE};
 }
 
 /// One extendible 1-D dataset filled through a buffer of one chunk, so every write covers whole
@@ -196,8 +173,8 @@ class Appender {
     Hid dcpl = makeDcpl(chunk, compression, level, path);
     Hid lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
     H5Pset_create_intermediate_group(lcpl.get(), 1);
-    dset_ = Hid(H5Dcreate2(file, name.c_str(), fileType<T>(), space.get(), lcpl.get(), dcpl.get(),
-                           H5P_DEFAULT),
+    dset_ = Hid(H5Dcreate2(file, name.c_str(), uintTypes<T>().file, space.get(), lcpl.get(),
+                           dcpl.get(), H5P_DEFAULT),
                 H5Dclose);
     if (!dset_.valid()) fail("cannot create dataset");
     buffer_.reserve(chunk);
@@ -216,7 +193,7 @@ class Appender {
     Hid mspace(H5Screate_simple(1, count, nullptr), H5Sclose);
     if (!fspace.valid() || !mspace.valid() ||
         H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start, nullptr, count, nullptr) < 0 ||
-        H5Dwrite(dset_.get(), nativeType<T>(), mspace.get(), fspace.get(), H5P_DEFAULT,
+        H5Dwrite(dset_.get(), uintTypes<T>().native, mspace.get(), fspace.get(), H5P_DEFAULT,
                  buffer_.data()) < 0)
       fail("cannot write");
     written_ += buffer_.size();
@@ -322,6 +299,21 @@ struct InDataset {
     return v;
   }
 };
+
+/// Opens an existing HDF5 file read-only; errors name the file (missing, not HDF5, unreadable).
+/// Call with HDF5's error printing off (QuietHdf5).
+Hid openForReading(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path, "", "no such file");
+  if (H5Fis_hdf5(path.c_str()) <= 0) {
+    H5Eclear2(H5E_DEFAULT);
+    throw InputError(path, "", "not an HDF5 file");
+  }
+  Hid file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  if (!file.valid())
+    throw InputError(path, "", "cannot open HDF5 file (truncated or corrupted?): " + hdf5Error());
+  return file;
+}
 
 bool linkExists(hid_t file, const std::string& name) {
   // H5Lexists fails (negative) if an intermediate group is missing: check each level.
@@ -680,16 +672,8 @@ DsecEventReader::DsecEventReader(const std::string& path, int width, int height)
   if (width <= 0 || height <= 0)
     throw std::invalid_argument(path + ": sensor size must be positive, got " +
                                 std::to_string(width) + "x" + std::to_string(height));
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path, "", "no such file");
   QuietHdf5 quiet;
-  if (H5Fis_hdf5(path.c_str()) <= 0) {
-    H5Eclear2(H5E_DEFAULT);
-    throw InputError(path, "", "not an HDF5 file");
-  }
-  m.file = Hid(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-  if (!m.file.valid())
-    throw InputError(path, "", "cannot open HDF5 file (truncated or corrupted?): " + hdf5Error());
+  m.file = openForReading(path);
   const hid_t f = m.file.get();
 
   m.p = openIntDataset(f, path, "/events/p");
@@ -895,16 +879,8 @@ struct DsecLabelReader::Impl {
 DsecLabelReader::DsecLabelReader(const std::string& path) : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.path = path;
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path, "", "no such file");
   QuietHdf5 quiet;
-  if (H5Fis_hdf5(path.c_str()) <= 0) {
-    H5Eclear2(H5E_DEFAULT);
-    throw InputError(path, "", "not an HDF5 file");
-  }
-  m.file = Hid(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-  if (!m.file.valid())
-    throw InputError(path, "", "cannot open HDF5 file (truncated or corrupted?): " + hdf5Error());
+  m.file = openForReading(path);
   m.labels = openIntDataset(m.file.get(), path, "/labels");
   if (H5Aexists(m.file.get(), "legend") > 0) {
     Hid attr(H5Aopen(m.file.get(), "legend", H5P_DEFAULT), H5Aclose);

@@ -21,36 +21,30 @@ std::string NoiseOptions::validate() const {
 }
 
 bool noisePreset(const std::string& name, NoiseOptions* out) {
-  NoiseOptions o;
-  if (name == "clean") {
-  } else if (name == "default") {
-    o.shot_rate_hz = 0.1;
-    o.shot_dark_gain = 1.0;
-    o.leak_rate_hz = 0.05;
-    o.hot_pixel_fraction = 1e-4;
-    o.hot_pixel_rate_hz = 50.0;
-    o.timestamp_jitter = 50e-6;
-  } else if (name == "noisy") {
-    o.shot_rate_hz = 1.0;
-    o.shot_dark_gain = 3.0;
-    o.leak_rate_hz = 0.2;
-    o.hot_pixel_fraction = 5e-4;
-    o.hot_pixel_rate_hz = 200.0;
-    o.timestamp_jitter = 200e-6;
-    o.drop_probability = 0.01;
-  } else if (name == "extreme") {
-    o.shot_rate_hz = 5.0;
-    o.shot_dark_gain = 5.0;
-    o.leak_rate_hz = 0.5;
-    o.hot_pixel_fraction = 1e-3;
-    o.hot_pixel_rate_hz = 1000.0;
-    o.timestamp_jitter = 1e-3;
-    o.drop_probability = 0.05;
-  } else {
-    return false;
-  }
-  *out = o;
-  return true;
+  // One row per preset (what each imitates: noise_model.h); fields not named stay at their
+  // defaults (no noise, default seed).
+  struct Preset {
+    const char* name;
+    NoiseOptions options;
+  };
+  static const Preset kPresets[] = {
+      {"clean", {}},
+      {"default", {.shot_rate_hz = 0.1, .shot_dark_gain = 1.0, .leak_rate_hz = 0.05,
+                   .hot_pixel_fraction = 1e-4, .hot_pixel_rate_hz = 50.0,
+                   .timestamp_jitter = 50e-6}},
+      {"noisy", {.shot_rate_hz = 1.0, .shot_dark_gain = 3.0, .leak_rate_hz = 0.2,
+                 .hot_pixel_fraction = 5e-4, .hot_pixel_rate_hz = 200.0,
+                 .timestamp_jitter = 200e-6, .drop_probability = 0.01}},
+      {"extreme", {.shot_rate_hz = 5.0, .shot_dark_gain = 5.0, .leak_rate_hz = 0.5,
+                   .hot_pixel_fraction = 1e-3, .hot_pixel_rate_hz = 1000.0,
+                   .timestamp_jitter = 1e-3, .drop_probability = 0.05}},
+  };
+  for (const Preset& p : kPresets)
+    if (name == p.name) {
+      *out = p.options;
+      return true;
+    }
+  return false;
 }
 
 NoiseInjector::NoiseInjector(int width, int height, const NoiseOptions& options)

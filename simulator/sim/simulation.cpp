@@ -29,24 +29,39 @@ std::string SimulationOptions::validate() const {
   return "";
 }
 
+namespace {
+void checkOptionsAndRange(const SimulationOptions& opt, const Se3Spline& traj) {
+  if (std::string e = opt.validate(); !e.empty())
+    throw std::invalid_argument("SimulationOptions." + e);
+  const double t0 = opt.t_start, t1 = opt.t_start + opt.duration;
+  if (!traj.contains(t0) || !traj.contains(t1))
+    throw std::invalid_argument("Simulation: trajectory covers [" + std::to_string(traj.t0()) +
+                                ", " + std::to_string(traj.t1()) + "] s, not [" +
+                                std::to_string(t0) + ", " + std::to_string(t1) + "]");
+}
+
+ImuSynthResult synthesizeImu(const SimulationOptions& opt, const Se3Spline& traj) {
+  ImuSynthOptions imu = opt.imu;
+  imu.noise = opt.rig.imu;
+  imu.seed = deriveSeed(opt.seed, 100);
+  return ImuSynthesizer(imu).synthesize(traj, opt.t_start, opt.t_start + opt.duration);
+}
+}  // namespace
+
+ImuSynthResult simulateImu(const SimulationOptions& options, const Se3Spline& trajectory) {
+  checkOptionsAndRange(options, trajectory);
+  return synthesizeImu(options, trajectory);
+}
+
 Simulation::Simulation(const SimulationOptions& options, const render::Scene& scene,
                        Se3Spline trajectory)
     : opt_(options), traj_(std::move(trajectory)), sampler_(options.sampling) {
-  if (std::string e = opt_.validate(); !e.empty())
-    throw std::invalid_argument("SimulationOptions." + e);
+  checkOptionsAndRange(opt_, traj_);
   t_ = opt_.t_start;
   t_end_ = opt_.t_start + opt_.duration;
-  if (!traj_.contains(t_) || !traj_.contains(t_end_))
-    throw std::invalid_argument("Simulation: trajectory covers [" + std::to_string(traj_.t0()) +
-                                ", " + std::to_string(traj_.t1()) + "] s, not [" +
-                                std::to_string(t_) + ", " + std::to_string(t_end_) + "]");
   gl_ = std::make_shared<render::GlContext>();
   renderer_ = std::make_unique<render::Renderer>(gl_, scene, opt_.render);
-
-  ImuSynthOptions imu = opt_.imu;
-  imu.noise = opt_.rig.imu;
-  imu.seed = deriveSeed(opt_.seed, 100);
-  imu_ = ImuSynthesizer(imu).synthesize(traj_, t_, t_end_);
+  imu_ = synthesizeImu(opt_, traj_);
 
   const double td = opt_.rig.timeshift_cam_imu;
   for (int i = 0; i < 2; ++i) {

@@ -55,6 +55,11 @@ struct SimPacket {
   std::array<render::RenderResult, 2> render;
 };
 
+/// The IMU stream (samples and their ground-truth biases) a Simulation with these options emits
+/// on `trajectory` over [t_start, t_start + duration], without a renderer: for datasets that need
+/// no events (esvio_sim --no-events). Throws std::invalid_argument like the Simulation.
+ImuSynthResult simulateImu(const SimulationOptions& options, const Se3Spline& trajectory);
+
 class Simulation {
  public:
   /// `trajectory` is T_ItoW of the IMU/body over time (W = the scene's world frame, z up).

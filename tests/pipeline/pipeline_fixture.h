@@ -70,6 +70,7 @@ struct SimSpec {
   double max_render_rate = 400.0;
   double min_render_rate = 100.0;
   uint64_t seed = 1;
+  bool no_events = false;  ///< esvio_sim --no-events: IMU, ground truth and gt tracks only
 };
 
 /// Simulates the room with the small rig into dir/dataset; returns the dataset path (empty and a
@@ -79,15 +80,15 @@ inline fs::path simulateRoom(const fs::path& dir, const SimSpec& spec) {
   const fs::path calib = dir / "small_rig.yaml";
   io::writeRigCalibration(calib.string(), sim::fixture::smallRig());
   const fs::path out = dir / "dataset";
-  const ToolResult r = runTool(
-      "esvio_sim",
-      {"--scene", scene.string(), "--rig", calib.string(), "--trajectory", "handheld",
-       "--duration", std::to_string(spec.duration), "--noise", "clean", "--seed",
-       std::to_string(spec.seed), "--supersampling", "1", "--max-render-rate",
-       std::to_string(spec.max_render_rate), "--min-render-rate",
-       std::to_string(spec.min_render_rate), "--gt-features", std::to_string(spec.gt_rate),
-       "--gt-pixel-noise", std::to_string(spec.gt_pixel_noise), "--quiet", "--out", out.string()},
-      dir);
+  std::vector<std::string> args = {
+      "--scene", scene.string(), "--rig", calib.string(), "--trajectory", "handheld",
+      "--duration", std::to_string(spec.duration), "--noise", "clean", "--seed",
+      std::to_string(spec.seed), "--supersampling", "1", "--max-render-rate",
+      std::to_string(spec.max_render_rate), "--min-render-rate",
+      std::to_string(spec.min_render_rate), "--gt-features", std::to_string(spec.gt_rate),
+      "--gt-pixel-noise", std::to_string(spec.gt_pixel_noise), "--quiet", "--out", out.string()};
+  if (spec.no_events) args.push_back("--no-events");
+  const ToolResult r = runTool("esvio_sim", args, dir);
   EXPECT_EQ(r.exit_code, 0) << r.err;
   return r.exit_code == 0 ? out : fs::path();
 }

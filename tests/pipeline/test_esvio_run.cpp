@@ -2,7 +2,12 @@
 // scores it; and every kind of bad input makes esvio_run fail cleanly.
 #include <gtest/gtest.h>
 
+#include <array>
+
 #include "estimator/eval/evaluator.h"
+#include "estimator/io/calibration_io.h"
+#include "estimator/io/dataset.h"
+#include "estimator/io/dsec_h5.h"
 #include "estimator/io/trajectory_io.h"
 #include "tests/pipeline/pipeline_fixture.h"
 #include "tests/test_util.h"
@@ -121,6 +126,59 @@ TEST(EsvioRun, EventsWithGroundTruthInitStayNearTheTrajectory) {
   // checks the pass-through, not its accuracy.
   EXPECT_GE(sa.poses, 30u);
   EXPECT_LT(sa.ate, 0.1);
+}
+
+// (d) esvio_sim --no-events, for runs on the ground-truth tracks only: nothing is rendered, the
+// event and label files are valid and empty, and the IMU, ground truth and tracks are those of
+// the full simulation bit for bit, so esvio_run --features gt gives the very same trajectory.
+TEST(EsvioRun, NoEventsDatasetRunsOnGtFeaturesExactlyAsTheFullOne) {
+  const auto dir = test::scratchDir();
+  tp::SimSpec spec;
+  spec.duration = 1.0;
+  spec.max_render_rate = spec.min_render_rate = 50.0;
+  const fs::path full_dir = dir / "full", gt_dir = dir / "no_events";
+  fs::create_directories(full_dir);
+  fs::create_directories(gt_dir);
+  const fs::path full = tp::simulateRoom(full_dir, spec);
+  spec.no_events = true;
+  const fs::path gt_only = tp::simulateRoom(gt_dir, spec);
+  ASSERT_FALSE(full.empty());
+  ASSERT_FALSE(gt_only.empty());
+
+  io::DatasetPaths::fromDirectory(gt_only.string()).checkComplete(true);
+  for (const char* f : {"calib.yaml", "imu.csv", "imu_bias.csv", "groundtruth.txt",
+                        "gt_features.csv", "gt_points.csv"})
+    EXPECT_EQ(tp::readAll(gt_only / f), tp::readAll(full / f)) << f;
+  const core::RigCalibration rig = io::readRigCalibration((gt_only / "calib.yaml").string());
+  for (int i = 0; i < 2; ++i) {
+    const std::string cam = i == 0 ? "left" : "right";
+    const int w = rig.cam[i].model.width(), h = rig.cam[i].model.height();
+    EXPECT_GT(io::DsecEventReader((full / ("events_" + cam + ".h5")).string(), w, h).size(), 1000u);
+    EXPECT_EQ(io::DsecEventReader((gt_only / ("events_" + cam + ".h5")).string(), w, h).size(), 0u);
+    EXPECT_EQ(io::DsecLabelReader((gt_only / ("labels_" + cam + ".h5")).string()).size(), 0u);
+  }
+  const auto meta = io::readMetaYaml((gt_only / "meta.yaml").string());
+  EXPECT_EQ(meta.at("no_events"), "true");
+  EXPECT_EQ(meta.at("stats.renders"), "0");
+  EXPECT_EQ(io::readMetaYaml((full / "meta.yaml").string()).count("no_events"), 0u);
+
+  std::array<std::string, 2> traj;
+  for (int k = 0; k < 2; ++k) {
+    const fs::path ds = k == 0 ? full : gt_only, out = dir / (k == 0 ? "full.tum" : "gt.tum");
+    const tp::ToolResult r = tp::runTool(
+        "esvio_run", {"--dataset", ds.string(), "--out", out.string(), "--features", "gt",
+                      "--init", "groundtruth", "--quiet"},
+        dir);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    traj[k] = tp::readAll(out);
+  }
+  EXPECT_EQ(traj[1], traj[0]);
+  const Score s = score(gt_only, dir / "gt.tum");
+  std::printf("[no events, gt features] poses %zu path %.2f m ATE %.4f m\n", s.poses, s.path,
+              s.ate);
+  // gt frames at 30 Hz over [t0, t0 + 1] s, both ends; the bound as in (a).
+  EXPECT_EQ(s.poses, 31u);
+  EXPECT_LT(s.ate, 0.02);
 }
 
 // (c) Bad inputs: one line on stderr naming the file, a non-zero exit, and the output untouched.

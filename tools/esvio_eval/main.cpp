@@ -12,7 +12,6 @@
 // 1 with one line on stderr; outputs are written atomically.
 #include <CLI/CLI.hpp>
 #include <cstdio>
-#include <exception>
 #include <string>
 #include <vector>
 
@@ -21,6 +20,7 @@
 #include "estimator/io/text_parse.h"
 #include "estimator/io/trajectory_io.h"
 #include "tools/esvio_eval/plot.h"
+#include "tools/common/cli.h"
 #include "tools/esvio_eval/report.h"
 
 namespace {
@@ -59,18 +59,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--json", json_path, "write all numbers as JSON here");
   app.add_option("--plot", plot_path, "write a top-view PNG plot here");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    std::fprintf(stderr, "esvio_eval: error: %s\n", e.what());
-    return e.get_exit_code() != 0 ? e.get_exit_code() : 2;
-  }
-
-  try {
+  return tools::runCli(app, argc, argv, {.tool = "esvio_eval"}, [&] {
     tools::ReportInputs in;
     in.gt_path = gt_path;
     in.est_path = est_path;
@@ -96,9 +85,6 @@ int main(int argc, char** argv) {
     if (!plot_path.empty())
       io::writeTextFileAtomically(
           plot_path, tools::renderTopViewPng(r, baseName(est_path) + " vs " + baseName(gt_path)));
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "esvio_eval: error: %s\n", e.what());
-    return 1;
-  }
-  return 0;
+    return 0;
+  });
 }

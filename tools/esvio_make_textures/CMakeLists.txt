@@ -1,3 +1,3 @@
 add_executable(esvio_make_textures main.cpp scene_meshes.cpp)
-target_link_libraries(esvio_make_textures PRIVATE VoxelESVIO::sim_render CLI11::CLI11 ${OpenCV_LIBS})
+target_link_libraries(esvio_make_textures PRIVATE VoxelESVIO::sim_render esvio_tool_common ${OpenCV_LIBS})
 esvio_warnings(esvio_make_textures)

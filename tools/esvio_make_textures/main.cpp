@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "simulator/render/procedural_texture.h"
+#include "tools/common/cli.h"
 #include "tools/esvio_make_textures/scene_meshes.h"
 
 namespace {
@@ -50,10 +51,12 @@ int main(int argc, char** argv) {
   app.add_option("--contrast", contrast, "scale of every texture's deviation from its mean grey")
       ->check(CLI::Range(0.05, 1.0))->capture_default_str();
   app.add_flag("--no-meshes", no_meshes, "write only the textures");
-  CLI11_PARSE(app, argc, argv);
-
   namespace fs = std::filesystem;
-  try {
+  namespace tools = esvio::tools;
+  const tools::CliOptions cli{.tool = "esvio_make_textures",
+                              .usage_errors = tools::UsageErrors::kCli11,
+                              .error_tag = ": "};
+  return tools::runCli(app, argc, argv, cli, [&] {
     const fs::path tex_dir = fs::path(out) / "textures", mesh_dir = fs::path(out) / "meshes";
     fs::create_directories(tex_dir);
     // PNG compression level 9; the encoder is deterministic, so files are reproducible.
@@ -69,12 +72,9 @@ int main(int argc, char** argv) {
     }
     if (!no_meshes) {
       fs::create_directories(mesh_dir);
-      esvio::tools::writeSceneMeshes(mesh_dir.string(), seed);
+      tools::writeSceneMeshes(mesh_dir.string(), seed);
       std::cout << "meshes written to " << mesh_dir.string() << "\n";
     }
-  } catch (const std::exception& e) {
-    std::cerr << "esvio_make_textures: " << e.what() << "\n";
-    return 1;
-  }
-  return 0;
+    return 0;
+  });
 }

@@ -16,11 +16,11 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include "estimator/io/input_error.h"
@@ -29,54 +29,33 @@
 #include "estimator/pipeline/dataset_runner.h"
 #include "estimator/pipeline/odometry.h"
 #include "estimator/pipeline/pipeline_config.h"
+#include "tools/common/cli.h"
+#include "tools/common/progress_line.h"
 
 using namespace esvio;
 namespace fs = std::filesystem;
 
 namespace {
 
-double now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
-std::string clock(double seconds) {
-  const long s = std::lround(std::max(0.0, seconds));
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%02ld:%02ld:%02ld", s / 3600, (s / 60) % 60, s % 60);
-  return buf;
-}
-
 // One line on stderr, rewritten at most twice a second (as esvio_sim's).
-class Progress {
- public:
-  explicit Progress(const pipeline::Odometry& odo) : odo_(odo), start_(now()) {}
-  void update(double done, double total, bool force = false) {
-    const double wall = now() - start_;
-    if (!force && wall - last_ < 0.5) return;
-    last_ = wall;
-    const double rt = wall > 0 ? done / wall : 0.0;
-    const auto& st = odo_.stats();
-    if (std::isfinite(total) && total > 0) {
-      const double frac = std::clamp(done / total, 0.0, 1.0);
-      const int width = 30, fill = static_cast<int>(std::round(frac * width));
-      const double eta = rt > 0 ? (total - done) / rt : 0.0;
-      std::fprintf(stderr, "\r[%s%s] %6.2f/%.2f s data | %6llu frames | %s | %5.2fx real time | ETA %s ",
-                   std::string(fill, '#').c_str(), std::string(width - fill, '.').c_str(), done,
-                   total, static_cast<unsigned long long>(st.frames),
-                   st.initialized ? "running " : "init... ", rt, clock(eta).c_str());
-    } else {
-      std::fprintf(stderr, "\r%6.2f s data | %6llu frames | %s | %5.2fx real time ", done,
-                   static_cast<unsigned long long>(st.frames),
-                   st.initialized ? "running " : "init... ", rt);
-    }
-    std::fflush(stderr);
+void showProgress(tools::ProgressLine& line, const pipeline::Odometry& odo, double done,
+                  double total, bool force = false) {
+  const std::optional<double> wall = line.due(force);
+  if (!wall) return;
+  const double rt = *wall > 0 ? done / *wall : 0.0;
+  const auto& st = odo.stats();
+  if (std::isfinite(total) && total > 0) {
+    const double eta = rt > 0 ? (total - done) / rt : 0.0;
+    line.draw("%s %6.2f/%.2f s data | %6llu frames | %s | %5.2fx real time | ETA %s ",
+              tools::progressBar(done / total).c_str(), done, total,
+              static_cast<unsigned long long>(st.frames), st.initialized ? "running " : "init... ",
+              rt, tools::clockTime(eta).c_str());
+  } else {
+    line.draw("%6.2f s data | %6llu frames | %s | %5.2fx real time ", done,
+              static_cast<unsigned long long>(st.frames), st.initialized ? "running " : "init... ",
+              rt);
   }
-  double elapsed() const { return now() - start_; }
-
- private:
-  const pipeline::Odometry& odo_;
-  double start_, last_ = -1.0;
-};
+}
 
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0.0;
@@ -124,19 +103,7 @@ int main(int argc, char** argv) {
   CLI::Option* max_duration_opt =
       app.add_option("--max-duration", max_duration, "only the first this many seconds of data");
   app.add_flag("--quiet", quiet, "no progress line");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    std::fprintf(stderr, "esvio_run: error: %s\n", e.what());
-    return e.get_exit_code() != 0 ? e.get_exit_code() : 2;
-  }
-
-  bool progress_shown = false;
-  try {
+  return tools::runCli(app, argc, argv, {.tool = "esvio_run"}, [&] {
     checkOutputPath("--out", out);
     if (!stats_path.empty()) checkOutputPath("--stats", stats_path);
 
@@ -158,18 +125,15 @@ int main(int argc, char** argv) {
 
     pipeline::DatasetRunner runner(dataset, rig, opt, ropt);
     pipeline::Odometry odo(rig, opt);
-    Progress progress(odo);
+    tools::ProgressLine progress;
     runner.run(odo, [&](double done, double total) {
-      if (quiet) return;
-      progress.update(done, total);
-      progress_shown = true;
+      if (!quiet) showProgress(progress, odo, done, total);
     });
     const double wall = progress.elapsed();
-    if (progress_shown) {
+    if (progress.open()) {
       const double done = odo.stats().have_data ? odo.stats().t_last - odo.stats().t_first : 0.0;
-      progress.update(done, done, true);
-      std::fprintf(stderr, "\n");
-      progress_shown = false;
+      showProgress(progress, odo, done, done, true);
+      progress.finish();
     }
 
     const pipeline::OdometryStats& st = odo.stats();
@@ -272,8 +236,5 @@ int main(int argc, char** argv) {
       io::writeTextFileAtomically(stats_path, j.dump(2) + "\n");
     }
     return 0;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "%sesvio_run: error: %s\n", progress_shown ? "\n" : "", e.what());
-    return 1;
-  }
+  });
 }

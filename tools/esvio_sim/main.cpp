@@ -1,12 +1,14 @@
 // esvio_sim: simulates a stereo event camera + IMU moving through a mesh scene and writes a
-// dataset directory (see estimator/io/dataset.h and README.md).
+// dataset directory (see estimator/io/dataset.h and README.md). With --no-events it renders
+// nothing and writes the events and labels files empty: the IMU, ground truth and --gt-features
+// tracks are those of the full simulation with the same options, bit for bit.
 #include <CLI/CLI.hpp>
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include "estimator/io/calibration_io.h"
@@ -18,6 +20,8 @@
 #include "simulator/sim/rig_presets.h"
 #include "simulator/sim/simulation.h"
 #include "simulator/sim/trajectory_source.h"
+#include "tools/common/cli.h"
+#include "tools/common/progress_line.h"
 
 using namespace esvio;
 namespace fs = std::filesystem;
@@ -38,38 +42,34 @@ std::optional<core::Pose> parsePlace(const std::string& s) {
                     core::Vec3(v[0], v[1], v[2]));
 }
 
-std::string clock(double seconds) {
-  const long s = std::lround(std::max(0.0, seconds));
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%02ld:%02ld:%02ld", s / 3600, (s / 60) % 60, s % 60);
-  return buf;
+// One line on stderr, rewritten at most twice a second.
+void showProgress(tools::ProgressLine& line, double t0, double t1, double t, size_t events,
+                  bool force = false) {
+  const std::optional<double> wall = line.due(force);
+  if (!wall) return;
+  const double frac = (t - t0) / (t1 - t0);
+  const double eta = frac > 0 ? *wall * (1.0 - frac) / frac : 0.0;
+  line.draw("%s %6.2f/%.2f s simulated | %7.3f Mev/s | %5.2fx real time | ETA %s ",
+            tools::progressBar(frac).c_str(), t - t0, t1 - t0,
+            *wall > 0 ? events / *wall / 1e6 : 0.0, *wall > 0 ? (t - t0) / *wall : 0.0,
+            tools::clockTime(eta).c_str());
 }
 
-class Progress {
- public:
-  Progress(double t0, double t1) : t0_(t0), t1_(t1), start_(now()) {}
-  void update(double t, size_t events, bool force = false) {
-    const double wall = now() - start_;
-    if (!force && wall - last_ < 0.5) return;
-    last_ = wall;
-    const double frac = (t - t0_) / (t1_ - t0_);
-    const int width = 30, fill = static_cast<int>(std::round(frac * width));
-    const double eta = frac > 0 ? wall * (1.0 - frac) / frac : 0.0;
-    std::fprintf(stderr, "\r[%s%s] %6.2f/%.2f s simulated | %7.3f Mev/s | %5.2fx real time | ETA %s ",
-                 std::string(fill, '#').c_str(), std::string(width - fill, '.').c_str(),
-                 t - t0_, t1_ - t0_, wall > 0 ? events / wall / 1e6 : 0.0,
-                 wall > 0 ? (t - t0_) / wall : 0.0, clock(eta).c_str());
-    std::fflush(stderr);
-  }
-  double elapsed() const { return now() - start_; }
-
- private:
-  static double now() {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-        .count();
-  }
-  double t0_, t1_, start_, last_ = -1.0;
-};
+/// --no-events: what the Simulation's packets would carry but the events, in one packet: the IMU
+/// samples (and their ground-truth biases) stamped in [t_start, t_start + duration].
+sim::SimPacket imuOnlyPacket(const sim::SimulationOptions& opt, const sim::Se3Spline& traj) {
+  const double t_end = opt.t_start + opt.duration;
+  const sim::ImuSynthResult imu = sim::simulateImu(opt, traj);
+  sim::SimPacket packet;
+  packet.t_begin = opt.t_start;
+  packet.t_end = t_end;
+  for (size_t k = 0; k < imu.samples.size(); ++k)
+    if (imu.samples[k].t >= opt.t_start && imu.samples[k].t <= t_end) {
+      packet.imu.push_back(imu.samples[k]);
+      packet.imu_bias.push_back(imu.biases[k]);
+    }
+  return packet;
+}
 
 }  // namespace
 
@@ -82,7 +82,7 @@ int main(int argc, char** argv) {
   int supersampling = 2;
   double max_render_rate = 5000.0, min_render_rate = 200.0;
   double gt_feature_rate = 0.0, gt_pixel_noise = 0.0;
-  bool overwrite = false, quiet = false;
+  bool overwrite = false, quiet = false, no_events = false;
   app.add_option("--scene", scene_file, "scene YAML (scenes/<name>.yaml)")->required();
   app.add_option("--rig", rig_spec, "rig preset (vector, dsec, rpg) or calibration file")
       ->capture_default_str();
@@ -108,10 +108,14 @@ int main(int argc, char** argv) {
   app.add_option("--gt-features", gt_feature_rate,
                  "also write ground-truth feature tracks at this rate [Hz] (gt_features.csv)");
   app.add_option("--gt-pixel-noise", gt_pixel_noise, "pixel noise of those tracks [px]");
+  app.add_flag("--no-events", no_events,
+               "no rendering and no events (events_*.h5 and labels_*.h5 are written empty): for "
+               "datasets that need only the IMU, the ground truth and --gt-features");
   app.add_flag("--quiet", quiet, "no progress bar");
-  CLI11_PARSE(app, argc, argv);
-
-  try {
+  const tools::CliOptions cli{.tool = "esvio_sim",
+                              .usage_errors = tools::UsageErrors::kCli11,
+                              .newline_before_errors = true};
+  return tools::runCli(app, argc, argv, cli, [&] {
     sim::SimulationOptions opt;
     if (!sim::rigPreset(rig_spec, &opt.rig)) {
       if (!fs::exists(rig_spec))
@@ -142,24 +146,34 @@ int main(int argc, char** argv) {
     sim::Se3Spline traj =
         sim::makeTrajectory(traj_spec, region, opt.rig, duration, seed, parsePlace(place_spec));
     opt.t_start = traj.t0();
-    sim::Simulation simulation(opt, scene, traj);
+    // Computed as the Simulation computes its end, so both modes write the same stamps.
+    const double t_end = opt.t_start + opt.duration;
+    std::optional<sim::Simulation> simulation;
+    if (!no_events) simulation.emplace(opt, scene, traj);
+    const sim::SimPacket imu_only = no_events ? imuOnlyPacket(opt, traj) : sim::SimPacket{};
     sim::DatasetWriter writer(out_dir, opt.rig, wo);
 
-    Progress progress(simulation.time(), simulation.tEnd());
-    sim::SimPacket packet;
+    tools::ProgressLine progress;
     size_t events = 0, renders = 0;
     std::array<std::array<size_t, sim::kNumEventLabels>, 2> by_label{};
-    while (simulation.next(&packet)) {
-      writer.write(packet);
-      ++renders;
-      for (int i = 0; i < 2; ++i) {
-        events += packet.events[i].size();
-        for (uint8_t l : packet.labels[i]) by_label[i][l]++;
+    if (simulation) {
+      sim::SimPacket packet;
+      while (simulation->next(&packet)) {
+        writer.write(packet);
+        ++renders;
+        for (int i = 0; i < 2; ++i) {
+          events += packet.events[i].size();
+          for (uint8_t l : packet.labels[i]) by_label[i][l]++;
+        }
+        if (!quiet) showProgress(progress, opt.t_start, t_end, packet.t_end, events);
       }
-      if (!quiet) progress.update(packet.t_end, events);
+      if (!quiet) {
+        showProgress(progress, opt.t_start, t_end, t_end, events, true);
+        progress.finish();
+      }
+    } else {
+      writer.write(imu_only);
     }
-    if (!quiet) progress.update(simulation.tEnd(), events, true);
-    if (!quiet) std::fprintf(stderr, "\n");
 
     io::MetaMap meta;
     meta["generator"] = std::string("esvio_sim");
@@ -187,6 +201,7 @@ int main(int argc, char** argv) {
     meta["render.min_rate_hz"] = min_render_rate;
     meta["stats.renders"] = static_cast<int64_t>(renders);
     meta["stats.imu_samples"] = static_cast<int64_t>(writer.imuCount());
+    if (no_events) meta["no_events"] = true;
     for (int i = 0; i < 2; ++i) {
       const std::string cam = i == 0 ? "left" : "right";
       meta["stats.events_" + cam] = static_cast<int64_t>(writer.eventCount(i));
@@ -202,7 +217,7 @@ int main(int argc, char** argv) {
       fo.pixel_noise = gt_pixel_noise;
       fo.seed = seed;
       sim::GtFeatureTracker tracker(opt.rig, scene, fo);
-      const auto frames = tracker.run(simulation.trajectory(), opt.t_start, simulation.tEnd());
+      const auto frames = tracker.run(traj, opt.t_start, t_end);
       std::string csv = "t,id,cam,u,v,u_true,v_true\n";
       char line[256];
       size_t n_obs = 0;
@@ -226,7 +241,7 @@ int main(int argc, char** argv) {
       meta["gt_features.rate"] = gt_feature_rate;
       meta["gt_features.pixel_noise"] = gt_pixel_noise;
     }
-    writer.finish(simulation.trajectory(), opt.t_start, simulation.tEnd(), meta);
+    writer.finish(traj, opt.t_start, t_end, meta);
 
     const double wall = progress.elapsed();
     std::printf("wrote %s: %.2f s simulated in %.1f s (%.2fx real time), %zu renders\n",
@@ -240,8 +255,5 @@ int main(int argc, char** argv) {
     }
     std::printf("  imu   %10zu samples\n", writer.imuCount());
     return 0;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "\nesvio_sim: error: %s\n", e.what());
-    return 1;
-  }
+  });
 }

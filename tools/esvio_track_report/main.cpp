@@ -24,6 +24,7 @@
 #include "estimator/io/input_error.h"
 #include "estimator/io/trajectory_io.h"
 #include "simulator/render/renderer.h"
+#include "tools/common/cli.h"
 
 using namespace esvio;
 namespace fs = std::filesystem;
@@ -124,9 +125,9 @@ int main(int argc, char** argv) {
   app.add_option("--scene", scene_override, "scene YAML (default: meta.yaml's scene)");
   app.add_option("--noise-radius", radius, "px around tracked features for the noise fraction")
       ->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
-
-  try {
+  const tools::CliOptions cli{.tool = "esvio_track_report",
+                              .usage_errors = tools::UsageErrors::kCli11};
+  return tools::runCli(app, argc, argv, cli, [&] {
     {  // --set errors first, before any file is read
       frontend::EventFrontendOptions probe;
       for (const std::string& kv : sets) applySet(kv, &probe);
@@ -340,8 +341,5 @@ int main(int argc, char** argv) {
       fs::rename(tmp, json_out);
     }
     return 0;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "esvio_track_report: error: %s\n", e.what());
-    return 1;
-  }
+  });
 }

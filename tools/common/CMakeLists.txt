@@ -1,0 +1,7 @@
+# esvio_tool_common: what the command-line tools share (command-line parse, one-line errors and
+# exit codes, the progress line on stderr). A plain static library of tools/, not installed nor
+# exported: it is no part of the VoxelESVIO API.
+add_library(esvio_tool_common STATIC cli.cpp progress_line.cpp)
+target_include_directories(esvio_tool_common PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(esvio_tool_common PUBLIC CLI11::CLI11)
+esvio_warnings(esvio_tool_common)
