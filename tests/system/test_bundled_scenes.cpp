@@ -41,15 +41,14 @@ Score score(const fs::path& dataset, const fs::path& est_path, eval::AlignMethod
 TEST(BundledScene, StreetDrivingOnGroundTruthTracksWithin005Percent) {
   const fs::path dir = test::scratchDir();
   const fs::path ds = dir / "street";
-  // Events are not needed: the lowest render rate the simulator takes (gt tracks render their
+  // Events are not needed (--no-events: nothing rendered for them; the gt tracks render their
   // own depth at 30 Hz).
   const tp::ToolResult sim = tp::runTool(
       "esvio_sim",
       {"--scene", (fs::path(ESVIO_SOURCE_DIR) / "scenes" / "street.yaml").string(), "--rig",
        "dsec", "--trajectory", "driving", "--duration", "20", "--noise", "clean", "--seed", "1",
-       "--supersampling", "1", "--min-render-rate", "2", "--max-render-rate", "2",
-       "--compression", "none", "--gt-features", "30", "--gt-pixel-noise", "1", "--quiet",
-       "--out", ds.string()},
+       "--compression", "none", "--gt-features", "30", "--gt-pixel-noise", "1", "--no-events",
+       "--quiet", "--out", ds.string()},
       dir);
   ASSERT_EQ(sim.exit_code, 0) << sim.err;
 
