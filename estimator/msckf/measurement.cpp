@@ -4,9 +4,13 @@ namespace esvio::msckf {
 
 bool projectFeature(const Pose& T_ItoG, const CameraState& cam, const Vec3& p_FinG,
                     core::Vec2* uv, ProjectionJacobians* J, double* depth) {
-  const Mat3 R_ItoG = T_ItoG.R();
-  const Mat3 R_CtoI = cam.T_CtoI.R();
-  const Vec3 p_FinI = R_ItoG.transpose() * (p_FinG - T_ItoG.p);
+  return projectFeature(T_ItoG.R(), T_ItoG.p, cam.T_CtoI.R(), cam, p_FinG, uv, J, depth);
+}
+
+bool projectFeature(const Mat3& R_ItoG, const Vec3& p_IinG, const Mat3& R_CtoI,
+                    const CameraState& cam, const Vec3& p_FinG, core::Vec2* uv,
+                    ProjectionJacobians* J, double* depth) {
+  const Vec3 p_FinI = R_ItoG.transpose() * (p_FinG - p_IinG);
   const Vec3 p_FinC = R_CtoI.transpose() * (p_FinI - cam.T_CtoI.p);
   if (depth) *depth = p_FinC.z();
   if (!(p_FinC.z() > 1e-6)) return false;

@@ -26,5 +26,10 @@ struct ProjectionJacobians {
 /// front of the camera (Z <= 1e-6). Jacobians optional.
 bool projectFeature(const Pose& T_ItoG, const CameraState& cam, const Vec3& p_FinG,
                     core::Vec2* uv, ProjectionJacobians* J = nullptr, double* depth = nullptr);
+/// The same with the rotations already as matrices (R_ItoG = T_ItoG.R(), R_CtoI =
+/// cam.T_CtoI.R()): bit-identical results, for callers projecting many points from one pose.
+bool projectFeature(const Mat3& R_ItoG, const Vec3& p_IinG, const Mat3& R_CtoI,
+                    const CameraState& cam, const Vec3& p_FinG, core::Vec2* uv,
+                    ProjectionJacobians* J = nullptr, double* depth = nullptr);
 
 }  // namespace esvio::msckf

@@ -33,6 +33,30 @@ const char* toString(TriangulationResult r) {
   return "?";
 }
 
+void WindowCameras::build(const State& s) {
+  clones_.clear();
+  clones_.reserve(s.clones.size());
+  for (int c = 0; c < 2; ++c) R_CtoI[c] = s.cam[c].T_CtoI.R();
+  for (const auto& [t, cl] : s.clones) {
+    CloneFrames f;
+    f.t = t;
+    f.clone = &cl;
+    f.R_ItoG = cl.T_ItoG.R();
+    f.R_ItoG_fej = cl.T_ItoG_fej.R();
+    for (int c = 0; c < 2; ++c) {
+      f.view[c].T_CtoG = cl.T_ItoG * s.cam[c].T_CtoI;
+      f.view[c].T_GtoC = f.view[c].T_CtoG.inverse();
+    }
+    clones_.push_back(f);
+  }
+}
+
+const WindowCameras::CloneFrames* WindowCameras::find(double t) const {
+  auto it = std::lower_bound(clones_.begin(), clones_.end(), t,
+                             [](const CloneFrames& f, double x) { return f.t < x; });
+  return it != clones_.end() && it->t == t ? &*it : nullptr;
+}
+
 namespace {
 struct Ray {
   Mat3 R_AtoC;
@@ -40,33 +64,70 @@ struct Ray {
   core::Vec2 xn;
   Vec3 bearing_G;
   const CameraState* cam;
-  const Pose* T_ItoG;
+  const WindowCameras::CloneFrames* frames;
+  int c;
   core::Vec2 uv;
 };
+
+// Normalised-plane reprojection cost of the inverse-depth point x = (alpha, beta, rho) in the
+// anchor frame A, and optionally its Gauss-Newton normal equations (J^T J, J^T e).
+template <bool kJacobians>
+double rayCost(const std::vector<Ray>& rays, const Vec3& xx, Eigen::Matrix3d* JtJ, Vec3* Jtr) {
+  double c = 0.0;
+  if constexpr (kJacobians) {
+    JtJ->setZero();
+    Jtr->setZero();
+  }
+  for (const Ray& r : rays) {
+    const Vec3 h = r.R_AtoC * Vec3(xx.x(), xx.y(), 1.0) + xx.z() * r.p_AinC;
+    if (!(h.z() > 1e-9)) return std::numeric_limits<double>::infinity();
+    const core::Vec2 e = core::Vec2(h.x() / h.z(), h.y() / h.z()) - r.xn;
+    c += e.squaredNorm();
+    if constexpr (kJacobians) {
+      Eigen::Matrix<double, 2, 3> dn_dh;
+      dn_dh << 1.0 / h.z(), 0.0, -h.x() / (h.z() * h.z()), 0.0, 1.0 / h.z(),
+          -h.y() / (h.z() * h.z());
+      Eigen::Matrix3d dh_dx;
+      dh_dx.col(0) = r.R_AtoC.col(0);
+      dh_dx.col(1) = r.R_AtoC.col(1);
+      dh_dx.col(2) = r.p_AinC;
+      const Eigen::Matrix<double, 2, 3> Jr = dn_dh * dh_dx;
+      *JtJ += Jr.transpose() * Jr;
+      *Jtr += Jr.transpose() * e;
+    }
+  }
+  return c;
+}
 }  // namespace
 
 TriangulationResult Triangulator::triangulate(const State& s, const FeatureTrack& f,
                                               Vec3* p_FinG) const {
-  std::vector<Ray> rays;
-  rays.reserve(2 * f.obs.size());
+  return triangulate(s, WindowCameras(s), f, p_FinG);
+}
+
+TriangulationResult Triangulator::triangulate(const State& s, const WindowCameras& wc,
+                                              const FeatureTrack& f, Vec3* p_FinG) const {
+  // Reused across calls (one per thread): the hot loop of an update does not allocate.
+  thread_local std::vector<Ray> rays;
+  rays.clear();
   Pose T_AtoG;
   bool have_anchor = false;
   for (const auto& [t, so] : f.obs) {
-    auto it = s.clones.find(t);
-    if (it == s.clones.end()) continue;
+    const WindowCameras::CloneFrames* fr = wc.find(t);
+    if (!fr) continue;
     for (int c = 0; c < 2; ++c) {
       if (!so.has[c]) continue;
       const CameraState& cam = s.cam[c];
       core::Vec2 xn;
       if (!cam.model.undistort(so.uv[c], &xn)) return TriangulationResult::kUndistortFailed;
-      const Pose T_CtoG = it->second.T_ItoG * cam.T_CtoI;
+      const Pose& T_CtoG = fr->view[c].T_CtoG;
       if (!have_anchor) {
         T_AtoG = T_CtoG;
         have_anchor = true;
       }
-      const Pose T_AtoC = T_CtoG.inverse() * T_AtoG;
+      const Pose T_AtoC = fr->view[c].T_GtoC * T_AtoG;
       rays.push_back(Ray{T_AtoC.R(), T_AtoC.p, xn, T_CtoG.q * Vec3(xn.x(), xn.y(), 1.0).normalized(),
-                         &cam, &it->second.T_ItoG, so.uv[c]});
+                         &cam, fr, c, so.uv[c]});
     }
   }
   if (rays.size() < 2) return TriangulationResult::kTooFewObservations;
@@ -98,52 +159,28 @@ TriangulationResult Triangulator::triangulate(const State& s, const FeatureTrack
   const Vec3 X = eig.eigenvectors() * ((eig.eigenvectors().transpose() * Atb).cwiseQuotient(ev));
   if (!(X.z() > opt_.min_depth)) return TriangulationResult::kBadDepth;
 
-  // Inverse-depth refinement in A (Levenberg-Marquardt with a simple damping schedule).
+  // Inverse-depth refinement in A (Levenberg-Marquardt with a simple damping schedule). A trial
+  // point is first costed without Jacobians: they are needed only once it is accepted and the
+  // iteration goes on (rejected trials and the final one skip them; the cost is the same number
+  // either way, so the iterates do not change).
   Vec3 x(X.x() / X.z(), X.y() / X.z(), 1.0 / X.z());
-  auto cost = [&](const Vec3& xx, Eigen::Matrix3d* JtJ, Vec3* Jtr) {
-    double c = 0.0;
-    if (JtJ) JtJ->setZero();
-    if (Jtr) Jtr->setZero();
-    for (const Ray& r : rays) {
-      const Vec3 h = r.R_AtoC * Vec3(xx.x(), xx.y(), 1.0) + xx.z() * r.p_AinC;
-      if (!(h.z() > 1e-9)) return std::numeric_limits<double>::infinity();
-      const core::Vec2 e = core::Vec2(h.x() / h.z(), h.y() / h.z()) - r.xn;
-      c += e.squaredNorm();
-      if (JtJ) {
-        Eigen::Matrix<double, 2, 3> dn_dh;
-        dn_dh << 1.0 / h.z(), 0.0, -h.x() / (h.z() * h.z()), 0.0, 1.0 / h.z(),
-            -h.y() / (h.z() * h.z());
-        Eigen::Matrix3d dh_dx;
-        dh_dx.col(0) = r.R_AtoC.col(0);
-        dh_dx.col(1) = r.R_AtoC.col(1);
-        dh_dx.col(2) = r.p_AinC;
-        const Eigen::Matrix<double, 2, 3> Jr = dn_dh * dh_dx;
-        *JtJ += Jr.transpose() * Jr;
-        *Jtr += Jr.transpose() * e;
-      }
-    }
-    return c;
-  };
   double lambda = 1e-3;
   Eigen::Matrix3d JtJ;
   Vec3 Jtr;
-  double c = cost(x, &JtJ, &Jtr);
+  double c = rayCost<true>(rays, x, &JtJ, &Jtr);
   for (int it = 0; it < opt_.max_iterations && std::isfinite(c); ++it) {
     Eigen::Matrix3d Hm = JtJ;
     Hm.diagonal() *= (1.0 + lambda);
     const Vec3 dx = Hm.ldlt().solve(-Jtr);
     const Vec3 xn = x + dx;
-    Eigen::Matrix3d JtJn;
-    Vec3 Jtrn;
-    const double cn = cost(xn, &JtJn, &Jtrn);
+    const double cn = rayCost<false>(rays, xn, nullptr, nullptr);
     if (cn < c) {
+      const bool done = c - cn < 1e-12 * c || dx.norm() < 1e-10 * xn.norm();
       x = xn;
-      JtJ = JtJn;
-      Jtr = Jtrn;
-      const bool done = c - cn < 1e-12 * c || dx.norm() < 1e-10 * x.norm();
       c = cn;
       lambda = std::max(lambda / 10.0, 1e-10);
-      if (done) break;
+      if (done || it + 1 == opt_.max_iterations) break;
+      rayCost<true>(rays, x, &JtJ, &Jtr);
     } else {
       lambda *= 10.0;
       if (lambda > 1e8) break;
@@ -156,7 +193,8 @@ TriangulationResult Triangulator::triangulate(const State& s, const FeatureTrack
   for (const Ray& r : rays) {
     core::Vec2 uv;
     double depth = 0.0;
-    if (!projectFeature(*r.T_ItoG, *r.cam, pG, &uv, nullptr, &depth) ||
+    if (!projectFeature(r.frames->R_ItoG, r.frames->clone->T_ItoG.p, wc.R_CtoI[r.c], *r.cam, pG,
+                        &uv, nullptr, &depth) ||
         depth < opt_.min_depth || depth > opt_.max_depth)
       return TriangulationResult::kBadDepth;
     if ((uv - r.uv).norm() > opt_.max_reproj_px) return TriangulationResult::kLargeReprojection;

@@ -32,12 +32,15 @@ UpdaterMsckf::UpdaterMsckf(const UpdaterOptions& opt)
 
 namespace {
 // Residual at the current clone estimate, Jacobians at its first estimate when FEJ is on.
-bool projectClone(const State& s, const Clone& cl, const CameraState& cam, const Vec3& p_FinG,
-                  core::Vec2* uv, ProjectionJacobians* J) {
-  if (!s.options().fej) return projectFeature(cl.T_ItoG, cam, p_FinG, uv, J);
+bool projectClone(const State& s, const WindowCameras& wc, const WindowCameras::CloneFrames& fr,
+                  int c, const Vec3& p_FinG, core::Vec2* uv, ProjectionJacobians* J) {
+  const CameraState& cam = s.cam[c];
+  const Clone& cl = *fr.clone;
+  if (!s.options().fej)
+    return projectFeature(fr.R_ItoG, cl.T_ItoG.p, wc.R_CtoI[c], cam, p_FinG, uv, J);
   core::Vec2 uv_fej;
-  return projectFeature(cl.T_ItoG, cam, p_FinG, uv) &&
-         projectFeature(cl.T_ItoG_fej, cam, p_FinG, &uv_fej, J);
+  return projectFeature(fr.R_ItoG, cl.T_ItoG.p, wc.R_CtoI[c], cam, p_FinG, uv) &&
+         projectFeature(fr.R_ItoG_fej, cl.T_ItoG_fej.p, wc.R_CtoI[c], cam, p_FinG, &uv_fej, J);
 }
 }  // namespace
 
@@ -71,18 +74,30 @@ struct LocalLayout {
   }
 };
 
-bool linearizeSparse(const State& s, const FeatureTrack& f, const Vec3& p_FinG,
-                     const LocalLayout& lay, std::vector<ObsLin>* out) {
+// Update-local columns: every clone (6 each, first), then the calibration blocks.
+LocalLayout windowLayout(const State& s) {
+  LocalLayout lay;
+  for (const auto& [t, cl] : s.clones) lay.add(cl.block);
+  for (const CameraState& cam : s.cam) {
+    lay.add(cam.extrinsics);
+    lay.add(cam.intrinsics);
+  }
+  return lay;
+}
+
+bool linearizeSparse(const State& s, const WindowCameras& wc, const FeatureTrack& f,
+                     const Vec3& p_FinG, const LocalLayout& lay, std::vector<ObsLin>* out) {
   out->clear();
   ProjectionJacobians J;
   for (const auto& [t, so] : f.obs) {
-    auto it = s.clones.find(t);
-    if (it == s.clones.end()) continue;
+    const WindowCameras::CloneFrames* fr = wc.find(t);
+    if (!fr) continue;
+    const Clone* clone = fr->clone;
     for (int c = 0; c < 2; ++c) {
       if (!so.has[c]) continue;
       const CameraState& cam = s.cam[c];
       core::Vec2 uv;
-      if (!projectClone(s, it->second, cam, p_FinG, &uv, &J)) return false;
+      if (!projectClone(s, wc, *fr, c, p_FinG, &uv, &J)) return false;
       ObsLin o;
       o.r = so.uv[c] - uv;
       o.B = J.H_f;
@@ -93,7 +108,7 @@ bool linearizeSparse(const State& s, const FeatureTrack& f, const Vec3& p_FinG,
         o.J.middleCols(o.n, b.dim) = Jb;
         o.n += b.dim;
       };
-      put(it->second.block, J.H_clone);
+      put(clone->block, J.H_clone);
       put(cam.extrinsics, J.H_ext);
       put(cam.intrinsics, J.H_intr);
       out->push_back(o);
@@ -126,7 +141,7 @@ bool UpdaterMsckf::linearize(const State& s, const FeatureTrack& f, const Vec3& 
     }
   }
   std::vector<ObsLin> obs;
-  if (!linearizeSparse(s, f, p_FinG, lay, &obs)) return false;
+  if (!linearizeSparse(s, WindowCameras(s), f, p_FinG, lay, &obs)) return false;
   const int nrows = 2 * static_cast<int>(obs.size());
   sys->r.resize(nrows);
   sys->H_x = Eigen::MatrixXd::Zero(nrows, static_cast<int>(lay.cols.size()));
@@ -178,10 +193,56 @@ bool UpdaterMsckf::ekfUpdate(State& s, const Eigen::MatrixXd& H, const Eigen::Ve
   return true;
 }
 
+// The observation rows of one feature at one clone (one per camera that sees it), with their
+// clone Jacobians stacked (rows beyond `nrows` are zero).
+struct CloneRows {
+  int row = 0;    // first row in the gate's (reduced) observation stack
+  int nrows = 0;  // 2, 3 (reduced stereo pair) or 4
+  int local = 0;  // update-local column of the clone block
+  Eigen::Matrix<double, 4, 6> A = Eigen::Matrix<double, 4, 6>::Zero();  // clone Jacobian
+  Eigen::Matrix<double, 4, 4> RB = Eigen::Matrix<double, 4, 4>::Zero();  // [r B]
+};
+
+// The prior over the update-local columns, split for the block-structured gate (see
+// gateDistanceFast): clone columns [0, nc) first, calibration columns [nc, nc + nx) after them.
+//   P_xx = L_x L_x^T,  F = P_cx L_x^-T,  P_c|x = P_cc - F F^T  (the clone block conditioned on
+// the calibration), so that  P = [P_c|x + F F^T, F L_x^T; L_x F^T, L_x L_x^T].
+struct GatePrior {
+  int nc = 0;
+  int nx = 0;
+  Eigen::MatrixXd P_cgx;  // nc x nc
+  Eigen::MatrixXd F;      // nc x nx
+  Eigen::MatrixXd L_x;    // nx x nx, lower triangular
+  bool ok = false;        // false: use the dense reference gate
+  void compute(const Eigen::MatrixXd& P_cc, int n_clone_cols);
+};
+
+void GatePrior::compute(const Eigen::MatrixXd& P_cc, int n_clone_cols) {
+  nc = n_clone_cols;
+  nx = static_cast<int>(P_cc.rows()) - nc;
+  ok = false;
+  P_cgx = P_cc.topLeftCorner(nc, nc);
+  if (nx == 0) {
+    ok = true;
+    return;
+  }
+  L_x = P_cc.bottomRightCorner(nx, nx);
+  Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(L_x);  // in place
+  if (llt.info() != Eigen::Success) return;
+  L_x.triangularView<Eigen::StrictlyUpper>().setZero();
+  // F^T = L_x^-1 P_xc.
+  Eigen::MatrixXd Ft = P_cc.bottomLeftCorner(nx, nc);
+  L_x.triangularView<Eigen::Lower>().solveInPlace(Ft);
+  F = Ft.transpose();
+  P_cgx.noalias() -= F * Ft;
+  ok = true;
+}
+
 // Scratch buffers reused across updates so the hot loop does not allocate (large frees also
 // make glibc return memory to the OS and fault it back in on the next update).
 struct GateScratch {
-  Eigen::MatrixXd T, S, RB, SRB;
+  Eigen::MatrixXd T, S, RB, SRB, G;
+  std::vector<CloneRows> groups;
 };
 struct FeatureWork {
   enum Status { kOk, kRejectedTriangulation, kRejectedChi2 };
@@ -193,8 +254,12 @@ struct FeatureWork {
 struct UpdaterWorkspace {
   std::vector<FeatureWork> work;
   std::vector<GateScratch> gate;  // one per thread
+  GatePrior prior;
+  WindowCameras cameras;
   Eigen::MatrixXd P_cc_gate, U, V, Lambda, Pcx, Pcc, M, Ms, KZ;
   Eigen::VectorXd g;
+  std::vector<ObsLin::Run> touched;
+  std::vector<char> seen;
 };
 
 namespace {
@@ -257,33 +322,239 @@ bool gateDistance(const std::vector<ObsLin>& obs, const Eigen::MatrixXd& P_cc, d
   return std::isfinite(*gamma);
 }
 
-// Adds one feature's nullspace-projected normal equations to Lambda, g (see the header).
+// Cholesky factorisation of the leading n x n block of S (n = S.cols(), S.rows() >= n) in place,
+// lower triangle only: the unblocked left-looking column algorithm, column j from
+//   L_jj = sqrt(S_jj - |L_j,0:j|^2),  L_{j+1:,j} = (S_{j+1:,j} - L_{j+1:,0:j} L_j,0:j^T) / L_jj.
+// Rows below n are carried along as a border: for S = [S0; C] they end as C L^-T, which is what
+// a Cholesky factorisation of [S0 C^T; C *] would put there, i.e. (L^-1 C^T)^T, so one pass also
+// does the forward substitution of C^T. For the ~30-45 rows of one feature's gate this is ~2x
+// faster than Eigen's blocked LLT plus a triangular solve (measured at 33 + 4 rows), whose
+// 8-column panels spend more in packing for the matrix products than in arithmetic.
+bool choleskyBorderedInPlace(Eigen::MatrixXd& S) {
+  const Eigen::Index n = S.cols(), rows = S.rows();
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const double d = S(j, j) - S.row(j).head(j).squaredNorm();
+    if (!(d > 0.0)) return false;
+    const double ljj = std::sqrt(d);
+    S(j, j) = ljj;
+    const Eigen::Index rest = rows - j - 1;
+    S.col(j).tail(rest).noalias() -= S.bottomLeftCorner(rest, j) * S.row(j).head(j).transpose();
+    S.col(j).tail(rest) /= ljj;
+  }
+  return true;
+}
+
+// Left null vector w (|w| = 1) of a 4 x 3 matrix B by cofactors: w_i = (-1)^i det(B without row
+// i), so w^T b = det([b B]) = 0 for every column b of B. False when B is (numerically) of rank < 3.
+bool leftNullVector(const Eigen::Matrix<double, 4, 3>& B, Eigen::Vector4d* w) {
+  for (int i = 0; i < 4; ++i) {
+    Eigen::Matrix3d Bi;
+    for (int r = 0, k = 0; r < 4; ++r)
+      if (r != i) Bi.row(k++) = B.row(r);
+    (*w)(i) = (i % 2 ? -1.0 : 1.0) * Bi.determinant();
+  }
+  const double n = w->norm();
+  const double scale = B.squaredNorm() * B.norm();  // |B|_F^3 >= |w|
+  if (!(n > 1e-10 * scale)) return false;
+  *w /= n;
+  return true;
+}
+
+// The same statistic as gateDistance, built from the block structure of A (the paper's H_x of
+// one feature). Every observation row pair touches one clone block (6 columns) and, with online
+// calibration, the extrinsic/intrinsic blocks of its camera. With the split prior of GatePrior,
+//   A P A^T = A_c P_c|x A_c^T + G G^T,   G = (A_c F + A_x L_x)   (2m x nx),
+// where A_c, A_x are the clone and calibration columns of A: substitute P from GatePrior and
+// collect terms, A_c (F L_x^T) A_x^T + ... = (A_c F)(A_x L_x)^T + .... The clone term is formed
+// per pair of clones from 6x6 blocks of P_c|x and the <= 4 x 6 clone Jacobians of each clone's
+// rows, the calibration term as one rank-nx update. Only the lower triangle of S is formed (the
+// Cholesky factorisation reads no more). Flops per feature (11 clones, both cameras): ~16k for
+// the clone term instead of ~60k for P_cc A^T and A (P_cc A^T) over all columns, and ~45k
+// instead of ~190k for the calibration term with 28 calibration columns.
+//
+// Without calibration columns a stereo pair of rows is reduced from 4 to 3 rows first: both
+// cameras see the feature through its position in the clone's IMU frame (measurement.h:
+// H_clone = H_pi [p_FinI]x | -H_pi R_ItoG^T, H_f = H_pi R_ItoG^T with H_pi = d uv / d p_FinI), so
+// the clone and feature columns of the pair's 4 rows lie in the 3-dimensional range of
+// [H_pi(cam 0); H_pi(cam 1)] = range(B_pair) (R_ItoG is invertible). With w the unit left null
+// vector of B_pair and the Householder reflection Q = I - 2 v v^T / v^T v, v = w + sign(w_3) e_3,
+// (Q orthogonal and symmetric, Q w = -sign(w_3) e_3), the last row of Q [A r B] is
+// -sign(w_3) (0, w^T r, 0): rotating the rows by Q keeps the noise s^2 I and makes S block
+// diagonal with s^2 for that row, so it adds (w^T r)^2 / s^2 to the statistic and leaves S.
+// Same statistic, same dof (2m - 3), 3 rows of S per stereo clone instead of 4 (Cholesky ~2.4x
+// cheaper). The null vector is taken from B because range(A_clone) = range(B) holds exactly in
+// the model, whereas A's columns span it only up to the round-off of the Jacobians.
+bool gateDistanceFast(const std::vector<ObsLin>& obs, const GatePrior& pr, double sigma2,
+                      GateScratch& w, double* gamma, int* dof) {
+  const int m = static_cast<int>(obs.size());
+  std::vector<CloneRows>& groups = w.groups;
+  groups.clear();
+  for (int k = 0; k < m; ++k) {
+    const ObsLin& o = obs[k];
+    // The clone block is always the first run of an observation (linearizeSparse).
+    const int local = o.runs[0].local;
+    if (groups.empty() || groups.back().local != local || groups.back().nrows == 4) {
+      groups.emplace_back();
+      CloneRows& g = groups.back();
+      g.local = local;
+      g.A.setZero();
+      g.RB.setZero();
+    }
+    CloneRows& g = groups.back();
+    g.A.middleRows<2>(g.nrows) = o.J.leftCols<6>();
+    g.RB.block<2, 1>(g.nrows, 0) = o.r;
+    g.RB.block<2, 3>(g.nrows, 1) = o.B;
+    g.nrows += 2;
+  }
+  double gamma_out = 0.0;  // from the rows that leave S
+  int rows = 0;
+  for (CloneRows& g : groups) {
+    Eigen::Vector4d wn;
+    if (pr.nx == 0 && g.nrows == 4 && leftNullVector(g.RB.rightCols<3>(), &wn)) {
+      Eigen::Vector4d v = wn;
+      v(3) += wn(3) >= 0.0 ? 1.0 : -1.0;
+      const double beta = 2.0 / v.squaredNorm();
+      Eigen::Matrix<double, 4, 10> X;
+      X << g.A, g.RB;
+      const Eigen::Matrix<double, 1, 10> vX = beta * (v.transpose() * X);
+      X.noalias() -= v * vX;
+      g.A.topRows<3>() = X.block<3, 6>(0, 0);
+      g.RB.topRows<3>() = X.block<3, 4>(0, 6);
+      gamma_out += X(3, 6) * X(3, 6);
+      g.A.row(3).setZero();
+      g.RB.row(3).setZero();
+      g.nrows = 3;
+    }
+    g.row = rows;
+    rows += g.nrows;
+  }
+  gamma_out /= sigma2;
+  // S (rows x rows, lower triangle) with the border [r B]^T below it.
+  Eigen::MatrixXd& S = w.S;
+  S.resize(rows + 4, rows);
+  const int ng = static_cast<int>(groups.size());
+  for (int a = 0; a < ng; ++a) {
+    const CloneRows& ga = groups[a];
+    for (int b = 0; b <= a; ++b) {
+      const CloneRows& gb = groups[b];
+      const Eigen::Matrix<double, 6, 4> Y =
+          pr.P_cgx.block<6, 6>(ga.local, gb.local) * gb.A.transpose();
+      const Eigen::Matrix4d Sab = ga.A * Y;
+      S.block(ga.row, gb.row, ga.nrows, gb.nrows) = Sab.topLeftCorner(ga.nrows, gb.nrows);
+    }
+    S.block(rows, ga.row, 4, ga.nrows) = ga.RB.topRows(ga.nrows).transpose();
+  }
+  if (pr.nx > 0) {  // no reduced groups: the rows of S are those of obs
+    Eigen::MatrixXd& G = w.G;
+    G.resize(rows, pr.nx);
+    for (int k = 0; k < m; ++k) {
+      const ObsLin& o = obs[k];
+      auto Gk = G.middleRows<2>(2 * k);
+      // lazyProduct: 2-row products, GEMM packing would cost more than the arithmetic.
+      Gk.noalias() = o.J.leftCols<6>().lazyProduct(pr.F.middleRows<6>(o.runs[0].local));
+      for (int q = 1; q < o.nruns; ++q) {
+        const ObsLin::Run& ru = o.runs[q];
+        const int x0 = ru.local - pr.nc;
+        // L_x is lower triangular: its rows [x0, x0 + len) vanish right of column x0 + len.
+        Gk.leftCols(x0 + ru.len).noalias() +=
+            o.J.middleCols(ru.packed, ru.len).lazyProduct(pr.L_x.block(x0, 0, ru.len, x0 + ru.len));
+      }
+    }
+    S.topRows(rows).selfadjointView<Eigen::Lower>().rankUpdate(G);
+  }
+  S.diagonal().array() += sigma2;
+  // After the factorisation the border holds W^T = (L^-1 [r B])^T, and
+  // [r B]^T S^-1 [r B] = W^T W.
+  if (!choleskyBorderedInPlace(S)) return false;
+  const auto Wt = S.bottomRows<4>();
+  const Eigen::Matrix4d Gm = Wt * Wt.transpose();
+  const Eigen::Matrix3d BSB = Gm.bottomRightCorner<3, 3>();
+  const Vec3 BSr = Gm.block<3, 1>(1, 0);
+  *gamma = gamma_out + Gm(0, 0) - BSr.dot(BSB.ldlt().solve(BSr));
+  *dof = 2 * m - 3;
+  return std::isfinite(*gamma);
+}
+
+// Lambda_ab += J_a^T J_b with the block sizes fixed at compile time (clone and extrinsic blocks
+// have 6 columns, intrinsics 8).
+template <int La, int Lb>
+void addJtJ(Eigen::MatrixXd& Lambda, const ObsLin& o, const ObsLin::Run& a, const ObsLin::Run& b) {
+  Lambda.block<La, Lb>(a.local, b.local).noalias() +=
+      o.J.middleCols<La>(a.packed).transpose() * o.J.middleCols<Lb>(b.packed);
+}
+void addJtJ(Eigen::MatrixXd& Lambda, const ObsLin& o, const ObsLin::Run& a, const ObsLin::Run& b) {
+  if (a.len == 6 && b.len == 6) return addJtJ<6, 6>(Lambda, o, a, b);
+  if (a.len == 8 && b.len == 6) return addJtJ<8, 6>(Lambda, o, a, b);
+  if (a.len == 6 && b.len == 8) return addJtJ<6, 8>(Lambda, o, a, b);
+  if (a.len == 8 && b.len == 8) return addJtJ<8, 8>(Lambda, o, a, b);
+  Lambda.block(a.local, b.local, a.len, b.len).noalias() +=
+      o.J.middleCols(a.packed, a.len).transpose() * o.J.middleCols(b.packed, b.len);
+}
+
+// Lambda_ab -= W_a W_b^T (W: c x 3), block sizes fixed at compile time as in addJtJ.
+template <int La, int Lb>
+void subWWt(Eigen::MatrixXd& Lambda, const Eigen::MatrixXd& W, const ObsLin::Run& a,
+            const ObsLin::Run& b) {
+  Lambda.block<La, Lb>(a.local, b.local).noalias() -=
+      W.block<La, 3>(a.local, 0) * W.block<Lb, 3>(b.local, 0).transpose();
+}
+void subWWt(Eigen::MatrixXd& Lambda, const Eigen::MatrixXd& W, const ObsLin::Run& a,
+            const ObsLin::Run& b) {
+  if (a.len == 6 && b.len == 6) return subWWt<6, 6>(Lambda, W, a, b);
+  if (a.len == 8 && b.len == 6) return subWWt<8, 6>(Lambda, W, a, b);
+  if (a.len == 6 && b.len == 8) return subWWt<6, 8>(Lambda, W, a, b);
+  if (a.len == 8 && b.len == 8) return subWWt<8, 8>(Lambda, W, a, b);
+  Lambda.block(a.local, b.local, a.len, b.len).noalias() -=
+      W.middleRows(a.local, a.len) * W.middleRows(b.local, b.len).transpose();
+}
+
+// Adds one feature's nullspace-projected normal equations to Lambda, g (see the header), lower
+// triangle of Lambda only (informationUpdate mirrors it). With B^T B = L_B L_B^T and
+// W = (A^T B) L_B^-T, the rank-3 correction (A^T B)(B^T B)^-1 (B^T A) is W W^T and
+// (A^T B)(B^T B)^-1 B^T r = W (L_B^-1 B^T r).
 void accumulateInformation(const std::vector<ObsLin>& obs, UpdaterWorkspace& w) {
   Eigen::MatrixXd& Lambda = w.Lambda;
   Eigen::VectorXd& g = w.g;
-  Eigen::MatrixXd& U = w.U;  // A^T B
+  Eigen::MatrixXd& U = w.U;  // A^T B, then W
   U.setZero(Lambda.rows(), 3);
   Eigen::Matrix3d BtB = Eigen::Matrix3d::Zero();
   Vec3 Btr = Vec3::Zero();
+  std::vector<ObsLin::Run>& blocks = w.touched;  // the feature's blocks, each once
+  blocks.clear();
+  w.seen.assign(Lambda.rows(), 0);
   for (const ObsLin& o : obs) {
     for (int q = 0; q < o.nruns; ++q) {
       const ObsLin::Run& a = o.runs[q];
+      if (!w.seen[a.local]) {
+        w.seen[a.local] = 1;
+        blocks.push_back(a);
+      }
       const auto Ja = o.J.middleCols(a.packed, a.len);
-      g.segment(a.local, a.len).noalias() += Ja.transpose().lazyProduct(o.r);
-      U.middleRows(a.local, a.len).noalias() += Ja.transpose().lazyProduct(o.B);
+      g.segment(a.local, a.len).noalias() += Ja.transpose() * o.r;
+      U.middleRows(a.local, a.len).noalias() += Ja.transpose() * o.B;
       for (int p = 0; p < o.nruns; ++p) {
         const ObsLin::Run& b = o.runs[p];
-        Lambda.block(a.local, b.local, a.len, b.len).noalias() +=
-            Ja.transpose().lazyProduct(o.J.middleCols(b.packed, b.len));
+        if (b.local <= a.local) addJtJ(Lambda, o, a, b);
       }
     }
     BtB.noalias() += o.B.transpose() * o.B;
     Btr.noalias() += o.B.transpose() * o.r;
   }
-  // Rank-3 correction of the nullspace projection (rows of U the feature does not touch are 0).
+  const Eigen::LLT<Eigen::Matrix3d> llt(BtB);
+  if (llt.info() == Eigen::Success) {
+    llt.matrixU().solveInPlace<Eigen::OnTheRight>(U);  // U <- U L_B^-T (L_B^T = matrixU)
+    // Lambda -= W W^T over the touched blocks only (W vanishes elsewhere), lower triangle.
+    for (const ObsLin::Run& a : blocks)
+      for (const ObsLin::Run& b : blocks)
+        if (b.local <= a.local) subWWt(Lambda, U, a, b);
+    g.noalias() -= U * llt.matrixL().solve(Btr);
+    return;
+  }
+  // B^T B not numerically positive definite (the feature is fixed by too few rays): the
+  // pseudo-inverse-free form of the original derivation.
   const Eigen::Matrix3d BtB_inv = BtB.ldlt().solve(Eigen::Matrix3d::Identity());
   w.V.noalias() = U * BtB_inv;
-  Lambda.noalias() -= w.V * U.transpose();
+  Lambda.triangularView<Eigen::Lower>() -= w.V * U.transpose();
   g.noalias() -= w.V * Btr;
 }
 
@@ -293,7 +564,7 @@ bool informationUpdate(State& s, const std::vector<int>& cols, double sigma, Upd
   const int c = static_cast<int>(cols.size());
   const double s2 = sigma * sigma;
   Eigen::MatrixXd& Lambda = w.Lambda;
-  Lambda = (0.5 * (Lambda + Lambda.transpose())).eval();
+  Lambda.triangularView<Eigen::StrictlyUpper>() = Lambda.transpose();  // accumulated: lower only
   w.Pcx = s.P(cols, Eigen::all);  // c x n
   w.Pcc = w.Pcx(Eigen::all, cols);
   Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> Lcc(w.Pcc);  // in place: w.Pcc holds L
@@ -303,8 +574,9 @@ bool informationUpdate(State& s, const std::vector<int>& cols, double sigma, Upd
     L.triangularView<Eigen::StrictlyUpper>().setZero();
     Eigen::MatrixXd& Z = w.Pcx;  // Z = L^-1 P_cx, in place
     L.triangularView<Eigen::Lower>().solveInPlace(Z);
-    // M = L^T Lambda L
-    w.M = L.transpose() * (Lambda * L);
+    // M = L^T Lambda L (triangular products: L is lower triangular)
+    w.KZ.noalias() = Lambda * L.triangularView<Eigen::Lower>();
+    w.M.noalias() = L.triangularView<Eigen::Lower>().transpose() * w.KZ;
     w.Ms = w.M;
     w.Ms.diagonal().array() += s2;
     Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(w.Ms);
@@ -314,7 +586,9 @@ bool informationUpdate(State& s, const std::vector<int>& cols, double sigma, Upd
     dx = Z.transpose() * y;
     llt.solveInPlace(w.M);  // (M + s^2 I)^-1 M
     w.KZ.noalias() = w.M * Z;
-    s.P.noalias() -= Z.transpose() * w.KZ;
+    // Z^T (M + s^2 I)^-1 M Z is symmetric: form its lower triangle only and mirror it.
+    s.P.triangularView<Eigen::Lower>() -= Z.transpose() * w.KZ;
+    s.P.triangularView<Eigen::StrictlyUpper>() = s.P.transpose();
   } else {
     const Eigen::MatrixXd P_cc = w.Pcx(Eigen::all, cols);
     Eigen::MatrixXd W = Lambda * P_cc;
@@ -326,14 +600,30 @@ bool informationUpdate(State& s, const std::vector<int>& cols, double sigma, Upd
     if (!X.allFinite()) return false;
     dx = w.Pcx.transpose() * X.col(0);
     s.P.noalias() -= w.Pcx.transpose() * (X.rightCols(c) * w.Pcx);
+    s.P = 0.5 * (s.P + s.P.transpose()).eval();
   }
-  s.P = 0.5 * (s.P + s.P.transpose()).eval();
   if (!dx.allFinite()) return false;
   s.boxplus(dx);
   return true;
 }
 
 }  // namespace
+
+bool UpdaterMsckf::gateStatistic(const State& s, const FeatureTrack& f, const Vec3& p_FinG,
+                                 GateMethod method, double* gamma, int* dof) const {
+  const LocalLayout lay = windowLayout(s);
+  std::vector<ObsLin> obs;
+  if (!linearizeSparse(s, WindowCameras(s), f, p_FinG, lay, &obs) || 2 * obs.size() <= 3)
+    return false;
+  const Eigen::MatrixXd P_cc = s.P(lay.cols, lay.cols);
+  const double sigma2 = opt_.pixel_sigma * opt_.pixel_sigma;
+  GateScratch gs;
+  if (method == GateMethod::kDense) return gateDistance(obs, P_cc, sigma2, gs, gamma, dof);
+  GatePrior prior;
+  prior.compute(P_cc, 6 * static_cast<int>(s.clones.size()));
+  if (!prior.ok) return false;
+  return gateDistanceFast(obs, prior, sigma2, gs, gamma, dof);
+}
 
 UpdateStats UpdaterMsckf::update(State& s, const FeatureDatabase& db,
                                  const std::vector<uint64_t>& candidates,
@@ -372,15 +662,14 @@ UpdateStats UpdaterMsckf::update(State& s, const FeatureDatabase& db,
   }
   if (cands.empty()) return st;
 
-  LocalLayout lay;
-  for (const auto& [t, cl] : s.clones) lay.add(cl.block);
-  for (const CameraState& cam : s.cam) {
-    lay.add(cam.extrinsics);
-    lay.add(cam.intrinsics);
-  }
+  const LocalLayout lay = windowLayout(s);
   const int c = static_cast<int>(lay.cols.size());
   ws_->P_cc_gate = s.P(lay.cols, lay.cols);
   const Eigen::MatrixXd& P_cc = ws_->P_cc_gate;
+  ws_->prior.compute(P_cc, 6 * static_cast<int>(s.clones.size()));
+  const GatePrior& prior = ws_->prior;
+  WindowCameras& wc = ws_->cameras;
+  wc.build(s);
   const double sigma2 = opt_.pixel_sigma * opt_.pixel_sigma;
   const bool qr = opt_.compression == Compression::kQr;
 
@@ -395,14 +684,18 @@ UpdateStats UpdaterMsckf::update(State& s, const FeatureDatabase& db,
     for (int i = i0; i < i1; ++i) {
       FeatureWork& fw = w.work[i];
       fw.status = FeatureWork::kOk;
-      if (triangulator_.triangulate(s, *cands[i].f, &fw.p_FinG) != TriangulationResult::kOk ||
-          !linearizeSparse(s, *cands[i].f, fw.p_FinG, lay, &fw.obs) || 2 * fw.obs.size() <= 3) {
+      if (triangulator_.triangulate(s, wc, *cands[i].f, &fw.p_FinG) != TriangulationResult::kOk ||
+          !linearizeSparse(s, wc, *cands[i].f, fw.p_FinG, lay, &fw.obs) ||
+          2 * fw.obs.size() <= 3) {
         fw.status = FeatureWork::kRejectedTriangulation;
         continue;
       }
       // Mahalanobis gate (eqs. 12-13, residual after nullspace projection): gamma < chi2_95(dof).
       double gamma = 0.0;
-      if (!gateDistance(fw.obs, P_cc, sigma2, gs, &gamma, &fw.dof) ||
+      const bool gate_ok = prior.ok
+                               ? gateDistanceFast(fw.obs, prior, sigma2, gs, &gamma, &fw.dof)
+                               : gateDistance(fw.obs, P_cc, sigma2, gs, &gamma, &fw.dof);
+      if (!gate_ok ||
           gamma > opt_.chi2_multiplier * chi2_(fw.dof))
         fw.status = FeatureWork::kRejectedChi2;
     }

@@ -19,6 +19,9 @@
 // The chi-square gate of a feature uses S = A P A^T + s^2 I in the raw observation space:
 //   r_n^T (N^T S N)^-1 r_n = r^T S^-1 r - (B^T S^-1 r)^T (B^T S^-1 B)^-1 (B^T S^-1 r),
 // the oblique-projection identity N (N^T S N)^-1 N^T = S^-1 - S^-1 B (B^T S^-1 B)^-1 B^T S^-1.
+// S is built from the block structure of A (6x6 clone blocks of P, calibration columns through a
+// split prior, stereo pairs rotated to 3 rows without calibration); see gateDistanceFast in
+// updater_msckf.cpp and GateMethod for the dense reference.
 // UpdaterOptions::compression = kQr keeps the explicit Householder path (reference for tests).
 #include <Eigen/Core>
 #include <memory>
@@ -35,6 +38,12 @@ namespace esvio::msckf {
 enum class Compression {
   kInformation,  ///< accumulate Lambda = H^T H, g = H^T r per feature (default, fast)
   kQr,           ///< nullspace by Householder QR, stack, QR compression (reference)
+};
+
+/// Evaluation of the chi-square gate statistic (the same number either way, up to round-off).
+enum class GateMethod {
+  kBlock,  ///< block-structured (default in update(); see updater_msckf.cpp)
+  kDense,  ///< S = A P A^T + s^2 I formed over all involved columns (reference)
 };
 
 struct UpdaterOptions {
@@ -85,6 +94,11 @@ class UpdaterMsckf {
   /// False when no observation is usable.
   bool linearize(const State& s, const FeatureTrack& f, const Vec3& p_FinG,
                  FeatureSystem* sys) const;
+  /// Gate statistic of f at p_FinG under the current P: the Mahalanobis distance
+  /// r_n^T (N^T S N)^-1 r_n of the nullspace-projected residual and its dof (2 * obs - 3), as
+  /// update() computes it. False when no observation is usable or S is not positive definite.
+  bool gateStatistic(const State& s, const FeatureTrack& f, const Vec3& p_FinG, GateMethod method,
+                     double* gamma, int* dof) const;
   /// Left-nullspace projection of H_f: r, H_x replaced by N^T r, N^T H_x; H_f cleared.
   static bool nullspaceProject(FeatureSystem* sys);
   /// EKF update with r ~ H dx + n, n ~ N(0, sigma^2 I); H columns are the state indices `cols`.

@@ -556,6 +556,73 @@ TEST(UpdaterMsckf, InformationCompressionEqualsQr) {
   }
 }
 
+TEST(UpdaterMsckf, BlockGateEqualsDenseGateAndProjectedDefinition) {
+  // The block-structured gate statistic (split prior, 3-row reduction of stereo pairs without
+  // calibration) must equal the dense reference and the definition r_n^T (N^T S N)^-1 r_n with
+  // N from the Householder nullspace projection, on random correlated priors, with and without
+  // calibration blocks, FEJ, and clones where only one camera sees the feature.
+  std::mt19937 g(21);
+  std::normal_distribution<double> N(0, 1);
+  int checked = 0;
+  for (int trial = 0; trial < 12; ++trial) {
+    const bool calib = trial % 2 == 1;
+    Scene sc = makeScene(5 + trial % 4, 0.12, Vec3(3.0, 0.4, 0.1), calib);
+    if (trial % 3 == 2) {  // FEJ: Jacobians at a first estimate a little off the current pose
+      StateOptions so;
+      so.calib_extrinsics = so.calib_intrinsics = calib;
+      so.fej = true;
+      State s2(so, test::makeRig(), ImuState{}, Mat15::Identity() * 1e-4, 1e-3, 1e-3, 0.5, 1e-3);
+      s2.clones = sc.s.clones;
+      s2.P = sc.s.P;
+      for (auto& [t, c] : s2.clones) c.T_ItoG_fej.p += rnd(g, 0.01);
+      sc.s = s2;
+    }
+    sc.s.P = randomSpd(g, sc.s.dim(), 1e-4);
+    UpdaterOptions uo;
+    uo.pixel_sigma = 0.5 + 0.25 * (trial % 3);
+    UpdaterMsckf up(uo);
+    for (int i = 0; i < 6; ++i) {
+      const Vec3 pf(2.0 + 0.5 * i, -0.6 + 0.25 * i, 0.4 * std::sin(i + trial));
+      FeatureTrack f;
+      f.id = i + 1;
+      int k = 0;
+      for (const auto& [t, c] : sc.s.clones) {
+        for (int cam = 0; cam < 2; ++cam) {
+          if ((i + k) % 4 == 1 && cam == 1) continue;  // right camera lost in some clones
+          if (i == 5 && k == 0) continue;               // not seen from the first clone
+          core::Vec2 uv;
+          if (!projectFeature(c.T_ItoG, sc.s.cam[cam], pf, &uv)) continue;
+          f.obs[t].uv[cam] = uv + 1.5 * core::Vec2(N(g), N(g));
+          f.obs[t].has[cam] = true;
+        }
+        ++k;
+      }
+      const Vec3 p_lin = pf + rnd(g, 0.02);
+      double g_block = 0, g_dense = 0;
+      int d_block = 0, d_dense = 0;
+      ASSERT_TRUE(up.gateStatistic(sc.s, f, p_lin, GateMethod::kBlock, &g_block, &d_block));
+      ASSERT_TRUE(up.gateStatistic(sc.s, f, p_lin, GateMethod::kDense, &g_dense, &d_dense));
+      // Definition: explicit nullspace projection, S over the feature's blocks.
+      FeatureSystem sys;
+      ASSERT_TRUE(up.linearize(sc.s, f, p_lin, &sys));
+      ASSERT_TRUE(UpdaterMsckf::nullspaceProject(&sys));
+      std::vector<int> cols;
+      for (const Block& b : sys.blocks)
+        for (int j = 0; j < b.dim; ++j) cols.push_back(b.offset + j);
+      Eigen::MatrixXd S = sys.H_x * sc.s.P(cols, cols) * sys.H_x.transpose();
+      S.diagonal().array() += uo.pixel_sigma * uo.pixel_sigma;
+      const double g_def = sys.r.dot(S.ldlt().solve(sys.r));
+      EXPECT_EQ(d_block, d_dense);
+      EXPECT_EQ(d_block, static_cast<int>(sys.r.size()));
+      EXPECT_GT(g_def, 1.0);  // noisy pixels: the statistic is far from round-off level
+      EXPECT_NEAR(g_block, g_dense, 1e-9 * g_dense) << "trial " << trial << " feature " << i;
+      EXPECT_NEAR(g_block, g_def, 1e-9 * g_def) << "trial " << trial << " feature " << i;
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 72);
+}
+
 TEST(KeyframePolicy, ParallaxThreshold) {
   KeyframePolicy kp;
   std::map<uint64_t, core::Vec2> a, b, c;
