@@ -252,8 +252,9 @@ struct GyroTerms {
 /// r = Log(dR_imu(bg)^T dR_vis) of pair k (T: world-to-left-camera poses).
 Vec3 gyroResidual(const GyroTerms& g, const std::vector<Pose>& T, int k, const Vec3& bg,
                   Mat3* D = nullptr, Mat3* E = nullptr) {
-  const Mat3 A = g.R_ItoC0.transpose();
-  const Mat3 Dv = A * T[k].R() * T[k + 1].R().transpose() * A.transpose();
+  // R_ItoC0^T (R_k R_{k+1}^T) R_ItoC0: the vision relative rotation in the IMU frame.
+  const Mat3& B = g.R_ItoC0;
+  const Mat3 Dv = B.transpose() * (T[k].R() * T[k + 1].R().transpose()) * B;
   const Mat3 Ei = g.pairs[k].dR0 * core::expSO3(g.pairs[k].J_bg * (bg - g.bg0));
   if (D) *D = Dv;
   if (E) *E = Ei;
