@@ -38,12 +38,10 @@ std::string DynamicInitializerOptions::validate() const {
   if (!pos(max_gravity_error)) return "max_gravity_error: must be > 0";
   if (!pos(sigma_vision_position)) return "sigma_vision_position: must be > 0";
   if (!nonneg(max_imu_extrapolation)) return "max_imu_extrapolation: must be >= 0";
-  if (!pos(sigma_tilt)) return "sigma_tilt: must be > 0";
-  if (!pos(sigma_yaw)) return "sigma_yaw: must be > 0";
-  if (!pos(sigma_position)) return "sigma_position: must be > 0";
-  if (!pos(sigma_velocity)) return "sigma_velocity: must be > 0";
-  if (!pos(sigma_bg)) return "sigma_bg: must be > 0";
-  if (!pos(sigma_ba)) return "sigma_ba: must be > 0";
+  if (std::string e = validatePriorStds(sigma_tilt, sigma_yaw, sigma_position, sigma_velocity,
+                                        sigma_bg, sigma_ba);
+      !e.empty())
+    return e;
   return "";
 }
 

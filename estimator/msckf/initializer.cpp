@@ -1,6 +1,8 @@
 #include "estimator/msckf/initializer.h"
 
 #include <cmath>
+#include <string>
+#include <utility>
 
 namespace esvio::msckf {
 
@@ -40,14 +42,25 @@ std::string InitializerOptions::validate() const {
   if (!(std::isfinite(max_rest_disparity_px) && max_rest_disparity_px >= 0.0))
     return "max_rest_disparity_px: must be >= 0";
   if (min_rest_disparity_features < 1) return "min_rest_disparity_features: must be >= 1";
-  if (!pos(sigma_tilt)) return "sigma_tilt: must be > 0";
-  if (!pos(sigma_yaw)) return "sigma_yaw: must be > 0";
-  if (!pos(sigma_position)) return "sigma_position: must be > 0";
-  if (!pos(sigma_velocity)) return "sigma_velocity: must be > 0";
-  if (!pos(sigma_bg)) return "sigma_bg: must be > 0";
-  if (!pos(sigma_ba)) return "sigma_ba: must be > 0";
+  if (std::string e = validatePriorStds(sigma_tilt, sigma_yaw, sigma_position, sigma_velocity,
+                                        sigma_bg, sigma_ba);
+      !e.empty())
+    return e;
   const std::string e = dynamic.validate();
   if (!e.empty()) return "dynamic." + e;
+  return "";
+}
+
+std::string validatePriorStds(double sigma_tilt, double sigma_yaw, double sigma_position,
+                              double sigma_velocity, double sigma_bg, double sigma_ba) {
+  const std::pair<const char*, double> stds[] = {{"sigma_tilt", sigma_tilt},
+                                                 {"sigma_yaw", sigma_yaw},
+                                                 {"sigma_position", sigma_position},
+                                                 {"sigma_velocity", sigma_velocity},
+                                                 {"sigma_bg", sigma_bg},
+                                                 {"sigma_ba", sigma_ba}};
+  for (const auto& [name, v] : stds)
+    if (!(std::isfinite(v) && v > 0.0)) return std::string(name) + ": must be > 0";
   return "";
 }
 

@@ -59,6 +59,11 @@ struct InitializerOptions {
 /// (I's y axis if x is nearly vertical), i.e. yaw = 0 in the convention of both initialisers.
 Mat3 gravityAlignedR_GtoI(const Vec3& up_in_I);
 
+/// Empty when every prior std of gravityAlignedPrior is finite and > 0, else "sigma_<name>: must
+/// be > 0" for the first bad one (the options of both initialisers use these names).
+std::string validatePriorStds(double sigma_tilt, double sigma_yaw, double sigma_position,
+                              double sigma_velocity, double sigma_bg, double sigma_ba);
+
 /// 15x15 prior in the IMU error order with roll/pitch std `sigma_tilt` and yaw std `sigma_yaw`
 /// about G's axes (mapped into the right-perturbation IMU-frame error: dtheta_I = R_GtoI
 /// dtheta_G), and isotropic stds for position, velocity and the biases.
