@@ -32,6 +32,7 @@ find_package(yaml-cpp REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs video calib3d)
 find_package(Threads REQUIRED)
+find_package(absl REQUIRED)  # flat_hash_map for the voxel map (estimator/voxelmap)
 
 # Warnings on for our own targets only (third-party headers are SYSTEM includes).
 function(esvio_warnings target)

@@ -6,6 +6,7 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake pkg-config git
   libeigen3-dev
+  libabsl-dev
   libopencv-dev
   libosmesa6-dev
   libassimp-dev

@@ -16,6 +16,7 @@ std::string MsckfOptions::validate() const {
   if (!(e = updater.validate()).empty()) return "updater." + e;
   if (!(e = keyframe.validate()).empty()) return "keyframe." + e;
   if (!(e = initializer.validate()).empty()) return "initializer." + e;
+  if (!(e = map_points.validate()).empty()) return "map_points." + e;
   if (max_clones < 2) return "max_clones: must be >= 2";
   auto pos = [](double v) { return std::isfinite(v) && v > 0.0; };
   if (!pos(sigma_ext_rot)) return "sigma_ext_rot: must be > 0";
@@ -45,6 +46,8 @@ Msckf::Msckf(const MsckfOptions& opt, const core::RigCalibration& rig)
   if (!e.empty()) throw std::invalid_argument("MsckfOptions." + e);
   e = rig.validate();
   if (!e.empty()) throw std::invalid_argument("rig." + e);
+  if (opt_.map_points.enabled)
+    maps_ = std::make_unique<MapPointSystem>(opt_.map_points, opt_.updater);
 }
 
 bool Msckf::feedImu(const core::ImuSample& m) {
@@ -189,6 +192,8 @@ bool Msckf::feedFrame(double t_cam, const std::vector<FeatureObservation>& obs) 
   state_.augmentClone(t_cam, w_hat);
 
   std::map<uint64_t, core::Vec2> left_uv;
+  std::vector<FeatureObservation> valid;
+  valid.reserve(obs.size());
   for (FeatureObservation o : obs) {
     if ((o.cam != 0 && o.cam != 1) || !o.uv.allFinite() || std::abs(o.t - t_cam) > 1e-9) {
       ++stats_.obs_dropped_invalid;
@@ -196,7 +201,14 @@ bool Msckf::feedFrame(double t_cam, const std::vector<FeatureObservation>& obs) 
     }
     o.t = t_cam;
     db_.add(o);
+    valid.push_back(o);
     if (o.cam == 0) left_uv[o.id] = o.uv;
+  }
+  if (maps_) {
+    // A map point's observations go to the update with map points only.
+    std::vector<uint64_t> observed;
+    maps_->beginFrame(state_, t_cam, valid, &observed);
+    for (uint64_t id : observed) db_.erase(id);
   }
 
   const bool keyframe = keyframes_.isKeyframe(left_uv);
@@ -214,6 +226,18 @@ bool Msckf::feedFrame(double t_cam, const std::vector<FeatureObservation>& obs) 
       candidates.push_back(id);
     }
   }
+  // Tracks that span the window become map points (registered after the updates) instead of
+  // entering the update without map points.
+  std::vector<uint64_t> to_register;
+  if (maps_ && window_full) {
+    to_register = maps_->registrationCandidates(state_, db_, t_cam, t_oldest);
+    if (!to_register.empty()) {
+      std::set<uint64_t> reg(to_register.begin(), to_register.end());
+      candidates.erase(std::remove_if(candidates.begin(), candidates.end(),
+                                      [&](uint64_t id) { return reg.count(id) > 0; }),
+                       candidates.end());
+    }
+  }
   std::vector<uint64_t> used;
   if (!candidates.empty()) {
     const UpdateStats us = updater_.update(state_, db_, candidates, &used);
@@ -228,7 +252,11 @@ bool Msckf::feedFrame(double t_cam, const std::vector<FeatureObservation>& obs) 
   for (uint64_t id : used) db_.erase(id);
   for (uint64_t id : lost) db_.erase(id);
 
-  if (map_updater_) map_updater_->update(state_, db_);
+  if (maps_) {
+    stats_.last_map_update = maps_->selectAndUpdate(state_, t_cam);
+    maps_->registerNew(state_, db_, to_register, t_cam);
+    for (uint64_t id : to_register) db_.erase(id);
+  }
 
   if (keyframe) {
     ++stats_.keyframes;

@@ -2,8 +2,12 @@
 // MSCKF odometry facade (paper Sec. "MSCKF based Odometry"): feed IMU samples and per-frame
 // stereo feature observations, read the state. Per frame:
 //   propagate to t_cam + dt -> clone -> add tracks -> keyframe decision (parallax) ->
-//   MSCKF update with the top-n co-visible lost / oldest-clone features -> map-point update hook
-//   -> keyframe: marginalise the oldest clone if the window is full; otherwise drop the new clone.
+//   [map points on] lost map points leave, observed ones leave the feature database, tracks
+//   spanning the window are set aside as map-point candidates ->
+//   MSCKF update with the top-n co-visible lost / oldest-clone features (update without map
+//   points) -> [map points on] voxel-based selection -> update with map points -> registration
+//   of the candidates with voxel-aware management (updater_map_points.h) ->
+//   keyframe: marginalise the oldest clone if the window is full; otherwise drop the new clone.
 // Never throws on data: bad samples / observations / frames are dropped and counted in stats().
 #include <cstdint>
 #include <deque>
@@ -28,6 +32,7 @@ struct MsckfOptions {
   UpdaterOptions updater;
   KeyframeOptions keyframe;
   InitializerOptions initializer;
+  MapPointOptions map_points;    ///< the voxel map and the update with map points (off: none)
   int max_clones = 11;  ///< sliding-window size (keyframes + the current frame)
   // Prior standard deviations of the calibration states (used when estimated).
   double sigma_ext_rot = 0.02;       ///< rad
@@ -54,6 +59,7 @@ struct MsckfStats {
   uint64_t features_rejected_triangulation = 0;
   uint64_t covariance_repairs = 0;    ///< P lost symmetry/positivity and was repaired
   UpdateStats last_update;
+  UpdateStats last_map_update;        ///< the update with map points of the last frame
 };
 
 class Msckf {
@@ -78,7 +84,8 @@ class Msckf {
   /// Replaces the calibration starting point (before initialisation only; e.g. perturbed values).
   void setInitialCalibration(const core::RigCalibration& rig) { rig_ = rig; }
 
-  void setMapPointUpdater(std::shared_ptr<UpdaterMapPoints> u) { map_updater_ = std::move(u); }
+  /// The map-point system (voxel map, selection, management), nullptr when map points are off.
+  const MapPointSystem* mapPoints() const { return maps_.get(); }
 
   bool initialized() const { return initialized_; }
   const State& state() const { return state_; }
@@ -111,7 +118,7 @@ class Msckf {
   DynamicInitReport dynamic_report_;
   FeatureDatabase db_;
   State state_;
-  std::shared_ptr<UpdaterMapPoints> map_updater_;
+  std::unique_ptr<MapPointSystem> maps_;
   bool initialized_ = false;
   double last_frame_t_ = -1e300;
   MsckfStats stats_;

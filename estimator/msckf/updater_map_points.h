@@ -1,22 +1,128 @@
 #pragma once
-// Hook for the second update step of the paper ("State Update with Map Points", eqs. 16-18):
-// observations of the global map points held in State::map_points (selected from the voxel map,
-// Sec. "Voxel-based Point Selection") refine the whole state after the MSCKF update. The voxel-map
-// module implements this interface; Msckf calls it after UpdaterMsckf when one is installed
-// (Msckf::setMapPointUpdater), and does nothing otherwise.
+// Map points in the filter (paper Secs. "State Update with Map Points", eqs. 17-20, "Voxel-based
+// Point Selection", "Voxel-aware Point Management"): persistent 3D points p_FinG in the state
+// x_M, indexed by the voxel map (estimator/voxelmap). One MapPointSystem per filter; Msckf calls
+// it at fixed places of every frame:
+//
+//   beginFrame      map points of the state not seen in this frame are marginalised and leave
+//                   the map (their track ended); the observations of the others are taken out of
+//                   the feature database, so they never enter the update without map points;
+//   registrationCandidates   tracks that span the whole window (seen by the clone about to be
+//                   marginalised and by this frame), longest first, up to the room left in the
+//                   state: they become map points instead of entering the MSCKF update;
+//   [update without map points, UpdaterMsckf]
+//   selectAndUpdate selection from the voxel map (seeds: this frame's stereo correspondences
+//                   triangulated with the updated pose) and the EKF update with the selected
+//                   points' observations in this frame (eqs. 17-20), chi-square gated per point;
+//                   a point rejected max_gate_failures times in a row leaves state and map;
+//   registerNew     delayed initialisation of the candidates (OpenVINS' StateHelper::initialize):
+//                   each track's window observations r = H_x dx + H_f dp + n are rotated by the
+//                   QR of H_f into 3 rows that fix the point, [R_f H_x1 r1], and 2m-3 rows
+//                   [0 H_x2 r2] without it. The point enters with
+//                     p += R_f^-1 r1,  P_ff = R_f^-1 (H_x1 P H_x1^T + s^2 I) R_f^-T,
+//                     P_xf = -P H_x1^T R_f^-T
+//                   (its exact cross-covariance with the whole state), then all candidates'
+//                   [H_x2 r2] rows update the state in one EKF step (the MSCKF update those tracks
+//                   would have had); then the management filters register it in the voxel map
+//                   or refuse it, and a refused point is marginalised at once (which leaves
+//                   exactly the MSCKF update: no measurement is lost or used twice).
+// A map point is stored as a global position, so it needs no host clone: the host keyframe is
+// bookkeeping (when it was born) and the point stays while it is tracked.
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
 #include "estimator/msckf/feature_database.h"
 #include "estimator/msckf/state.h"
+#include "estimator/msckf/triangulator.h"
 #include "estimator/msckf/updater_msckf.h"
+#include "estimator/voxelmap/point_manager.h"
+#include "estimator/voxelmap/point_selector.h"
+#include "estimator/voxelmap/voxel_map.h"
 
 namespace esvio::msckf {
 
-class UpdaterMapPoints {
+struct MapPointOptions {
+  bool enabled = false;  ///< map_points: on | off (off = the filter without map points)
+  voxelmap::VoxelMapOptions map;
+  voxelmap::SelectionOptions selection;    ///< mode voxel | sequential, budget, neighbourhood
+  voxelmap::ManagementOptions management;  ///< enabled: voxel_aware | none
+  int max_in_state = 40;      ///< map points held in the state at once
+  int max_gate_failures = 2;  ///< consecutive chi-square rejections that remove a point
+  std::string validate() const;
+};
+
+/// "voxel" | "sequential"; false for anything else.
+bool parseSelectionMode(const std::string& s, voxelmap::SelectionMode* out);
+const char* toString(voxelmap::SelectionMode m);
+
+struct MapPointStats {
+  uint64_t init_candidates = 0;
+  uint64_t init_rejected_triangulation = 0;
+  uint64_t init_rejected_chi2 = 0;
+  uint64_t initialized = 0;         ///< entered the state (before management)
+  uint64_t registered = 0;          ///< kept by the management (in the voxel map)
+  uint64_t marginalized_lost = 0;   ///< track ended
+  uint64_t removed_gate = 0;        ///< repeatedly rejected by the gate
+  uint64_t removed_evicted = 0;     ///< replaced by a stronger newcomer
+  uint64_t updates = 0;             ///< frames with a map-point update
+  uint64_t points_used = 0;         ///< point observations (frames x points) used
+  uint64_t points_rejected_chi2 = 0;
+  voxelmap::ManagementStats management;
+  voxelmap::SelectionStats last_selection;
+  int in_state = 0;
+};
+
+/// Observation of a map point in the current frame.
+struct PointObservation {
+  uint64_t id = 0;
+  StereoUv uv;
+};
+
+class MapPointSystem {
  public:
-  virtual ~UpdaterMapPoints() = default;
-  /// Updates s (map points are in s.map_points with their own covariance blocks) using the
-  /// window observations in db. Called once per frame, after the MSCKF update, before the
-  /// keyframe decision removes a clone.
-  virtual UpdateStats update(State& s, const FeatureDatabase& db) = 0;
+  MapPointSystem(const MapPointOptions& opt, const UpdaterOptions& updater);
+
+  /// Map points without an observation at t_cam leave state and map; *observed receives the ids
+  /// of those that are seen (the caller erases them from its feature database).
+  void beginFrame(State& s, double t_cam, const std::vector<FeatureObservation>& obs,
+                  std::vector<uint64_t>* observed);
+  /// Tracks of db seen at t_oldest and at t_cam, longest first, at most the room in the state.
+  std::vector<uint64_t> registrationCandidates(const State& s, const FeatureDatabase& db,
+                                               double t_cam, double t_oldest) const;
+  /// Selection and update with the map points' observations of this frame.
+  UpdateStats selectAndUpdate(State& s, double t_cam);
+  /// Delayed initialisation + management of the candidates (their tracks in db, all consumed).
+  void registerNew(State& s, const FeatureDatabase& db, const std::vector<uint64_t>& ids,
+                   double t_cam);
+
+  const voxelmap::VoxelMap& map() const { return map_; }
+  const MapPointStats& stats() const { return stats_; }
+  const MapPointOptions& options() const { return opt_; }
+  /// Wall time [s] of the voxel-map work of the last frame (selection with its seed
+  /// triangulation, management, re-bucketing, removals): the paper's Table III column (d).
+  double lastVoxelSeconds() const { return voxel_s_; }
+
+ private:
+  void removePoint(State& s, uint64_t id);
+  void rebucket(const State& s);
+
+  MapPointOptions opt_;
+  UpdaterOptions upd_opt_;
+  UpdaterMsckf linearizer_;
+  Triangulator triangulator_;
+  ChiSquareTable chi2_;
+  voxelmap::VoxelMap map_;
+  voxelmap::PointSelector selector_;
+  voxelmap::PointManager manager_;
+  MapPointStats stats_;
+  double voxel_s_ = 0.0;
+  // This frame's observations (every feature), by id.
+  std::map<uint64_t, StereoUv> current_;
+  double t_cam_ = 0.0;
+  std::vector<voxelmap::Vec3> seeds_;
+  std::vector<uint64_t> selected_;
 };
 
 }  // namespace esvio::msckf

@@ -230,8 +230,12 @@ void Odometry::toFilter(PendingFrame& f) {
   const Clock::time_point c0 = Clock::now();
   const bool ok = msckf_->feedFrame(f.t_cam, f.obs);
   const double dt = seconds(Clock::now() - c0);
-  timing_.filter_ms.push_back(1e3 * dt);
-  timing_.filter_total_s += dt;
+  const msckf::MapPointSystem* maps = msckf_->mapPoints();
+  const double dv = maps && ok ? std::min(dt, maps->lastVoxelSeconds()) : 0.0;
+  timing_.filter_ms.push_back(1e3 * (dt - dv));
+  timing_.filter_total_s += dt - dv;
+  timing_.voxel_ms.push_back(1e3 * dv);
+  timing_.voxel_total_s += dv;
   if (!stats_.initialized && msckf_->initialized()) {
     stats_.initialized = true;
     stats_.t_init = msckf_->state().imu.t;

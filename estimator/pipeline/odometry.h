@@ -37,12 +37,16 @@
 
 namespace esvio::pipeline {
 
-/// Per-frame wall times [ms] of the three modules.
+/// Per-frame wall times [ms] of the modules, the paper's Table III columns: (a) event processing,
+/// (b) tracking, (c) MSCKF odometry (filter_ms: both updates, propagation, marginalisation), (d)
+/// voxel map (voxel_ms: selection with its seed triangulation, management, re-bucketing; 0 with
+/// map points off). filter_ms excludes voxel_ms.
 struct ModuleTiming {
   std::vector<double> events_ms;    ///< one per front-end frame
   std::vector<double> tracking_ms;  ///< one per front-end frame
   std::vector<double> filter_ms;    ///< one per frame handed to the filter
-  double events_total_s = 0.0, tracking_total_s = 0.0, filter_total_s = 0.0;
+  std::vector<double> voxel_ms;     ///< one per frame handed to the filter
+  double events_total_s = 0.0, tracking_total_s = 0.0, filter_total_s = 0.0, voxel_total_s = 0.0;
 };
 
 struct OdometryStats {

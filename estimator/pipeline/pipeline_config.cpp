@@ -86,6 +86,44 @@ std::string printMsckfInitMode(msckf::InitMode m) { return msckf::toString(m); }
 std::string printFeatures(FeatureSource s) { return toString(s); }
 std::string printInit(InitMode m) { return toString(m); }
 
+bool parseSelection(const std::string& s, voxelmap::SelectionMode* m) {
+  return msckf::parseSelectionMode(s, m);
+}
+std::string printSelection(voxelmap::SelectionMode m) { return msckf::toString(m); }
+bool parseFullVoxel(const std::string& s, voxelmap::FullVoxelPolicy* p) {
+  if (s == "reject") *p = voxelmap::FullVoxelPolicy::kReject;
+  else if (s == "replace_weaker") *p = voxelmap::FullVoxelPolicy::kReplaceWeaker;
+  else return false;
+  return true;
+}
+std::string printFullVoxel(voxelmap::FullVoxelPolicy p) {
+  return p == voxelmap::FullVoxelPolicy::kReject ? "reject" : "replace_weaker";
+}
+
+// msckf.map_points.*: the voxel map, the selection and the management (updater_map_points.h).
+void addMapPointBindings(msckf::MapPointOptions* mp, std::vector<Binding>* b) {
+  const std::string k = "msckf.map_points.";
+  b->push_back(bind(k + "enabled", &mp->enabled));
+  b->push_back(bind(k + "max_in_state", &mp->max_in_state));
+  b->push_back(bind(k + "max_gate_failures", &mp->max_gate_failures));
+  b->push_back(bind(k + "voxel_size", &mp->map.voxel_size));
+  b->push_back(bindEnum(k + "selection.mode", &mp->selection.mode, "voxel or sequential",
+                        &parseSelection, &printSelection));
+  b->push_back(bind(k + "selection.budget", &mp->selection.budget));
+  b->push_back(bind(k + "selection.neighbourhood", &mp->selection.neighbourhood));
+  b->push_back(bind(k + "selection.frustum", &mp->selection.frustum));
+  voxelmap::ManagementOptions& g = mp->management;
+  b->push_back(bind(k + "management.enabled", &g.enabled));
+  b->push_back(bind(k + "management.temporal_consistency", &g.temporal_consistency));
+  b->push_back(bind(k + "management.min_observations", &g.min_observations));
+  b->push_back(bind(k + "management.proximity_culling", &g.proximity_culling));
+  b->push_back(bind(k + "management.min_distance", &g.min_distance));
+  b->push_back(bind(k + "management.capacity_limit", &g.capacity_limit));
+  b->push_back(bind(k + "management.capacity", &g.capacity));
+  b->push_back(bindEnum(k + "management.full_voxel", &g.full_voxel, "reject or replace_weaker",
+                        &parseFullVoxel, &printFullVoxel));
+}
+
 // The table of every key. Built per call on the caller's structs (cheap: ~80 entries).
 std::vector<Binding> bindings(PipelineOptions* o, RunnerOptions* r) {
   std::vector<Binding> b;
@@ -211,6 +249,7 @@ std::vector<Binding> bindings(PipelineOptions* o, RunnerOptions* r) {
   b.push_back(bind(dp + "gyro_in_ba", &dy.gyro_in_ba));
   b.push_back(bind(dp + "sigma_gyro_floor", &dy.sigma_gyro_floor));
   b.push_back(bind(dp + "ba_iterations", &dy.ba_iterations));
+  addMapPointBindings(&m.map_points, &b);
 
   if (r) {
     b.push_back(bind("runner.event_window", &r->event_window));

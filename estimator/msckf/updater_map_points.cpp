@@ -1,0 +1,342 @@
+#include "estimator/msckf/updater_map_points.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+namespace esvio::msckf {
+
+std::string MapPointOptions::validate() const {
+  std::string e;
+  if (!(e = map.validate()).empty()) return "map." + e;
+  if (!(e = selection.validate()).empty()) return "selection." + e;
+  if (!(e = management.validate()).empty()) return "management." + e;
+  if (max_in_state < 0 || max_in_state > 2000) return "max_in_state: must be in [0, 2000]";
+  if (max_gate_failures < 1) return "max_gate_failures: must be >= 1";
+  return "";
+}
+
+bool parseSelectionMode(const std::string& s, voxelmap::SelectionMode* out) {
+  if (s == "voxel") *out = voxelmap::SelectionMode::kVoxel;
+  else if (s == "sequential") *out = voxelmap::SelectionMode::kSequential;
+  else return false;
+  return true;
+}
+
+const char* toString(voxelmap::SelectionMode m) {
+  return m == voxelmap::SelectionMode::kVoxel ? "voxel" : "sequential";
+}
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// State indices of a list of blocks.
+void appendCols(const Block& b, std::vector<int>* cols) {
+  for (int k = 0; k < b.dim; ++k) cols->push_back(b.offset + k);
+}
+
+// Stacked rows r ~ H dx over a growing column set (state indices), for one EKF update.
+struct Stack {
+  std::vector<int> cols;
+  std::map<int, int> local_of;  // state index -> column
+  std::vector<std::pair<Eigen::MatrixXd, std::vector<int>>> parts;  // rows with their columns
+  std::vector<Eigen::VectorXd> res;
+  int rows = 0;
+  void add(const Eigen::MatrixXd& H, const std::vector<int>& state_cols, const Eigen::VectorXd& r) {
+    for (int c : state_cols)
+      if (local_of.emplace(c, static_cast<int>(cols.size())).second) cols.push_back(c);
+    parts.emplace_back(H, state_cols);
+    res.push_back(r);
+    rows += static_cast<int>(H.rows());
+  }
+  void build(Eigen::MatrixXd* H, Eigen::VectorXd* r) const {
+    *H = Eigen::MatrixXd::Zero(rows, static_cast<int>(cols.size()));
+    r->resize(rows);
+    int row = 0;
+    for (std::size_t i = 0; i < parts.size(); ++i) {
+      const auto& [Hi, ci] = parts[i];
+      for (int k = 0; k < static_cast<int>(ci.size()); ++k)
+        H->block(row, local_of.at(ci[k]), Hi.rows(), 1) = Hi.col(k);
+      r->segment(row, Hi.rows()) = res[i];
+      row += static_cast<int>(Hi.rows());
+    }
+  }
+};
+
+// Midpoint triangulation of one stereo pair in the left camera frame: rays f0 (C0) and f1 (C1)
+// with x_C0 = R_1to0 x_C1 + p_1in0; depths from the 2x2 normal equations of
+// d0 f0 - d1 R f1 = p. Cheap (no iteration): only seeds the voxel lookup.
+bool stereoPoint(const core::Vec3& f0, const core::Vec3& f1_in0, const core::Vec3& p_1in0,
+                 core::Vec3* p_C0) {
+  const double a = f0.dot(f0), b = f0.dot(f1_in0), c = f1_in0.dot(f1_in0);
+  const double d = f0.dot(p_1in0), e = f1_in0.dot(p_1in0);
+  const double den = a * c - b * b;
+  if (!(den > 1e-12 * a * c)) return false;
+  const double d0 = (c * d - b * e) / den, d1 = (b * d - a * e) / den;
+  if (!(d0 > 0.0 && d1 > 0.0)) return false;
+  *p_C0 = 0.5 * (d0 * f0 + (p_1in0 + d1 * f1_in0));
+  return true;
+}
+}  // namespace
+
+MapPointSystem::MapPointSystem(const MapPointOptions& opt, const UpdaterOptions& updater)
+    : opt_(opt),
+      upd_opt_(updater),
+      linearizer_(updater),
+      triangulator_(updater.triangulator),
+      chi2_(updater.chi2_probability, 64),
+      map_(opt.map),
+      selector_(opt.selection),
+      manager_(opt.management) {}
+
+void MapPointSystem::removePoint(State& s, uint64_t id) {
+  s.marginalizeMapPoint(id);
+  map_.remove(id);
+}
+
+void MapPointSystem::rebucket(const State& s) {
+  for (const auto& [id, mp] : s.map_points) map_.move(id, mp.p_FinG);
+}
+
+void MapPointSystem::beginFrame(State& s, double t_cam, const std::vector<FeatureObservation>& obs,
+                                std::vector<uint64_t>* observed) {
+  const Clock::time_point c0 = Clock::now();
+  double filter_s = 0.0;
+  t_cam_ = t_cam;
+  current_.clear();
+  for (const FeatureObservation& o : obs) {
+    StereoUv& so = current_[o.id];
+    so.uv[o.cam] = o.uv;
+    so.has[o.cam] = true;
+  }
+  observed->clear();
+  std::vector<uint64_t> lost;
+  for (const auto& [id, mp] : s.map_points) {
+    auto it = current_.find(id);
+    if (it == current_.end()) {
+      lost.push_back(id);
+      continue;
+    }
+    observed->push_back(id);
+    if (voxelmap::MapPoint* m = map_.find(id)) m->observations += it->second.count();
+  }
+  for (uint64_t id : lost) {
+    const Clock::time_point m0 = Clock::now();
+    s.marginalizeMapPoint(id);
+    filter_s += since(m0);
+    map_.remove(id);
+    ++stats_.marginalized_lost;
+  }
+  stats_.in_state = static_cast<int>(s.map_points.size());
+  voxel_s_ = since(c0) - filter_s;
+}
+
+std::vector<uint64_t> MapPointSystem::registrationCandidates(const State& s,
+                                                             const FeatureDatabase& db,
+                                                             double t_cam, double t_oldest) const {
+  const int room = opt_.max_in_state - static_cast<int>(s.map_points.size());
+  if (room <= 0) return {};
+  std::vector<std::pair<int, uint64_t>> ranked;
+  for (const auto& [id, f] : db.tracks())
+    if (f.obs.count(t_cam) && f.obs.count(t_oldest) && !s.map_points.count(id))
+      ranked.emplace_back(-f.numMeasurements(), id);
+  std::sort(ranked.begin(), ranked.end());
+  std::vector<uint64_t> ids;
+  for (std::size_t i = 0; i < ranked.size() && static_cast<int>(ids.size()) < room; ++i)
+    ids.push_back(ranked[i].second);
+  return ids;
+}
+
+UpdateStats MapPointSystem::selectAndUpdate(State& s, double t_cam) {
+  UpdateStats us;
+  auto cl = s.clones.find(t_cam);
+  if (cl == s.clones.end() || s.map_points.empty()) return us;
+  const Clock::time_point c0 = Clock::now();
+  // Seeds: this frame's stereo correspondences in the global frame (updated pose), and the map
+  // points it observes (Voxel-SVIO adds those too).
+  const Pose T_C0toG = cl->second.T_ItoG * s.cam[0].T_CtoI;
+  const Pose T_C1toC0 = s.cam[0].T_CtoI.inverse() * s.cam[1].T_CtoI;
+  const Mat3 R_1to0 = T_C1toC0.R();
+  seeds_.clear();
+  for (const auto& [id, so] : current_) {
+    auto mp = s.map_points.find(id);
+    if (mp != s.map_points.end()) {
+      seeds_.push_back(mp->second.p_FinG);
+      continue;
+    }
+    if (!so.has[0] || !so.has[1]) continue;
+    core::Vec3 f0, f1, p_C0;
+    if (!s.cam[0].model.unproject(so.uv[0], &f0) || !s.cam[1].model.unproject(so.uv[1], &f1))
+      continue;
+    if (stereoPoint(f0, R_1to0 * f1, T_C1toC0.p, &p_C0)) seeds_.push_back(T_C0toG * p_C0);
+  }
+  voxelmap::Frustum fr;
+  for (int c = 0; c < 2; ++c) {
+    const Pose T_GtoC = (cl->second.T_ItoG * s.cam[c].T_CtoI).inverse();
+    const core::Vec4& F = s.cam[c].model.intrinsics();
+    fr.cam[c].R_GtoC = T_GtoC.R();
+    fr.cam[c].p_GinC = T_GtoC.p;
+    fr.cam[c].fx = F[0];
+    fr.cam[c].fy = F[1];
+    fr.cam[c].cx = F[2];
+    fr.cam[c].cy = F[3];
+    fr.cam[c].width = s.cam[c].model.width();
+    fr.cam[c].height = s.cam[c].model.height();
+  }
+  fr.near = upd_opt_.triangulator.min_depth;
+  fr.far = upd_opt_.triangulator.max_depth;
+  auto usable = [&](const voxelmap::MapPoint& m) {
+    return s.map_points.count(m.id) > 0 && current_.count(m.id) > 0;
+  };
+  selector_.select(map_, seeds_, fr, usable, &selected_, &stats_.last_selection);
+  double voxel_s = since(c0);
+
+  // Update with the selected points (eqs. 17-20): r = z - h(x, p_F) ~ H_x dx + H_f dp_F + n.
+  Stack st;
+  std::vector<uint64_t> failed;
+  for (uint64_t id : selected_) {
+    const MapPoint& mp = s.map_points.at(id);
+    FeatureTrack f;
+    f.id = id;
+    f.obs[t_cam] = current_.at(id);
+    FeatureSystem sys;
+    ++us.candidates;
+    if (!linearizer_.linearize(s, f, mp.p_FinG, &sys)) {
+      ++us.rejected_triangulation;  // behind a camera: counted with the geometric failures
+      failed.push_back(id);
+      continue;
+    }
+    std::vector<int> cols;
+    for (const Block& b : sys.blocks) appendCols(b, &cols);
+    appendCols(mp.block, &cols);
+    Eigen::MatrixXd H(sys.H_x.rows(), sys.H_x.cols() + 3);
+    H << sys.H_x, sys.H_f;
+    Eigen::MatrixXd S = H * s.P(cols, cols) * H.transpose();
+    S.diagonal().array() += upd_opt_.pixel_sigma * upd_opt_.pixel_sigma;
+    Eigen::LLT<Eigen::MatrixXd> llt(S);
+    const int dof = static_cast<int>(sys.r.rows());
+    const double gamma = llt.info() == Eigen::Success ? sys.r.dot(llt.solve(sys.r)) : 1e300;
+    if (!(gamma <= upd_opt_.chi2_multiplier * chi2_(dof))) {
+      ++us.rejected_chi2;
+      ++stats_.points_rejected_chi2;
+      failed.push_back(id);
+      continue;
+    }
+    if (voxelmap::MapPoint* m = map_.find(id)) m->gate_failures = 0;
+    st.add(H, cols, sys.r);
+    ++us.used;
+  }
+  us.rows = st.rows;
+  if (st.rows > 0) {
+    Eigen::MatrixXd H;
+    Eigen::VectorXd r;
+    st.build(&H, &r);
+    if (UpdaterMsckf::ekfUpdate(s, H, r, st.cols, upd_opt_.pixel_sigma)) {
+      ++stats_.updates;
+      stats_.points_used += us.used;
+    } else {
+      us.used = 0;
+    }
+  }
+  const Clock::time_point c1 = Clock::now();
+  for (uint64_t id : failed) {
+    voxelmap::MapPoint* m = map_.find(id);
+    if (m && ++m->gate_failures >= opt_.max_gate_failures) {
+      removePoint(s, id);
+      ++stats_.removed_gate;
+    }
+  }
+  rebucket(s);
+  voxel_s += since(c1);
+  voxel_s_ += voxel_s;
+  stats_.in_state = static_cast<int>(s.map_points.size());
+  return us;
+}
+
+void MapPointSystem::registerNew(State& s, const FeatureDatabase& db,
+                                 const std::vector<uint64_t>& ids, double t_cam) {
+  if (ids.empty()) return;
+  WindowCameras wc(s);
+  Stack st;
+  std::vector<voxelmap::Candidate> batch;
+  const double s2 = upd_opt_.pixel_sigma * upd_opt_.pixel_sigma;
+  for (uint64_t id : ids) {
+    const FeatureTrack* f = db.find(id);
+    if (!f) continue;
+    ++stats_.init_candidates;
+    Vec3 p;
+    FeatureSystem sys;
+    if (triangulator_.triangulate(s, wc, *f, &p) != TriangulationResult::kOk ||
+        !linearizer_.linearize(s, *f, p, &sys) || sys.r.rows() < 4) {
+      ++stats_.init_rejected_triangulation;
+      continue;
+    }
+    const int m = static_cast<int>(sys.r.rows()), nx = static_cast<int>(sys.H_x.cols());
+    std::vector<int> cols;
+    for (const Block& b : sys.blocks) appendCols(b, &cols);
+    // Q^T [H_f | H_x | r]: the first 3 rows fix the point, the rest do not involve it.
+    Eigen::HouseholderQR<Eigen::MatrixXd> qr(sys.H_f);
+    Eigen::MatrixXd M(m, nx + 1);
+    M << sys.H_x, sys.r;
+    M.applyOnTheLeft(qr.householderQ().adjoint());
+    const Eigen::Matrix3d R_f = qr.matrixQR().topLeftCorner<3, 3>().triangularView<Eigen::Upper>();
+    const Eigen::MatrixXd H1 = M.topLeftCorner(3, nx), H2 = M.bottomLeftCorner(m - 3, nx);
+    const Eigen::Vector3d r1 = M.topRightCorner<3, 1>();
+    const Eigen::VectorXd r2 = M.bottomRightCorner(m - 3, 1);
+    // Gate on the point-free rows: the test the update without map points would apply.
+    const Eigen::MatrixXd P_cc = s.P(cols, cols);
+    Eigen::MatrixXd S2 = H2 * P_cc * H2.transpose();
+    S2.diagonal().array() += s2;
+    Eigen::LLT<Eigen::MatrixXd> llt(S2);
+    const double gamma = llt.info() == Eigen::Success ? r2.dot(llt.solve(r2)) : 1e300;
+    const Eigen::Vector3d diag = R_f.diagonal().cwiseAbs();
+    if (!(gamma <= upd_opt_.chi2_multiplier * chi2_(m - 3)) ||
+        !(diag.minCoeff() > 1e-9 * diag.maxCoeff())) {
+      ++stats_.init_rejected_chi2;
+      continue;
+    }
+    const Eigen::Matrix3d Rinv = R_f.inverse();
+    Eigen::Matrix3d P_ff = Rinv * (H1 * P_cc * H1.transpose() + s2 * Eigen::Matrix3d::Identity()) *
+                           Rinv.transpose();
+    P_ff = 0.5 * (P_ff + P_ff.transpose()).eval();
+    const Eigen::MatrixXd P_xf = -(s.P(Eigen::all, cols) * H1.transpose()) * Rinv.transpose();
+    if (!s.addMapPoint(id, p + Rinv * r1, P_xf, P_ff)) continue;
+    ++stats_.initialized;
+    st.add(H2, cols, r2);
+    batch.push_back({id, s.map_points.at(id).p_FinG, t_cam, f->numMeasurements()});
+  }
+  if (st.rows > 0) {
+    Eigen::MatrixXd H;
+    Eigen::VectorXd r;
+    st.build(&H, &r);
+    UpdaterMsckf::ekfUpdate(s, H, r, st.cols, upd_opt_.pixel_sigma);
+  }
+  // Management on the updated positions; a refused point leaves the state at once.
+  const Clock::time_point c0 = Clock::now();
+  for (auto& c : batch) c.p_FinG = s.map_points.at(c.id).p_FinG;
+  std::vector<voxelmap::Decision> dec;
+  std::vector<uint64_t> evicted;
+  manager_.registerBatch(map_, batch, &dec, &evicted, &stats_.management);
+  double voxel_s = since(c0);
+  for (std::size_t i = 0; i < batch.size(); ++i) {
+    if (dec[i] == voxelmap::Decision::kAccepted)
+      ++stats_.registered;
+    else
+      s.marginalizeMapPoint(batch[i].id);
+  }
+  for (uint64_t id : evicted) {
+    s.marginalizeMapPoint(id);
+    ++stats_.removed_evicted;
+  }
+  const Clock::time_point c1 = Clock::now();
+  rebucket(s);
+  voxel_s += since(c1);
+  voxel_s_ += voxel_s;
+  stats_.in_state = static_cast<int>(s.map_points.size());
+}
+
+}  // namespace esvio::msckf

@@ -1,0 +1,126 @@
+#include "estimator/voxelmap/point_selector.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace esvio::voxelmap {
+
+std::string SelectionOptions::validate() const {
+  if (neighbourhood < 0 || neighbourhood > 5) return "neighbourhood: must be in [0, 5]";
+  if (budget < 0 || budget > 100000) return "budget: must be in [0, 100000]";
+  return "";
+}
+
+bool Frustum::intersectsSphere(const Vec3& c_G, double r) const {
+  for (int i = 0; i < num_cams; ++i) {
+    const Camera& c = cam[i];
+    const Vec3 p = c.R_GtoC * c_G + c.p_GinC;
+    if (p.z() + r < near || p.z() - r > far) continue;
+    // The sphere's image is within f r / z of the centre's projection; a sphere that reaches
+    // behind the image plane (z <= r) may cover any pixel.
+    if (p.z() <= r) return true;
+    const double u = c.fx * p.x() / p.z() + c.cx, v = c.fy * p.y() / p.z() + c.cy;
+    const double ru = c.fx * r / (p.z() - r) + margin_px, rv = c.fy * r / (p.z() - r) + margin_px;
+    if (u >= -ru && u <= c.width + ru && v >= -rv && v <= c.height + rv) return true;
+  }
+  return false;
+}
+
+void PointSelector::select(VoxelMap& map, const std::vector<Vec3>& seeds, const Frustum& frustum,
+                           const std::function<bool(const MapPoint&)>& usable,
+                           std::vector<uint64_t>* out, SelectionStats* stats) {
+  out->clear();
+  SelectionStats local;
+  SelectionStats* st = stats ? stats : &local;
+  *st = SelectionStats{};
+  if (opt_.mode == SelectionMode::kSequential)
+    selectSequential(map, usable, out, st);
+  else
+    selectVoxel(map, seeds, frustum, usable, out, st);
+  st->selected = static_cast<int>(out->size());
+}
+
+void PointSelector::selectVoxel(VoxelMap& map, const std::vector<Vec3>& seeds,
+                                const Frustum& frustum,
+                                const std::function<bool(const MapPoint&)>& usable,
+                                std::vector<uint64_t>* out, SelectionStats* st) {
+  ++stamp_;
+  st->seeds = static_cast<int>(seeds.size());
+  seed_keys_.clear();
+  for (const Vec3& p : seeds)
+    if (p.allFinite()) seed_keys_.push_back(map.keyOf(p));
+  // Distinct seed voxels, in first-seen order (deterministic, no hashing of the scratch).
+  {
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < seed_keys_.size(); ++i) {
+      bool dup = false;
+      // Seeds of one frame fall into few voxels; the sort-free check is cheaper than a set up
+      // to a few hundred seeds.
+      for (std::size_t j = 0; j < n && !dup; ++j) dup = seed_keys_[j] == seed_keys_[i];
+      if (!dup) seed_keys_[n++] = seed_keys_[i];
+    }
+    seed_keys_.resize(n);
+  }
+  st->seed_voxels = static_cast<int>(seed_keys_.size());
+  cand_.clear();
+  group_end_.clear();
+  const int R = opt_.neighbourhood;
+  const double half_diag = 0.5 * std::sqrt(3.0) * map.voxelSize();
+  for (const VoxelKey& s : seed_keys_)
+    for (int dx = -R; dx <= R; ++dx)
+      for (int dy = -R; dy <= R; ++dy)
+        for (int dz = -R; dz <= R; ++dz) {
+          const VoxelKey k = s.offset(dx, dy, dz);
+          VoxelMap::Voxel* v = map.voxel(k);
+          if (!v || v->visit_stamp == stamp_) continue;
+          v->visit_stamp = stamp_;
+          ++st->visited_voxels;
+          if (opt_.frustum &&
+              !frustum.intersectsSphere(voxelCenter(k, map.voxelSize()), half_diag))
+            continue;
+          ++st->frustum_voxels;
+          const std::size_t b = cand_.size();
+          for (uint32_t slot : v->slots)
+            if (usable(map.point(slot))) cand_.push_back(slot);
+          if (cand_.size() == b) continue;
+          // Best observed first; ties by insertion order (deterministic).
+          std::sort(cand_.begin() + b, cand_.end(), [&](uint32_t a, uint32_t c) {
+            const MapPoint &pa = map.point(a), &pc = map.point(c);
+            return pa.observations != pc.observations ? pa.observations > pc.observations
+                                                      : pa.sequence < pc.sequence;
+          });
+          group_end_.push_back(static_cast<uint32_t>(cand_.size()));
+        }
+  st->candidates = static_cast<int>(cand_.size());
+  // Round robin over the kept voxels: rank 0 of every voxel, then rank 1, ...
+  const std::size_t budget = static_cast<std::size_t>(opt_.budget);
+  for (uint32_t rank = 0; out->size() < budget; ++rank) {
+    bool any = false;
+    uint32_t begin = 0;
+    for (uint32_t end : group_end_) {
+      if (begin + rank < end) {
+        any = true;
+        out->push_back(map.point(cand_[begin + rank]).id);
+        if (out->size() >= budget) break;
+      }
+      begin = end;
+    }
+    if (!any) break;
+  }
+}
+
+void PointSelector::selectSequential(const VoxelMap& map,
+                                     const std::function<bool(const MapPoint&)>& usable,
+                                     std::vector<uint64_t>* out, SelectionStats* st) {
+  // Insertion order is sequence order (slots are reused, so slot order is not).
+  order_.clear();
+  map.forEachPoint([&](const MapPoint& m) {
+    if (usable(m)) order_.emplace_back(m.sequence, m.id);
+  });
+  st->candidates = static_cast<int>(order_.size());
+  std::sort(order_.begin(), order_.end());
+  const std::size_t n = std::min(order_.size(), static_cast<std::size_t>(opt_.budget));
+  for (std::size_t i = 0; i < n; ++i) out->push_back(order_[i].second);
+}
+
+}  // namespace esvio::voxelmap
