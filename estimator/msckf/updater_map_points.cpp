@@ -53,7 +53,20 @@ struct Stack {
     res.push_back(r);
     rows += static_cast<int>(H.rows());
   }
+  /// The stacked system, compressed to at most cols() rows when it is taller: with
+  /// [H r] = Q [T t; 0 e] the rows [T t] carry the same information (the noise stays s^2 I under
+  /// the orthonormal Q), so the EKF update costs O(n^2 c) instead of O(n^2 m + m^3).
   void build(Eigen::MatrixXd* H, Eigen::VectorXd* r) const {
+    buildRaw(H, r);
+    const int c = static_cast<int>(cols.size());
+    if (H->rows() <= c) return;
+    Eigen::MatrixXd M(H->rows(), c + 1);
+    M << *H, *r;
+    Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(M);  // in place
+    *H = M.topLeftCorner(c, c).triangularView<Eigen::Upper>();
+    *r = M.topRightCorner(c, 1);
+  }
+  void buildRaw(Eigen::MatrixXd* H, Eigen::VectorXd* r) const {
     *H = Eigen::MatrixXd::Zero(rows, static_cast<int>(cols.size()));
     r->resize(rows);
     int row = 0;
@@ -95,6 +108,9 @@ MapPointSystem::MapPointSystem(const MapPointOptions& opt, const UpdaterOptions&
 
 void MapPointSystem::removePoint(State& s, uint64_t id) {
   s.marginalizeMapPoint(id);
+  if (opt_.keep_history)
+    if (const voxelmap::MapPoint* m = map_.find(id))
+      history_.push_back({id, m->p_FinG, m->observations, m->host_time, s.imu.t, s.imu.T_ItoG()});
   map_.remove(id);
 }
 
@@ -126,9 +142,8 @@ void MapPointSystem::beginFrame(State& s, double t_cam, const std::vector<Featur
   }
   for (uint64_t id : lost) {
     const Clock::time_point m0 = Clock::now();
-    s.marginalizeMapPoint(id);
+    removePoint(s, id);
     filter_s += since(m0);
-    map_.remove(id);
     ++stats_.marginalized_lost;
   }
   stats_.in_state = static_cast<int>(s.map_points.size());
@@ -329,7 +344,7 @@ void MapPointSystem::registerNew(State& s, const FeatureDatabase& db,
       s.marginalizeMapPoint(batch[i].id);
   }
   for (uint64_t id : evicted) {
-    s.marginalizeMapPoint(id);
+    s.marginalizeMapPoint(id);  // already out of the map (PointManager removed it)
     ++stats_.removed_evicted;
   }
   const Clock::time_point c1 = Clock::now();

@@ -50,7 +50,21 @@ struct MapPointOptions {
   voxelmap::ManagementOptions management;  ///< enabled: voxel_aware | none
   int max_in_state = 40;      ///< map points held in the state at once
   int max_gate_failures = 2;  ///< consecutive chi-square rejections that remove a point
+  /// Keep every registered point that left the map (position when it left) for map output and
+  /// map-purity evaluation; off by default so that memory stays flat on long runs.
+  bool keep_history = false;
   std::string validate() const;
+};
+
+/// A registered map point as it left the map, with the IMU pose estimate of that moment (so that
+/// its error can be judged relative to the pose, free of the trajectory's drift).
+struct RetiredPoint {
+  uint64_t id = 0;
+  Vec3 p_FinG = Vec3::Zero();
+  int observations = 0;
+  double host_time = 0.0;  ///< camera time of its host keyframe
+  double t_imu = 0.0;      ///< IMU time it left
+  Pose T_ItoG;             ///< IMU pose estimate at t_imu
 };
 
 /// "voxel" | "sequential"; false for anything else.
@@ -98,6 +112,8 @@ class MapPointSystem {
                    double t_cam);
 
   const voxelmap::VoxelMap& map() const { return map_; }
+  /// Registered points that have left the map (MapPointOptions::keep_history), in leaving order.
+  const std::vector<RetiredPoint>& history() const { return history_; }
   const MapPointStats& stats() const { return stats_; }
   const MapPointOptions& options() const { return opt_; }
   /// Wall time [s] of the voxel-map work of the last frame (selection with its seed
@@ -105,6 +121,7 @@ class MapPointSystem {
   double lastVoxelSeconds() const { return voxel_s_; }
 
  private:
+  /// Drops a registered point from state and map (recorded in the history when kept).
   void removePoint(State& s, uint64_t id);
   void rebucket(const State& s);
 
@@ -123,6 +140,7 @@ class MapPointSystem {
   double t_cam_ = 0.0;
   std::vector<voxelmap::Vec3> seeds_;
   std::vector<uint64_t> selected_;
+  std::vector<RetiredPoint> history_;
 };
 
 }  // namespace esvio::msckf

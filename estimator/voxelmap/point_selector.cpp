@@ -16,12 +16,17 @@ bool Frustum::intersectsSphere(const Vec3& c_G, double r) const {
     const Camera& c = cam[i];
     const Vec3 p = c.R_GtoC * c_G + c.p_GinC;
     if (p.z() + r < near || p.z() - r > far) continue;
-    // The sphere's image is within f r / z of the centre's projection; a sphere that reaches
-    // behind the image plane (z <= r) may cover any pixel.
-    if (p.z() <= r) return true;
-    const double u = c.fx * p.x() / p.z() + c.cx, v = c.fy * p.y() / p.z() + c.cy;
-    const double ru = c.fx * r / (p.z() - r) + margin_px, rv = c.fy * r / (p.z() - r) + margin_px;
-    if (u >= -ru && u <= c.width + ru && v >= -rv && v <= c.height + rv) return true;
+    // Side planes of the pyramid through the optical centre: x = a z with a at the widened image
+    // edges. The signed distance of p to the plane x - a z = 0 is (x - a z) / sqrt(1 + a^2); the
+    // sphere is out when it is entirely beyond one plane. (A bound on the projected radius such
+    // as f r / (z - r) holds on the axis only: off axis the image of a sphere is stretched.)
+    const double left = (-margin_px - c.cx) / c.fx, right = (c.width + margin_px - c.cx) / c.fx;
+    const double top = (-margin_px - c.cy) / c.fy, bottom = (c.height + margin_px - c.cy) / c.fy;
+    if ((p.x() - right * p.z()) > r * std::sqrt(1.0 + right * right)) continue;
+    if ((left * p.z() - p.x()) > r * std::sqrt(1.0 + left * left)) continue;
+    if ((p.y() - bottom * p.z()) > r * std::sqrt(1.0 + bottom * bottom)) continue;
+    if ((top * p.z() - p.y()) > r * std::sqrt(1.0 + top * top)) continue;
+    return true;
   }
   return false;
 }
@@ -44,7 +49,7 @@ void PointSelector::selectVoxel(VoxelMap& map, const std::vector<Vec3>& seeds,
                                 const Frustum& frustum,
                                 const std::function<bool(const MapPoint&)>& usable,
                                 std::vector<uint64_t>* out, SelectionStats* st) {
-  ++stamp_;
+  const uint64_t stamp = map.newVisitStamp();
   st->seeds = static_cast<int>(seeds.size());
   seed_keys_.clear();
   for (const Vec3& p : seeds)
@@ -72,8 +77,8 @@ void PointSelector::selectVoxel(VoxelMap& map, const std::vector<Vec3>& seeds,
         for (int dz = -R; dz <= R; ++dz) {
           const VoxelKey k = s.offset(dx, dy, dz);
           VoxelMap::Voxel* v = map.voxel(k);
-          if (!v || v->visit_stamp == stamp_) continue;
-          v->visit_stamp = stamp_;
+          if (!v || v->visit_stamp == stamp) continue;
+          v->visit_stamp = stamp;
           ++st->visited_voxels;
           if (opt_.frustum &&
               !frustum.intersectsSphere(voxelCenter(k, map.voxelSize()), half_diag))

@@ -21,8 +21,8 @@
 
 namespace esvio::voxelmap {
 
-/// View volume of the stereo rig at one frame: pinhole cameras (distortion is covered by the
-/// voxel's bounding-sphere margin and `margin_px`), depth range [near, far].
+/// View volume of the stereo rig at one frame: pinhole cameras, depth range [near, far], the image
+/// widened by `margin_px` on every side (room for lens distortion).
 struct Frustum {
   struct Camera {
     Eigen::Matrix3d R_GtoC = Eigen::Matrix3d::Identity();
@@ -34,7 +34,9 @@ struct Frustum {
   int num_cams = 2;
   double near = 0.1, far = 100.0;  ///< m
   double margin_px = 10.0;
-  /// True when a sphere (centre c_G, radius r) reaches into the view of any camera.
+  /// True when a sphere (centre c_G, radius r) reaches into the (widened) view pyramid of any
+  /// camera: its centre is within r of the inside of all four side planes and of the depth range.
+  /// Conservative: a sphere that reaches into the view is never reported out.
   bool intersectsSphere(const Vec3& c_G, double r) const;
 };
 
@@ -77,7 +79,6 @@ class PointSelector {
                         std::vector<uint64_t>* out, SelectionStats* st);
 
   SelectionOptions opt_;
-  uint64_t stamp_ = 0;
   // Scratch, reused across frames.
   std::vector<VoxelKey> seed_keys_;
   std::vector<uint32_t> cand_;        // point slots, grouped by voxel, best first in a group

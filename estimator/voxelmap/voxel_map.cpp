@@ -98,7 +98,7 @@ void VoxelMap::reserve(std::size_t n) {
   points_.reserve(n);
   live_.reserve(n);
   index_.reserve(n);
-  voxels_.reserve(n);
+  voxels_.reserve(n / 2);  // a few points share a voxel; an empty voxel slot costs ~65 B
 }
 
 double VoxelMap::bytesPerPoint() const {

@@ -40,7 +40,7 @@ class VoxelMap {
   static constexpr int kInlineSlots = 8;
   struct Voxel {
     absl::InlinedVector<uint32_t, kInlineSlots> slots;  ///< into the point array
-    uint64_t visit_stamp = 0;  ///< last selection pass that visited it (see PointSelector)
+    uint64_t visit_stamp = 0;  ///< last selection pass that visited it (newVisitStamp)
   };
 
   explicit VoxelMap(const VoxelMapOptions& opt = {});
@@ -71,6 +71,9 @@ class VoxelMap {
     for (std::size_t s = 0; s < points_.size(); ++s)
       if (live_[s]) f(points_[s]);
   }
+  /// A stamp no voxel carries yet, for one selection pass (PointSelector): the map hands them out
+  /// so that any number of selectors on one map never mistake another pass's marks for theirs.
+  uint64_t newVisitStamp() { return ++visit_counter_; }
   /// Reserves room for n points (benchmarks, long runs).
   void reserve(std::size_t n);
   /// Bytes held per point at the current size (tables, slots, voxels), for the benchmark report.
@@ -88,6 +91,7 @@ class VoxelMap {
   absl::flat_hash_map<uint64_t, uint32_t> index_;
   absl::flat_hash_map<VoxelKey, Voxel, VoxelKeyHash> voxels_;
   uint64_t next_sequence_ = 0;
+  uint64_t visit_counter_ = 0;
 };
 
 }  // namespace esvio::voxelmap

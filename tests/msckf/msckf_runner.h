@@ -3,6 +3,7 @@
 // assert on: ATE after rigid alignment, final drift, NEES of orientation and position, the
 // smallest eigenvalue of P, and the final calibration.
 #include <Eigen/Dense>
+#include <algorithm>
 #include <random>
 
 #include "estimator/msckf/msckf.h"
@@ -25,6 +26,11 @@ struct RunResult {
   double max_asym = 0.0;      ///< max |P - P^T| seen
   int frames = 0;
   msckf::MsckfStats stats;
+  msckf::MapPointStats maps;  ///< with map points on
+  /// Share of the registered map points (history, if kept, and the final map) within
+  /// max(2 cm, 1 % of depth) of their true 3D point, relative to the pose; -1 without map points.
+  double map_purity = -1.0;
+  int map_points_total = 0;
   msckf::State final_state;
 };
 
@@ -102,6 +108,25 @@ inline RunResult runMsckf(const World& w, const msckf::MsckfOptions& mo, const R
   res.nees_rot = nn ? nr / nn : 0;
   res.nees_pos = nn ? np / nn : 0;
   res.stats = filter.stats();
+  if (const msckf::MapPointSystem* mp = filter.mapPoints()) {
+    res.maps = mp->stats();
+    // Judged in the IMU frame of the moment the point left (the final pose for the points still
+    // in the map): a point is good within max(2 cm, 1 % of its distance) of the truth.
+    int good = 0;
+    auto judge = [&](uint64_t id, const Vec3& p, const Pose& T_ItoG, double t) {
+      auto it = w.point_of_id.find(id);
+      if (it == w.point_of_id.end()) return;
+      ++res.map_points_total;
+      const Vec3 p_est = T_ItoG.inverse() * p;
+      const Vec3 p_true = w.traj.pose(t).inverse() * w.points[it->second];
+      good += (p_est - p_true).norm() <= std::max(0.02, 0.01 * p_true.norm());
+    };
+    for (const msckf::RetiredPoint& r : mp->history()) judge(r.id, r.p_FinG, r.T_ItoG, r.t_imu);
+    const msckf::State& s = filter.state();
+    mp->map().forEachPoint(
+        [&](const voxelmap::MapPoint& m) { judge(m.id, m.p_FinG, s.imu.T_ItoG(), s.imu.t); });
+    if (res.map_points_total > 0) res.map_purity = double(good) / res.map_points_total;
+  }
   res.final_state = filter.state();
   return res;
 }

@@ -78,6 +78,7 @@ struct World {
   std::vector<core::ImuSample> imu;
   std::vector<sim::ImuBias> biases;
   std::vector<Vec3> points;
+  std::map<uint64_t, size_t> point_of_id;  ///< feature id -> index into points
   std::vector<Frame> frames;
   double t_begin = 0.0;  ///< first IMU time
 
@@ -212,7 +213,10 @@ inline World makeWorld(const WorldOptions& o) {
     std::shuffle(visible.begin(), visible.end(), rng);
     for (size_t i : visible) {
       if (static_cast<int>(next.size()) >= o.max_tracks) break;
-      if (!next.count(i)) next[i] = next_id++;
+      if (!next.count(i)) {
+        w.point_of_id[next_id] = i;
+        next[i] = next_id++;
+      }
     }
     tracked = next;
     for (const auto& [i, id] : tracked)

@@ -5,6 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cmath>
+#include <cstdlib>
+#include <map>
 #include <random>
 
 #include "tests/msckf/msckf_runner.h"
@@ -27,21 +30,237 @@ msckf::MsckfOptions withMapPoints(voxelmap::SelectionMode sel, bool management) 
   mo.map_points.enabled = true;
   mo.map_points.selection.mode = sel;
   mo.map_points.management.enabled = management;
+  mo.map_points.keep_history = true;
   return mo;
 }
 
+// Wrong correspondences as event noise makes them: a fraction of the tracks slides off its point
+// at a random frame and stays off by a random 3-10 px in one camera (a KLT track caught by noise
+// or repetitive texture).
+void corruptTracks(World* w, double fraction, uint64_t seed) {
+  std::mt19937_64 rng(seed * 104729 + 3);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  std::map<uint64_t, std::pair<int, core::Vec2>> bad;  // id -> (camera, offset), once slid
+  std::map<uint64_t, bool> decided;
+  for (Frame& f : w->frames)
+    for (msckf::FeatureObservation& o : f.obs) {
+      if (!decided.count(o.id)) decided[o.id] = U(rng) < fraction;
+      if (!decided[o.id]) continue;
+      if (!bad.count(o.id)) {
+        if (U(rng) > 0.2) continue;  // slides after a few frames, not at birth
+        const double a = 2 * M_PI * U(rng), r = 3.0 + 7.0 * U(rng);
+        bad[o.id] = {U(rng) < 0.5 ? 0 : 1, r * core::Vec2(std::cos(a), std::sin(a))};
+      }
+      if (bad[o.id].first == o.cam) o.uv += bad[o.id].second;
+    }
+}
+
+double pct(const RunResult& r) { return 100.0 * r.ate / r.distance; }
+
+// A state with IMU + 4 clones and a stereo track of one point seen by every clone: the fixture of
+// the delayed-initialisation test.
+struct InitFixture {
+  msckf::State s;
+  msckf::FeatureDatabase db;
+  Vec3 p_true = Vec3(0.3, -0.2, 0.1);
+  double t_last = 0.0;
+  InitFixture() {
+    const core::RigCalibration rig = makeRig();
+    msckf::ImuState x;
+    x.t = 0.0;
+    msckf::Mat15 P0 = msckf::Mat15::Identity() * 1e-4;
+    s = msckf::State(msckf::StateOptions{}, rig, x, P0);
+    std::mt19937_64 rng(5);
+    std::normal_distribution<double> N(0.0, 1.0);
+    for (int k = 0; k < 4; ++k) {
+      const double t = 0.1 * k;
+      // Camera looks along IMU x; the point is 3 m ahead and the rig moves sideways.
+      s.imu.t = t;
+      s.imu.p_IinG = Vec3(-3.0, 0.15 * k, 0.02 * k);
+      s.imu.q_ItoG = core::expQuat(Vec3(0.0, 0.0, 0.02 * k));
+      s.P.block<15, 15>(0, 0) += msckf::Mat15::Identity() * 1e-5;  // as propagation would
+      s.augmentClone(t, Vec3::Zero());
+      const Pose T_ItoG = s.clones.at(t).T_ItoG;
+      for (int c = 0; c < 2; ++c) {
+        const Vec3 pc = (T_ItoG * rig.cam[c].T_CtoI).inverse() * p_true;
+        core::Vec2 uv;
+        EXPECT_TRUE(rig.cam[c].model.project(pc, &uv));
+        db.add({7, c, uv + 0.3 * core::Vec2(N(rng), N(rng)), t});
+      }
+      t_last = t;
+    }
+  }
+};
+
 }  // namespace
 
-TEST(MapPointsExperiment, Ablation) {
-  for (uint64_t seed = 1; seed <= 3; ++seed) {
+// Delayed initialisation (QR split of H_f) gives exactly what a joint EKF update of the state
+// augmented by the point with an uninformative prior gives: the point's mean, its covariance and
+// its cross-covariance with every clone, and the updated clones.
+TEST(MapPoints, DelayedInitEqualsJointUpdateWithUninformativePrior) {
+  InitFixture fx;
+  msckf::MapPointOptions mo;
+  mo.enabled = true;
+  msckf::UpdaterOptions uo;
+  msckf::MapPointSystem sys(mo, uo);
+  msckf::State a = fx.s;
+  sys.registerNew(a, fx.db, {7}, fx.t_last);
+  ASSERT_EQ(a.map_points.size(), 1u);
+  EXPECT_EQ(sys.stats().registered, 1u);
+  EXPECT_EQ(sys.map().size(), 1u);
+
+  // Reference: triangulate and linearise the same way, add the point with a 100 m prior, update
+  // with all 16 rows at once. The prior's information (1e-4 m^-2) against the rows' along the
+  // depth (~3e2 m^-2: 0.45 m of parallax at 3 m) moves the result by ~1e-6 relative; a weaker
+  // prior loses the comparison to cancellation in P - K S K^T. A wrong cross-covariance would
+  // be off by O(1).
+  msckf::State b = fx.s;
+  const msckf::FeatureTrack& f = *fx.db.find(7);
+  Vec3 p;
+  ASSERT_EQ(msckf::Triangulator(uo.triangulator).triangulate(b, f, &p),
+            msckf::TriangulationResult::kOk);
+  msckf::UpdaterMsckf lin(uo);
+  msckf::FeatureSystem fs;
+  ASSERT_TRUE(lin.linearize(b, f, p, &fs));
+  ASSERT_EQ(fs.r.rows(), 16);
+  const double big = 1e4;
+  b.addMapPoint(7, p, Eigen::MatrixXd(), Eigen::Matrix3d::Identity() * big);
+  std::vector<int> cols;
+  for (const msckf::Block& blk : fs.blocks)
+    for (int k = 0; k < blk.dim; ++k) cols.push_back(blk.offset + k);
+  for (int k = 0; k < 3; ++k) cols.push_back(b.map_points.at(7).block.offset + k);
+  Eigen::MatrixXd H(fs.r.rows(), fs.H_x.cols() + 3);
+  H << fs.H_x, fs.H_f;
+  ASSERT_TRUE(msckf::UpdaterMsckf::ekfUpdate(b, H, fs.r, cols, uo.pixel_sigma));
+
+  ASSERT_EQ(a.dim(), b.dim());
+  const double scale = a.P.cwiseAbs().maxCoeff();
+  EXPECT_LT((a.P - b.P).cwiseAbs().maxCoeff(), 1e-5 * scale);
+  EXPECT_LT((a.map_points.at(7).p_FinG - b.map_points.at(7).p_FinG).norm(), 1e-5);
+  EXPECT_LT((a.map_points.at(7).p_FinG - fx.p_true).norm(), 0.05);
+  for (const auto& [t, cl] : a.clones)
+    EXPECT_LT((cl.T_ItoG.p - b.clones.at(t).T_ItoG.p).norm(), 1e-6) << "clone " << t;
+}
+
+// The contract with the update without map points: a map point's observations never stay in
+// the feature database (no measurement used twice), the voxel map holds exactly the points of
+// the state at their state positions, and nothing is left over when map points are off.
+TEST(MapPoints, StateMapAndFeatureDatabaseStayConsistent) {
+  WorldOptions wo = handheld(8.0, 3);
+  const World w = makeWorld(wo);
+  msckf::MsckfOptions mo;
+  mo.map_points.enabled = true;
+  msckf::Msckf filter(mo, w.rig);
+  filter.initialize(w.trueState(w.imu.front().t + 0.1), msckf::Mat15::Identity() * 1e-8);
+  size_t k_imu = 0;
+  int frames_with_points = 0;
+  for (const Frame& f : w.frames) {
+    while (k_imu < w.imu.size() && w.imu[k_imu].t <= f.t_cam + 0.01) filter.feedImu(w.imu[k_imu++]);
+    if (f.t_cam < w.imu.front().t + 0.15) continue;
+    filter.feedFrame(f.t_cam, f.obs);
+    const msckf::State& s = filter.state();
+    const msckf::MapPointSystem& maps = *filter.mapPoints();
+    ASSERT_EQ(maps.map().size(), s.map_points.size());
+    ASSERT_LE(static_cast<int>(s.map_points.size()), mo.map_points.max_in_state);
+    for (const auto& [id, mp] : s.map_points) {
+      EXPECT_EQ(filter.features().find(id), nullptr) << "map point " << id << " in the database";
+      const voxelmap::MapPoint* m = maps.map().find(id);
+      ASSERT_NE(m, nullptr);
+      EXPECT_EQ(m->p_FinG, mp.p_FinG);
+      EXPECT_EQ(m->voxel, maps.map().keyOf(mp.p_FinG));
+    }
+    frames_with_points += !s.map_points.empty();
+  }
+  EXPECT_GT(frames_with_points, 100);
+  const msckf::MapPointStats& st = filter.mapPoints()->stats();
+  EXPECT_GT(st.registered, 50u);
+  EXPECT_GT(st.points_used, 1000u);
+  msckf::Msckf off(msckf::MsckfOptions{}, w.rig);
+  EXPECT_EQ(off.mapPoints(), nullptr);
+}
+
+// Paper Table V on ground-truth tracks (1 px, Kalibr IMU noise, hand-held 30 s in a room,
+// synthetic_world.h): map points on against off, and the two ablations. Measured (ATE % of the
+// distance, off / full / sequential / no management; map purity full / no management), seeds 1-3:
+//   0.0343 / 0.0275 / 0.0264 / 0.0273, 0.802 / 0.798;  0.0355 / 0.0175 / 0.0197 / 0.0176,
+//   0.835 / 0.834;  0.0315 / 0.0250 / 0.0254 / 0.0254, 0.830 / 0.830.
+TEST(MapPoints, HandheldAblationMapPointsReduceAte) {
+  double ratio_sum = 0.0;
+  const int seeds = 3;
+  for (uint64_t seed = 1; seed <= seeds; ++seed) {
     const World w = makeWorld(handheld(30.0, seed));
     const RunResult off = runMsckf(w, msckf::MsckfOptions{}, RunOptions{});
-    const RunResult full = runMsckf(w, withMapPoints(voxelmap::SelectionMode::kVoxel, true), RunOptions{});
-    const RunResult seq = runMsckf(w, withMapPoints(voxelmap::SelectionMode::kSequential, true), RunOptions{});
-    const RunResult none = runMsckf(w, withMapPoints(voxelmap::SelectionMode::kVoxel, false), RunOptions{});
-    std::printf("seed %llu dist %.1f: off %.4f%% full %.4f%% seq %.4f%% nomgmt %.4f%% | nees off %.2f/%.2f full %.2f/%.2f\n",
-                (unsigned long long)seed, off.distance, 100 * off.ate / off.distance,
-                100 * full.ate / full.distance, 100 * seq.ate / seq.distance,
-                100 * none.ate / none.distance, off.nees_rot, off.nees_pos, full.nees_rot, full.nees_pos);
+    const RunResult full =
+        runMsckf(w, withMapPoints(voxelmap::SelectionMode::kVoxel, true), RunOptions{});
+    const RunResult seq =
+        runMsckf(w, withMapPoints(voxelmap::SelectionMode::kSequential, true), RunOptions{});
+    const RunResult none =
+        runMsckf(w, withMapPoints(voxelmap::SelectionMode::kVoxel, false), RunOptions{});
+    std::printf("seed %llu, %.1f m: ATE off %.4f %%, full %.4f %%, sequential %.4f %%, "
+                "no management %.4f %%; map points registered %llu, used %llu; purity "
+                "full %.3f, no management %.3f\n",
+                static_cast<unsigned long long>(seed), off.distance, pct(off), pct(full), pct(seq),
+                pct(none), static_cast<unsigned long long>(full.maps.registered),
+                static_cast<unsigned long long>(full.maps.points_used), full.map_purity,
+                none.map_purity);
+    // Purity: max(2 cm, 1 % of depth) against the truth, relative to the pose (msckf_runner.h);
+    // measured 0.80-0.84 (depth from a 0.17 m baseline at 2-4 m is the limit).
+    EXPECT_GT(full.map_purity, 0.75) << "seed " << seed;
+    EXPECT_LT(full.ate, off.ate) << "seed " << seed;
+    EXPECT_LE(pct(full), 0.05) << "seed " << seed;
+    EXPECT_GT(full.maps.points_used, 5000u);
+    EXPECT_EQ(full.stats.covariance_repairs, 0u);
+    ratio_sum += full.ate / off.ate;
+  }
+  std::printf("mean ATE ratio full / off: %.3f\n", ratio_sum / seeds);
+  EXPECT_LE(ratio_sum / seeds, 0.8);
+}
+
+// Consistency with map points: NEES of orientation and position over 10 seeds (15 s hand-held).
+TEST(MapPoints, NeesOverTenSeeds) {
+  double nr = 0, np = 0;
+  const int seeds = 10;
+  for (int seed = 1; seed <= seeds; ++seed) {
+    WorldOptions wo = handheld(15.0, 40 + seed);
+    wo.max_tracks = 80;
+    const World w = makeWorld(wo);
+    RunOptions ro;
+    ro.seed = seed;
+    const RunResult r = runMsckf(w, withMapPoints(voxelmap::SelectionMode::kVoxel, true), ro);
+    nr += r.nees_rot / seeds;
+    np += r.nees_pos / seeds;
+  }
+  std::printf("map points on, 10 seeds: mean NEES orientation %.2f, position %.2f (dof 3)\n", nr,
+              np);
+  EXPECT_GT(nr, 0.5 * 3);
+  EXPECT_LT(nr, 2.0 * 3);
+  EXPECT_GT(np, 0.5 * 3);
+  EXPECT_LT(np, 2.0 * 3);
+}
+
+// Not in CI (run with --gtest_also_run_disabled_tests): the ablation with 5 % of the tracks
+// corrupted (CORRUPT=fraction overrides) and 3 seeds.
+TEST(MapPoints, DISABLED_CorruptedTracksAblationReport) {
+  const double corrupt = std::getenv("CORRUPT") ? std::atof(std::getenv("CORRUPT")) : 0.05;
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
+    World w = makeWorld(handheld(30.0, seed));
+    corruptTracks(&w, corrupt, seed);
+    const RunResult off = runMsckf(w, msckf::MsckfOptions{}, RunOptions{});
+    const RunResult full =
+        runMsckf(w, withMapPoints(voxelmap::SelectionMode::kVoxel, true), RunOptions{});
+    const RunResult seq =
+        runMsckf(w, withMapPoints(voxelmap::SelectionMode::kSequential, true), RunOptions{});
+    const RunResult none =
+        runMsckf(w, withMapPoints(voxelmap::SelectionMode::kVoxel, false), RunOptions{});
+    const auto& g = full.maps.management;
+    std::printf("corrupt %.2f seed %llu: ATE off %.4f %% full %.4f %% sequential %.4f %% "
+                "no management %.4f %% | purity %.3f / %.3f | management refused T/P/C "
+                "%llu/%llu/%llu, gate-removed %llu (none: %llu)\n",
+                corrupt, static_cast<unsigned long long>(seed), pct(off), pct(full), pct(seq),
+                pct(none), full.map_purity, none.map_purity, static_cast<unsigned long long>(g.rejected_temporal),
+                static_cast<unsigned long long>(g.rejected_proximity),
+                static_cast<unsigned long long>(g.rejected_capacity),
+                static_cast<unsigned long long>(full.maps.removed_gate),
+                static_cast<unsigned long long>(none.maps.removed_gate));
   }
 }

@@ -4,6 +4,7 @@
 //
 //   esvio_run --dataset DIR --out traj.tum [--features events|gt] [--config options.yaml]
 //             [--init auto|groundtruth] [--stats stats.json] [--max-duration S] [--quiet]
+//             [--map-points on|off] [--selection voxel|sequential] [--management voxel_aware|none]
 //
 // --features gt runs the filter on the simulator's gt_features.csv instead of the front-end.
 // --init groundtruth (test-only) starts the filter at the ground-truth state of the first frame
@@ -66,8 +67,15 @@ double percentile(std::vector<double> v, double q) {
   return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
 }
 
+double mean(const std::vector<double>& v) {
+  double s = 0.0;
+  for (double x : v) s += x;
+  return v.empty() ? 0.0 : s / static_cast<double>(v.size());
+}
+
 nlohmann::json timingJson(const std::vector<double>& ms, double total_s) {
-  return {{"median_ms", pipeline::median(ms)}, {"p90_ms", percentile(ms, 0.9)},
+  return {{"mean_ms", mean(ms)}, {"median_ms", pipeline::median(ms)},
+          {"p90_ms", percentile(ms, 0.9)}, {"p99_ms", percentile(ms, 0.99)},
           {"max_ms", ms.empty() ? 0.0 : *std::max_element(ms.begin(), ms.end())},
           {"total_s", total_s}, {"n", ms.size()}};
 }
@@ -87,6 +95,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Run the event-based stereo VIO on a dataset directory and write a TUM trajectory",
                "esvio_run"};
   std::string dataset, out, features_name, config, init_name, stats_path;
+  std::string map_points_name, selection_name, management_name;
   double max_duration = 0.0;
   bool quiet = false;
   app.add_option("--dataset", dataset, "dataset directory (esvio_sim output or converted recording)")
@@ -103,6 +112,12 @@ int main(int argc, char** argv) {
   CLI::Option* max_duration_opt =
       app.add_option("--max-duration", max_duration, "only the first this many seconds of data");
   app.add_flag("--quiet", quiet, "no progress line");
+  app.add_option("--map-points", map_points_name,
+                 "on | off: the voxel map and the update with map points (msckf.map_points.enabled)");
+  app.add_option("--selection", selection_name,
+                 "voxel | sequential: map-point selection (msckf.map_points.selection.mode)");
+  app.add_option("--management", management_name,
+                 "voxel_aware | none: map-point management (msckf.map_points.management.enabled)");
   return tools::runCli(app, argc, argv, {.tool = "esvio_run"}, [&] {
     checkOutputPath("--out", out);
     if (!stats_path.empty()) checkOutputPath("--stats", stats_path);
@@ -116,6 +131,22 @@ int main(int argc, char** argv) {
     if (!init_name.empty() && !pipeline::parseInitMode(init_name, &opt.init))
       throw std::invalid_argument("--init: expected auto or groundtruth, got '" + init_name + "'");
     if (max_duration_opt->count() > 0) ropt.max_duration = max_duration;
+    msckf::MapPointOptions& mp = opt.msckf.map_points;
+    if (!map_points_name.empty()) {
+      if (map_points_name != "on" && map_points_name != "off")
+        throw std::invalid_argument("--map-points: expected on or off, got '" + map_points_name +
+                                    "'");
+      mp.enabled = map_points_name == "on";
+    }
+    if (!selection_name.empty() && !msckf::parseSelectionMode(selection_name, &mp.selection.mode))
+      throw std::invalid_argument("--selection: expected voxel or sequential, got '" +
+                                  selection_name + "'");
+    if (!management_name.empty()) {
+      if (management_name != "voxel_aware" && management_name != "none")
+        throw std::invalid_argument("--management: expected voxel_aware or none, got '" +
+                                    management_name + "'");
+      mp.management.enabled = management_name == "voxel_aware";
+    }
     const std::string where = config.empty() ? "options" : config;
     if (const std::string e = opt.validate(); !e.empty())
       throw std::invalid_argument(where + ": " + e);
@@ -182,12 +213,31 @@ int main(int argc, char** argv) {
                 st.t_init - st.t_first,
                 opt.init == pipeline::InitMode::kGroundTruth ? "ground truth"
                                                              : msckf::toString(fs_.init_method));
-    if (events)
-      std::printf("  timing median per frame: events %.3f ms, tracking %.3f ms, filter %.3f ms\n",
-                  pipeline::median(tm.events_ms), pipeline::median(tm.tracking_ms),
-                  pipeline::median(tm.filter_ms));
-    else
-      std::printf("  timing median per frame: filter %.3f ms\n", pipeline::median(tm.filter_ms));
+    // The paper's Table III: per-module time per frame.
+    std::printf("  timing per frame [ms]      mean   median      p99\n");
+    auto row = [](const char* name, const std::vector<double>& v) {
+      std::printf("  %-24s %7.3f  %7.3f  %7.3f\n", name, mean(v), pipeline::median(v),
+                  percentile(v, 0.99));
+    };
+    if (events) {
+      row("(a) event processing", tm.events_ms);
+      row("(b) tracking", tm.tracking_ms);
+    }
+    row("(c) MSCKF odometry", tm.filter_ms);
+    row("(d) voxel map", tm.voxel_ms);
+    const msckf::MapPointSystem* maps = odo.filter().mapPoints();
+    if (maps) {
+      const msckf::MapPointStats& ms = maps->stats();
+      std::printf("  map points: %zu in the map at the end, %llu registered, %llu refused by "
+                  "management, %llu used in updates (%llu chi2-rejected), selection %s, "
+                  "management %s\n",
+                  maps->map().size(), static_cast<unsigned long long>(ms.registered),
+                  static_cast<unsigned long long>(ms.initialized - ms.registered),
+                  static_cast<unsigned long long>(ms.points_used),
+                  static_cast<unsigned long long>(ms.points_rejected_chi2),
+                  msckf::toString(mp.selection.mode),
+                  mp.management.enabled ? "voxel_aware" : "none");
+    }
     std::printf("  %.2f s of data in %.2f s wall (%.2f s reading files): %.2fx real time\n",
                 data_s, wall, runner.readSeconds(), rtf);
 
@@ -217,7 +267,32 @@ int main(int argc, char** argv) {
       j["real_time_factor"] = rtf;
       j["timing"] = {{"events", timingJson(tm.events_ms, tm.events_total_s)},
                      {"tracking", timingJson(tm.tracking_ms, tm.tracking_total_s)},
-                     {"filter", timingJson(tm.filter_ms, tm.filter_total_s)}};
+                     {"filter", timingJson(tm.filter_ms, tm.filter_total_s)},
+                     {"voxel_map", timingJson(tm.voxel_ms, tm.voxel_total_s)}};
+      if (maps) {
+        const msckf::MapPointStats& ms = maps->stats();
+        const voxelmap::ManagementStats& g = ms.management;
+        j["map_points"] = {{"map_size", maps->map().size()},
+                           {"voxels", maps->map().numVoxels()},
+                           {"init_candidates", ms.init_candidates},
+                           {"init_rejected_triangulation", ms.init_rejected_triangulation},
+                           {"init_rejected_chi2", ms.init_rejected_chi2},
+                           {"initialized", ms.initialized},
+                           {"registered", ms.registered},
+                           {"marginalized_lost", ms.marginalized_lost},
+                           {"removed_gate", ms.removed_gate},
+                           {"removed_evicted", ms.removed_evicted},
+                           {"updates", ms.updates},
+                           {"points_used", ms.points_used},
+                           {"points_rejected_chi2", ms.points_rejected_chi2},
+                           {"management",
+                            {{"candidates", g.candidates},
+                             {"accepted", g.accepted},
+                             {"rejected_temporal", g.rejected_temporal},
+                             {"rejected_proximity", g.rejected_proximity},
+                             {"rejected_capacity", g.rejected_capacity},
+                             {"replaced", g.replaced}}}};
+      }
       j["msckf"] = {{"imu_accepted", fs_.imu_accepted},
                     {"imu_rejected", fs_.imu_rejected},
                     {"frames_processed", fs_.frames_processed},
