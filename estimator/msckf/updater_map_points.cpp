@@ -59,7 +59,8 @@ struct Stack {
   void build(Eigen::MatrixXd* H, Eigen::VectorXd* r) const {
     buildRaw(H, r);
     const int c = static_cast<int>(cols.size());
-    if (H->rows() <= c) return;
+    // Only worth its own cost when the stack is clearly taller than wide.
+    if (2 * H->rows() <= 3 * c) return;
     Eigen::MatrixXd M(H->rows(), c + 1);
     M << *H, *r;
     Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(M);  // in place
@@ -79,6 +80,27 @@ struct Stack {
     }
   }
 };
+
+// EKF update with r ~ H dx_cols + n, n ~ N(0, s^2 I), in a symmetric form that costs n^2 m / 2
+// for the covariance instead of n^2 m (m = rows <= a few hundred, n = state size):
+//   S = H P_cc H^T + s^2 I = L L^T,  W = P_xc H^T L^-T (n x m),
+//   dx = W L^-1 r,  P <- P - W W^T (a rank-m update of the lower triangle, mirrored).
+bool symmetricEkfUpdate(State& s, const Eigen::MatrixXd& H, const Eigen::VectorXd& r,
+                        const std::vector<int>& cols, double sigma) {
+  if (H.rows() == 0) return true;
+  const Eigen::MatrixXd P_xc = s.P(Eigen::all, cols);
+  Eigen::MatrixXd W = P_xc * H.transpose();  // n x m, becomes P_xc H^T L^-T below
+  Eigen::MatrixXd S = H * W(cols, Eigen::all);
+  S.diagonal().array() += sigma * sigma;
+  Eigen::LLT<Eigen::MatrixXd> llt(S);
+  if (llt.info() != Eigen::Success) return false;
+  llt.matrixU().solveInPlace<Eigen::OnTheRight>(W);  // W <- W L^-T (matrixU = L^T)
+  const Eigen::VectorXd dx = W * llt.matrixL().solve(r);
+  s.P.selfadjointView<Eigen::Lower>().rankUpdate(W, -1.0);
+  s.P.triangularView<Eigen::StrictlyUpper>() = s.P.transpose();
+  s.boxplus(dx);
+  return true;
+}
 
 // Midpoint triangulation of one stereo pair in the left camera frame: rays f0 (C0) and f1 (C1)
 // with x_C0 = R_1to0 x_C1 + p_1in0; depths from the 2x2 normal equations of
@@ -250,7 +272,7 @@ UpdateStats MapPointSystem::selectAndUpdate(State& s, double t_cam) {
     Eigen::MatrixXd H;
     Eigen::VectorXd r;
     st.build(&H, &r);
-    if (UpdaterMsckf::ekfUpdate(s, H, r, st.cols, upd_opt_.pixel_sigma)) {
+    if (symmetricEkfUpdate(s, H, r, st.cols, upd_opt_.pixel_sigma)) {
       ++stats_.updates;
       stats_.points_used += us.used;
     } else {
@@ -328,7 +350,7 @@ void MapPointSystem::registerNew(State& s, const FeatureDatabase& db,
     Eigen::MatrixXd H;
     Eigen::VectorXd r;
     st.build(&H, &r);
-    UpdaterMsckf::ekfUpdate(s, H, r, st.cols, upd_opt_.pixel_sigma);
+    symmetricEkfUpdate(s, H, r, st.cols, upd_opt_.pixel_sigma);
   }
   // Management on the updated positions; a refused point leaves the state at once.
   const Clock::time_point c0 = Clock::now();

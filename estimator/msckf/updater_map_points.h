@@ -48,7 +48,7 @@ struct MapPointOptions {
   voxelmap::VoxelMapOptions map;
   voxelmap::SelectionOptions selection;    ///< mode voxel | sequential, budget, neighbourhood
   voxelmap::ManagementOptions management;  ///< enabled: voxel_aware | none
-  int max_in_state = 40;      ///< map points held in the state at once
+  int max_in_state = 25;      ///< map points held in the state at once
   int max_gate_failures = 2;  ///< consecutive chi-square rejections that remove a point
   /// Keep every registered point that left the map (position when it left) for map output and
   /// map-purity evaluation; off by default so that memory stays flat on long runs.

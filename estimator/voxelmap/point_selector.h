@@ -45,7 +45,7 @@ enum class SelectionMode { kVoxel, kSequential };
 struct SelectionOptions {
   SelectionMode mode = SelectionMode::kVoxel;
   int neighbourhood = 2;  ///< voxels on each side: 2 -> 5x5x5 (paper: second-order neighbours)
-  int budget = 30;        ///< map points per frame
+  int budget = 20;        ///< map points per frame
   bool frustum = true;    ///< keep only voxels intersecting the frustum
   std::string validate() const;
 };

@@ -864,14 +864,14 @@ TEST(Frustum, ConservativeForSpheresReachingIntoTheView) {
 }
 
 TEST(Frustum, PinholeBoundWithoutMarginOffAxis) {
-  // FAILS with the current estimator/voxelmap (bug, see the report). With margin_px = 0 the test
-  // must still be conservative for a pinhole camera ("true when a sphere reaches into the view";
-  // the margin is for distortion). It bounds the sphere's image by f r / (z - r) around the
-  // centre's projection, which holds on the optical axis only: off-axis the image of a sphere is
-  // stretched radially (by up to 1 / cos^2 of the ray angle, 2x at the 45 deg border of this
-  // camera). Here a voxel's bounding sphere (r = 0.26 m, the half-diagonal of 0.3 m) at depth
+  // Regression. With margin_px = 0 the test must still be conservative for a pinhole camera
+  // ("true when a sphere reaches into the view"; the margin is for distortion). An earlier
+  // version bounded the sphere's image by f r / (z - r) around the centre's projection, which
+  // holds on the optical axis only: off-axis the image of a sphere is stretched radially (by up
+  // to 1 / cos^2 of the ray angle, 2x at the 45 deg border of this camera). Here a voxel's
+  // bounding sphere (r = 0.26 m, the half-diagonal of 0.3 m) at depth
   // 1.733 m crosses the right side plane of the view pyramid by 3.8 cm; its point nearest the
-  // plane projects at u = 631, inside the 640 px image, yet the sphere is reported out (its
+  // plane projects at u = 631, inside the 640 px image, the old test reported it out (its
   // centre projects at 698, the on-axis bound gives 56.5 px: 641.5 > 640).
   Frustum f;
   f.num_cams = 1;
@@ -1021,16 +1021,16 @@ TEST(PointSelector, VoxelModeAgainstABruteForceReference) {
   Room room(3000, 21);
   const VoxelMap& pristine = room.map;
   ASSERT_GT(pristine.size(), 2900u);
-  // Every selector works on its own copy of the map (all visit stamps 0): selectors sharing a
-  // map collide on the stamps (see TwoSelectorsOnOneMap, a bug); the two long-lived selectors
-  // keep their copy over the 12 frames, which checks the stamps from frame to frame.
+  // Every selector works on its own copy of the map; the two long-lived selectors keep their copy
+  // over the 12 frames, which checks the stamps from frame to frame.
   VoxelMap map_big = pristine, map_small = pristine;
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> U(0.0, 1.0);
   SelectionOptions big;
   big.budget = 100000;
   ASSERT_EQ(big.validate(), "");
-  SelectionOptions small;  // budget 30
+  SelectionOptions small;
+  small.budget = 30;
   PointSelector sel_big(big), sel_small(small);
   int frames = 0, checked_small_one_per_voxel = 0;
   for (int frame = 0; frame < 12; ++frame) {
@@ -1125,16 +1125,13 @@ TEST(PointSelector, RepeatedFramesGiveTheSameSelection) {
   sel.select(room.map, seeds, fr, usableId, &b, &sb);
   EXPECT_EQ(a, b);
   EXPECT_EQ(sa.visited_voxels, sb.visited_voxels);
-  EXPECT_EQ(static_cast<int>(a.size()), 30);
+  EXPECT_EQ(static_cast<int>(a.size()), SelectionOptions{}.budget);
 }
 
 TEST(PointSelector, TwoSelectorsOnOneMap) {
-  // FAILS with the current estimator/voxelmap (bug, see the report): the visit stamp is counted
-  // per PointSelector (PointSelector::stamp_, starting at 0) but stored in the map's voxels, so a
-  // second selector (or a fresh one, e.g. after a reset of the updater that keeps its map) whose
-  // counter reaches a value another selector already wrote treats those voxels as visited in
-  // this pass and skips them: here the second selector's first pass (stamp 1) sees every voxel
-  // the first selector's first pass (stamp 1) visited and selects nothing.
+  // Regression: the visit stamp was once counted per PointSelector but stored in the map's
+  // voxels, so a second (or a fresh) selector on the same map reused stamp values, took every
+  // voxel as already visited and selected nothing. The map hands out the stamps now.
   Room room(2000, 5);
   std::mt19937_64 rng(9);
   const Frustum fr = stereo(Vec3(1.0, 2.0, 1.5), 0.0);
@@ -1144,7 +1141,7 @@ TEST(PointSelector, TwoSelectorsOnOneMap) {
   SelectionStats sa, sb;
   first.select(room.map, seeds, fr, usableId, &a, &sa);
   second.select(room.map, seeds, fr, usableId, &b, &sb);
-  EXPECT_EQ(static_cast<int>(a.size()), 30);
+  EXPECT_EQ(static_cast<int>(a.size()), SelectionOptions{}.budget);
   EXPECT_EQ(a, b);
   EXPECT_EQ(sa.visited_voxels, sb.visited_voxels);
   EXPECT_EQ(sa.candidates, sb.candidates);
