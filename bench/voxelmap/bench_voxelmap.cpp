@@ -8,11 +8,10 @@
 //  - BM_Select_Voxel: PointSelector on one frame (~150 seeds on the wall in view, 5x5x5
 //    neighbourhoods, budget 30, stereo frustum of 640x480 fx = 320 cameras) vs
 //    BM_Select_NaiveFrustum: one global std::vector of points, each projected into both
-//    cameras, then the 30 best-observed of those in an image. BM_Select_VoxelUnionPrototype
-//    (bench only, not the module): the same selection hashing each key of the union of the
-//    neighbourhoods once, to size a suggested optimisation. Counters: the selection's stats,
-//    the hash lookups it makes vs the distinct keys, and its spread over the image (cells of
-//    a 4x4 grid holding a selected point vs a seed).
+//    cameras, then the 30 best-observed of those in an image. Counters: the selection's stats,
+//    the neighbour keys of the seed voxels (lookups without PointSelector's stamp grid) vs the
+//    distinct keys among them (with it), and its spread over the image (cells of a 4x4 grid
+//    holding a selected point vs a seed).
 //  - BM_Manage_*: PointManager::registerBatch of 10 candidates into the last explored room,
 //    then as many removals (oldest first) as acceptances, so N stays constant.
 //  - BM_Rebucket_*: VoxelMap::move of 40 in-state points by 2-5 cm and back (some cross a face).
@@ -316,7 +315,11 @@ struct World {
   StdVoxelMap std_map{kVoxel};
   std::vector<uint64_t> ids;  // insertion order (the same ids in both maps)
   // Selection group.
-  PointSelector selector;     // one selector per map: the visit stamps are the selector's
+  PointSelector selector{[] {
+    SelectionOptions o;
+    o.budget = 30;  // as the naive baseline
+    return o;
+  }()};
   struct NaivePoint {
     uint64_t id;
     Vec3 p;
@@ -406,7 +409,8 @@ void BM_Select_Voxel(benchmark::State& state) {
     state.counters["img_cells_seeds"] = cells(w.seeds);
   }
   {
-    // Hash lookups the pass makes (seed voxels x 125) and the distinct keys among them.
+    // Neighbour keys of the seed voxels (seed voxels x 125) and the distinct keys among them,
+    // which is what PointSelector looks up in the hash map thanks to its stamp grid.
     std::vector<std::tuple<int, int, int>> keys, seeds_k;
     for (const Vec3& p : w.seeds) {
       const VoxelKey k = w.map.keyOf(p);
@@ -431,104 +435,6 @@ void BM_Select_Voxel(benchmark::State& state) {
   state.counters["bytes_per_pt"] = w.map.bytesPerPoint();
 }
 BENCHMARK(BM_Select_Voxel)->Apply(sizes);
-
-// Not the module: a prototype of PointSelector::selectVoxel that hashes every key of the union of
-// the neighbourhoods once (a dense mark array over the seeds' bounding box +- R) instead of once
-// per seed voxel (73% of the pass is VoxelMap::voxel; 8750 lookups for 900 distinct keys in this
-// frame). Same visit order, hence the same output (checked). For the report's suggestion only.
-struct UnionSelector {
-  std::vector<VoxelKey> seed_keys;
-  std::vector<uint8_t> mark;
-  std::vector<uint32_t> cand, group_end;
-  void select(const VoxelMap& map, const std::vector<Vec3>& seeds, const Frustum& frustum,
-              const std::function<bool(const MapPoint&)>& usable, int R, int budget,
-              std::vector<uint64_t>* out) {
-    out->clear();
-    seed_keys.clear();
-    VoxelKey lo{INT32_MAX, INT32_MAX, INT32_MAX}, hi{INT32_MIN, INT32_MIN, INT32_MIN};
-    for (const Vec3& p : seeds) {
-      if (!p.allFinite()) continue;
-      const VoxelKey k = map.keyOf(p);
-      seed_keys.push_back(k);
-      lo = {std::min(lo.x, k.x), std::min(lo.y, k.y), std::min(lo.z, k.z)};
-      hi = {std::max(hi.x, k.x), std::max(hi.y, k.y), std::max(hi.z, k.z)};
-    }
-    if (seed_keys.empty()) return;
-    const int64_t nx = hi.x - lo.x + 1 + 2 * R, ny = hi.y - lo.y + 1 + 2 * R,
-                  nz = hi.z - lo.z + 1 + 2 * R;
-    if (nx * ny * nz > (int64_t{1} << 24)) std::abort();  // (a real version falls back)
-    mark.assign(static_cast<std::size_t>(nx * ny * nz), 0);
-    auto cell = [&](const VoxelKey& k) {
-      return static_cast<std::size_t>(((k.x - lo.x + R) * ny + (k.y - lo.y + R)) * nz + (k.z - lo.z + R));
-    };
-    // Distinct seed voxels in first-seen order (mark 2 = seed seen).
-    std::size_t n = 0;
-    for (const VoxelKey& k : seed_keys)
-      if (mark[cell(k)] != 2) {
-        mark[cell(k)] = 2;
-        seed_keys[n++] = k;
-      }
-    seed_keys.resize(n);
-    for (const VoxelKey& s : seed_keys) mark[cell(s)] = 0;
-    cand.clear();
-    group_end.clear();
-    const double half_diag = 0.5 * std::sqrt(3.0) * map.voxelSize();
-    for (const VoxelKey& s : seed_keys)
-      for (int dx = -R; dx <= R; ++dx)
-        for (int dy = -R; dy <= R; ++dy)
-          for (int dz = -R; dz <= R; ++dz) {
-            const VoxelKey k = s.offset(dx, dy, dz);
-            uint8_t& m = mark[cell(k)];
-            if (m) continue;
-            m = 1;
-            const VoxelMap::Voxel* v = map.voxel(k);
-            if (!v) continue;
-            if (!frustum.intersectsSphere(voxelCenter(k, map.voxelSize()), half_diag)) continue;
-            const std::size_t b = cand.size();
-            for (uint32_t slot : v->slots)
-              if (usable(map.point(slot))) cand.push_back(slot);
-            if (cand.size() == b) continue;
-            std::sort(cand.begin() + b, cand.end(), [&](uint32_t a, uint32_t c) {
-              const MapPoint &pa = map.point(a), &pc = map.point(c);
-              return pa.observations != pc.observations ? pa.observations > pc.observations
-                                                        : pa.sequence < pc.sequence;
-            });
-            group_end.push_back(static_cast<uint32_t>(cand.size()));
-          }
-    for (uint32_t rank = 0; static_cast<int>(out->size()) < budget; ++rank) {
-      bool any = false;
-      uint32_t begin = 0;
-      for (uint32_t end : group_end) {
-        if (begin + rank < end) {
-          any = true;
-          out->push_back(map.point(cand[begin + rank]).id);
-          if (static_cast<int>(out->size()) >= budget) break;
-        }
-        begin = end;
-      }
-      if (!any) break;
-    }
-  }
-};
-
-void BM_Select_VoxelUnionPrototype(benchmark::State& state) {
-  World& w = world("select", static_cast<int>(state.range(0)), false);
-  if (w.seeds.empty()) w.seeds = frameSeeds(w.map, w.frustum);
-  const std::function<bool(const MapPoint&)> usable = [](const MapPoint& m) {
-    return m.gate_failures < 3;
-  };
-  UnionSelector u;
-  std::vector<uint64_t> out, ref;
-  w.selector.select(w.map, w.seeds, w.frustum, usable, &ref, nullptr);
-  u.select(w.map, w.seeds, w.frustum, usable, 2, 30, &out);
-  if (out != ref) state.SkipWithError("the prototype's selection differs from PointSelector's");
-  for (auto _ : state) {
-    u.select(w.map, w.seeds, w.frustum, usable, 2, 30, &out);
-    benchmark::DoNotOptimize(out.data());
-  }
-  state.counters["selected"] = static_cast<double>(out.size());
-}
-BENCHMARK(BM_Select_VoxelUnionPrototype)->Apply(sizes);
 
 void BM_Select_NaiveFrustum(benchmark::State& state) {
   World& w = world("select", static_cast<int>(state.range(0)), false);

@@ -71,11 +71,36 @@ void PointSelector::selectVoxel(VoxelMap& map, const std::vector<Vec3>& seeds,
   group_end_.clear();
   const int R = opt_.neighbourhood;
   const double half_diag = 0.5 * std::sqrt(3.0) * map.voxelSize();
+  // The neighbourhoods of nearby seed voxels overlap (~10 lookups per distinct key in a room).
+  // When the seeds' bounding box (grown by R) is small, a dense stamp grid over it lets every
+  // key be looked up in the hash map once; a scene spread over a larger box falls back to a
+  // lookup per neighbour (the voxel stamps still visit each voxel once).
+  VoxelKey lo = seed_keys_.empty() ? VoxelKey{} : seed_keys_[0], hi = lo;
+  for (const VoxelKey& k : seed_keys_) {
+    lo = {std::min(lo.x, k.x), std::min(lo.y, k.y), std::min(lo.z, k.z)};
+    hi = {std::max(hi.x, k.x), std::max(hi.y, k.y), std::max(hi.z, k.z)};
+  }
+  const int64_t bx = int64_t(hi.x) - lo.x + 1 + 2 * R, by = int64_t(hi.y) - lo.y + 1 + 2 * R,
+                bz = int64_t(hi.z) - lo.z + 1 + 2 * R;
+  const bool use_grid = !seed_keys_.empty() && bx * by * bz <= kMaxGridCells;
+  if (use_grid) {
+    if (grid_.size() < static_cast<std::size_t>(bx * by * bz)) grid_.resize(bx * by * bz, 0);
+    if (++grid_stamp_ == 0) {  // wrapped: forget every old mark
+      std::fill(grid_.begin(), grid_.end(), 0u);
+      grid_stamp_ = 1;
+    }
+  }
   for (const VoxelKey& s : seed_keys_)
     for (int dx = -R; dx <= R; ++dx)
       for (int dy = -R; dy <= R; ++dy)
         for (int dz = -R; dz <= R; ++dz) {
           const VoxelKey k = s.offset(dx, dy, dz);
+          if (use_grid) {
+            const int64_t cell = ((int64_t(k.z) - lo.z + R) * by + (int64_t(k.y) - lo.y + R)) * bx +
+                                 (int64_t(k.x) - lo.x + R);
+            if (grid_[cell] == grid_stamp_) continue;
+            grid_[cell] = grid_stamp_;
+          }
           VoxelMap::Voxel* v = map.voxel(k);
           if (!v || v->visit_stamp == stamp) continue;
           v->visit_stamp = stamp;

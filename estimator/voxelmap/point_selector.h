@@ -78,8 +78,11 @@ class PointSelector {
   void selectSequential(const VoxelMap& map, const std::function<bool(const MapPoint&)>& usable,
                         std::vector<uint64_t>* out, SelectionStats* st);
 
+  static constexpr int64_t kMaxGridCells = 1 << 18;  // 1 MiB of stamps
   SelectionOptions opt_;
   // Scratch, reused across frames.
+  std::vector<uint32_t> grid_;  // dense stamp grid over the seeds' box (see selectVoxel)
+  uint32_t grid_stamp_ = 0;
   std::vector<VoxelKey> seed_keys_;
   std::vector<uint32_t> cand_;        // point slots, grouped by voxel, best first in a group
   std::vector<uint32_t> group_end_;   // end index in cand_ of every kept voxel
