@@ -1,7 +1,7 @@
 # The pipeline facade and esvio_run end to end. The CLI tests run the built esvio_sim and
 # esvio_run binaries (ESVIO_TOOLS_DIR).
 esvio_test(NAME test_pipeline
-  SOURCES test_pipeline_units.cpp test_esvio_run.cpp
+  SOURCES test_pipeline_units.cpp test_esvio_run.cpp test_esvio_run_map_points.cpp
   DEPS VoxelESVIO::pipeline VoxelESVIO::eval VoxelESVIO::io VoxelESVIO::simulation)
 foreach(tool esvio_run esvio_sim)
   if(TARGET ${tool})

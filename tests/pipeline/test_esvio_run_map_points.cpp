@@ -1,0 +1,86 @@
+// esvio_run with the voxel map (--map-points on) end to end on a small simulated room: the map
+// points are registered and used, the Table III timing rows and the map-point counters are
+// reported, the trajectory stays as accurate as without them, and the three ablation switches
+// reject bad values with one line.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+
+#include "estimator/eval/evaluator.h"
+#include "estimator/io/trajectory_io.h"
+#include "tests/pipeline/pipeline_fixture.h"
+#include "tests/test_util.h"
+
+using namespace esvio;
+namespace test = esvio::test;
+namespace tp = esvio::test::pipeline;
+namespace fs = std::filesystem;
+
+TEST(EsvioRunMapPoints, GtFeaturesWithMapPointsOnAndTheAblationSwitches) {
+  const auto dir = test::scratchDir();
+  tp::SimSpec spec;
+  spec.duration = 12.0;
+  spec.no_events = true;
+  const fs::path ds = tp::simulateRoom(dir, spec);
+  ASSERT_FALSE(ds.empty());
+  const core::Trajectory gt = io::readTrajectory((ds / "groundtruth.txt").string());
+  auto run = [&](const std::vector<std::string>& extra, const std::string& name,
+                 nlohmann::json* stats, std::string* out) {
+    const fs::path traj = dir / (name + ".tum"), js = dir / (name + ".json");
+    std::vector<std::string> args = {"--dataset", ds.string(), "--out", traj.string(),
+                                     "--features", "gt", "--init", "groundtruth",
+                                     "--stats", js.string(), "--quiet"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const tp::ToolResult r = tp::runTool("esvio_run", args, dir);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    *out = r.out;
+    std::ifstream(js) >> *stats;
+    const eval::EvalResult e = eval::evaluate(gt, io::readTrajectory(traj.string()));
+    return e.ate.trans.rmse;
+  };
+  nlohmann::json off_js, on_js, seq_js;
+  std::string off_out, on_out, seq_out;
+  const double ate_off = run({}, "off", &off_js, &off_out);
+  const double ate_on = run({"--map-points", "on"}, "on", &on_js, &on_out);
+  const double ate_seq = run({"--map-points", "on", "--selection", "sequential", "--management",
+                              "none"},
+                             "seq", &seq_js, &seq_out);
+  std::printf("room 12 s: ATE off %.4f m, map points %.4f m, sequential + no management %.4f m\n",
+              ate_off, ate_on, ate_seq);
+  EXPECT_FALSE(off_js.contains("map_points"));
+  ASSERT_TRUE(on_js.contains("map_points")) << on_js.dump();
+  const nlohmann::json& mp = on_js["map_points"];
+  EXPECT_GT(mp["registered"].get<int>(), 10);
+  EXPECT_GT(mp["points_used"].get<int>(), 100);
+  EXPECT_EQ(mp["management"]["accepted"].get<int>(), mp["registered"].get<int>());
+  EXPECT_EQ(on_js["options"]["msckf.map_points.enabled"], "true");
+  EXPECT_EQ(seq_js["options"]["msckf.map_points.selection.mode"], "sequential");
+  EXPECT_EQ(seq_js["options"]["msckf.map_points.management.enabled"], "false");
+  EXPECT_EQ(seq_js["map_points"]["management"]["rejected_proximity"].get<int>(), 0);
+  // Table III rows; the voxel time is measured with map points on and zero without.
+  EXPECT_NE(on_out.find("(d) voxel map"), std::string::npos) << on_out;
+  EXPECT_NE(on_out.find("map points:"), std::string::npos) << on_out;
+  EXPECT_GT(on_js["timing"]["voxel_map"]["total_s"].get<double>(), 0.0);
+  EXPECT_EQ(off_js["timing"]["voxel_map"]["total_s"].get<double>(), 0.0);
+  // Same bound as the run without map points (test_esvio_run.cpp (a)): a wrong map-point update
+  // (sign, frame, double use of a measurement) costs more than that.
+  EXPECT_LT(ate_on, 0.02);
+  EXPECT_LT(ate_seq, 0.02);
+
+  for (const auto& [flag, bad, needle] :
+       std::vector<std::array<std::string, 3>>{{"--map-points", "maybe", "expected on or off"},
+                                               {"--selection", "random", "expected voxel or sequential"},
+                                               {"--management", "some", "expected voxel_aware or none"}}) {
+    const tp::ToolResult r =
+        tp::runTool("esvio_run",
+                    {"--dataset", ds.string(), "--out", (dir / "bad.tum").string(), "--features",
+                     "gt", "--quiet", flag, bad},
+                    dir);
+    EXPECT_NE(r.exit_code, 0) << flag;
+    EXPECT_EQ(tp::countLines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find(flag + ": " + needle), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "bad.tum"));
+  }
+}
