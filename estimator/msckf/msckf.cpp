@@ -154,6 +154,19 @@ bool Msckf::tryInit(double t_cam, double t_imu, std::vector<FeatureObservation> 
   return true;
 }
 
+void Msckf::reset(double t_imu, const std::string& why) {
+  ++stats_.resets;
+  char at[48];
+  std::snprintf(at, sizeof at, "t %.6f: ", t_imu);
+  stats_.last_fault = at + why;
+  initialized_ = false;
+  state_ = State();
+  db_ = FeatureDatabase();
+  keyframes_ = KeyframePolicy(opt_.keyframe);
+  init_frames_.clear();
+  if (maps_) maps_ = std::make_unique<MapPointSystem>(opt_.map_points, opt_.updater);
+}
+
 bool Msckf::feedFrame(double t_cam, const std::vector<FeatureObservation>& obs) {
   if (!std::isfinite(t_cam) || t_cam <= last_frame_t_) {
     ++stats_.frames_dropped;
@@ -185,6 +198,14 @@ bool Msckf::feedFrame(double t_cam, const std::vector<FeatureObservation>& obs) 
   Vec3 w_hat;
   if (!propagator_.propagateTo(state_, t_imu, &w_hat)) {
     ++stats_.frames_dropped;
+    const double gap = propagator_.largestGap(state_.imu.t, t_imu);
+    if (gap > opt_.propagator.max_gap) {
+      ++stats_.imu_gaps;
+      char msg[128];
+      std::snprintf(msg, sizeof msg, "IMU gap of %.3f s (bound propagator.max_gap %.3f s)", gap,
+                    opt_.propagator.max_gap);
+      reset(t_imu, msg);
+    }
     return false;
   }
   last_frame_t_ = t_cam;
@@ -270,11 +291,14 @@ bool Msckf::feedFrame(double t_cam, const std::vector<FeatureObservation>& obs) 
     state_.marginalizeClone(t_cam);
     db_.removeTime(t_cam);
   }
-  if (!state_.enforceSymmetry()) {
-    // Non-positive diagonal: numerical breakdown. Clamp to keep running (counted; tests assert 0).
-    ++stats_.covariance_repairs;
-    for (int i = 0; i < state_.dim(); ++i)
-      if (!(state_.P(i, i) > 0.0) || !std::isfinite(state_.P(i, i))) state_.P(i, i) = 1e-12;
+  const bool finite = state_.imu.p_IinG.allFinite() && state_.imu.v_IinG.allFinite() &&
+                      state_.imu.q_ItoG.coeffs().allFinite();
+  if (!state_.enforceSymmetry() || !finite) {
+    // Numerical breakdown: a non-finite entry or a non-positive variance. Nothing downstream can
+    // trust this state; start over rather than clamp the diagonal and run on.
+    ++stats_.divergences;
+    reset(t_imu, finite ? "covariance lost positivity or finiteness" : "state not finite");
+    return false;
   }
   return true;
 }

@@ -9,6 +9,9 @@
 //   of the candidates with voxel-aware management (updater_map_points.h) ->
 //   keyframe: marginalise the oldest clone if the window is full; otherwise drop the new clone.
 // Never throws on data: bad samples / observations / frames are dropped and counted in stats().
+// An IMU gap longer than propagator.max_gap, or a covariance / state that is no longer finite and
+// positive, resets the filter (counted, with the reason in stats().last_fault): it waits for the
+// initialisers again instead of integrating across the gap or running on a broken covariance.
 #include <cstdint>
 #include <deque>
 #include <memory>
@@ -57,7 +60,12 @@ struct MsckfStats {
   uint64_t features_used = 0;
   uint64_t features_rejected_chi2 = 0;
   uint64_t features_rejected_triangulation = 0;
-  uint64_t covariance_repairs = 0;    ///< P lost symmetry/positivity and was repaired
+  /// Faults that reset the filter (it then initialises again from the following frames, as at the
+  /// start; nothing is repaired in silence):
+  uint64_t imu_gaps = 0;     ///< the IMU has a gap longer than propagator.max_gap before a frame
+  uint64_t divergences = 0;  ///< P or the state became non-finite or P lost positivity
+  uint64_t resets = 0;       ///< imu_gaps + divergences
+  std::string last_fault;    ///< "t <IMU time>: <what>" of the last reset, empty if none
   UpdateStats last_update;
   UpdateStats last_map_update;        ///< the update with map points of the last frame
 };
@@ -106,6 +114,9 @@ class Msckf {
   /// Buffers the (validated) frame for the dynamic initialiser and tries the initialisers that
   /// initializer.mode allows; true when the filter is now initialised at t_imu.
   bool tryInit(double t_cam, double t_imu, std::vector<FeatureObservation> obs);
+  /// Back to the uninitialised filter (state, tracks, keyframe, map points dropped; the IMU
+  /// buffer kept), counting the fault.
+  void reset(double t_imu, const std::string& why);
   MsckfOptions opt_;
   core::RigCalibration rig_;
   Propagator propagator_;

@@ -14,6 +14,7 @@ std::string PropagatorOptions::validate() const {
   if (!std::isfinite(max_extrapolation) || max_extrapolation < 0.0)
     return "max_extrapolation: must be finite and >= 0";
   if (!std::isfinite(buffer_keep) || buffer_keep <= 0.0) return "buffer_keep: must be > 0";
+  if (!(max_gap > 0.0 && max_gap <= 1e3)) return "max_gap: must be in (0, 1000] s";
   return "";
 }
 
@@ -156,8 +157,23 @@ bool Propagator::predictMean(const ImuState& x, double t_imu, ImuState* out) con
   return true;
 }
 
+double Propagator::largestGap(double t0, double t1) const {
+  if (buf_.size() < 2) return 0.0;
+  // From the last sample at or before t0 to the first at or after t1.
+  auto it = std::upper_bound(buf_.begin(), buf_.end(), t0,
+                             [](double t, const ImuSample& s) { return t < s.t; });
+  if (it != buf_.begin()) --it;
+  double gap = 0.0;
+  for (auto nx = std::next(it); nx != buf_.end(); it = nx++) {
+    gap = std::max(gap, nx->t - it->t);
+    if (nx->t >= t1) break;
+  }
+  return gap;
+}
+
 bool Propagator::propagateTo(State& s, double t_imu, Vec3* w_hat) {
   if (!std::isfinite(t_imu) || t_imu < s.imu.t) return false;
+  if (largestGap(s.imu.t, t_imu) > opt_.max_gap) return false;
   std::vector<ImuSample> seq;
   if (!collect(s.imu.t, t_imu, &seq)) return false;
   Mat15 Phi_tot = Mat15::Identity(), Q_tot = Mat15::Zero(), Phi, Q;

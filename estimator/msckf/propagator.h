@@ -24,6 +24,10 @@ struct PropagatorOptions {
   double max_extrapolation = 0.02;
   /// Samples older than this behind the state time are dropped from the buffer [s].
   double buffer_keep = 1.0;
+  /// Two consecutive samples further apart than this are a gap in the IMU stream [s]: the
+  /// propagator refuses to integrate across it (one trapezoid over a gap is not a motion model),
+  /// and the Msckf resets (msckf.h). 20x the interval of a 200 Hz IMU.
+  double max_gap = 0.1;
   std::string validate() const;
 };
 
@@ -43,6 +47,9 @@ class Propagator {
   /// velocity at t_imu (for clone augmentation). False, and the state untouched, when the buffer
   /// does not cover [s.imu.t, t_imu] within max_extrapolation.
   bool propagateTo(State& s, double t_imu, Vec3* w_hat = nullptr);
+  /// Largest interval between consecutive buffered samples that bracket [t0, t1] (0 when the
+  /// buffer does not reach). propagateTo refuses when it exceeds max_gap.
+  double largestGap(double t0, double t1) const;
 
   /// Mean-only propagation (for a pose query between frames); same model as propagateTo.
   bool predictMean(const ImuState& x, double t_imu, ImuState* out) const;

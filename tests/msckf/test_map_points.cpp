@@ -209,7 +209,7 @@ TEST(MapPoints, HandheldAblationMapPointsReduceAte) {
     EXPECT_LT(full.ate, off.ate) << "seed " << seed;
     EXPECT_LE(pct(full), 0.05) << "seed " << seed;
     EXPECT_GT(full.maps.points_used, 5000u);
-    EXPECT_EQ(full.stats.covariance_repairs, 0u);
+    EXPECT_EQ(full.stats.divergences, 0u);
     ratio_sum += full.ate / off.ate;
   }
   std::printf("mean ATE ratio full / off: %.3f\n", ratio_sum / seeds);

@@ -536,7 +536,7 @@ TEST(MsckfInit, FullRunFromMovingStartWithAutoInit) {
     EXPECT_GT(dist, 15.0);
     EXPECT_LT(ate, 0.001 * dist);  // 0.1 % of the distance
     EXPECT_LT(e.gravity_deg, 0.5);
-    EXPECT_EQ(f.stats().covariance_repairs, 0u);
+    EXPECT_EQ(f.stats().divergences, 0u);
   }
 }
 

@@ -33,7 +33,7 @@ TEST(MsckfSystem, NoiseFreeHandheldDriftBelow1cmOver60s) {
   EXPECT_GT(r.distance, 30.0);
   EXPECT_LT(r.final_error, 0.01);
   EXPECT_LT(r.max_error, 0.01);
-  EXPECT_EQ(r.stats.covariance_repairs, 0u);
+  EXPECT_EQ(r.stats.divergences, 0u);
 }
 
 TEST(MsckfSystem, HandheldAteWithPixelAndImuNoise) {
@@ -42,7 +42,7 @@ TEST(MsckfSystem, HandheldAteWithPixelAndImuNoise) {
   printResult("handheld 40 s", r);
   EXPECT_GT(r.distance, 20.0);
   EXPECT_LE(r.ate, 0.0005 * r.distance);  // ATE <= 0.05 % of the distance travelled
-  EXPECT_EQ(r.stats.covariance_repairs, 0u);
+  EXPECT_EQ(r.stats.divergences, 0u);
 }
 
 // Driving with a car rig like DSEC's (640x480, fx 553 = 60 deg FOV, 0.6 m baseline). Measured
@@ -66,7 +66,7 @@ TEST(MsckfSystem, DrivingAteWithPixelAndImuNoise) {
     printResult("driving 30 s", r);
     EXPECT_GT(r.distance, 150.0);
     EXPECT_LE(r.ate, 0.0005 * r.distance) << "seed " << seed;  // ATE <= 0.05 % of the distance
-    EXPECT_EQ(r.stats.covariance_repairs, 0u);
+    EXPECT_EQ(r.stats.divergences, 0u);
     sum += 100.0 * r.ate / r.distance;
   }
   std::printf("driving: mean ATE %.4f %% over %d seeds\n", sum / seeds, seeds);
@@ -104,7 +104,7 @@ TEST(MsckfSystem, CovarianceStaysSymmetricPositiveDefinite) {
   EXPECT_EQ(r.max_asym, 0.0);  // symmetrised after every update
   EXPECT_GT(r.min_eig_reduced, 0.0);
   EXPECT_GT(r.min_eig, -1e-12 * r.max_eig);  // PSD up to round-off (clone duplicates IMU pose)
-  EXPECT_EQ(r.stats.covariance_repairs, 0u);
+  EXPECT_EQ(r.stats.divergences, 0u);
 }
 
 // Online calibration from a perturbed start. The IMU-to-camera translation is observable only
@@ -187,7 +187,7 @@ TEST(Msckf, OddInputIsDroppedAndCounted) {
   EXPECT_GT(corrupted, 0u);
   EXPECT_EQ(st.obs_dropped_invalid, corrupted);
   EXPECT_EQ(st.frames_dropped, static_cast<uint64_t>(n) + 1u);
-  EXPECT_EQ(st.covariance_repairs, 0u);
+  EXPECT_EQ(st.divergences, 0u);
   EXPECT_LT((f.pose().p - w.trueState(f.state().imu.t).p_IinG).norm(), 0.05);
 }
 

@@ -238,6 +238,13 @@ int main(int argc, char** argv) {
                   msckf::toString(mp.selection.mode),
                   mp.management.enabled ? "voxel_aware" : "none");
     }
+    if (fs_.resets > 0)
+      std::fprintf(stderr,
+                   "esvio_run: warning: the filter reset %llu times (%llu IMU gaps, %llu "
+                   "divergences) and initialised again; last: %s\n",
+                   static_cast<unsigned long long>(fs_.resets),
+                   static_cast<unsigned long long>(fs_.imu_gaps),
+                   static_cast<unsigned long long>(fs_.divergences), fs_.last_fault.c_str());
     std::printf("  %.2f s of data in %.2f s wall (%.2f s reading files): %.2fx real time\n",
                 data_s, wall, runner.readSeconds(), rtf);
 
@@ -304,7 +311,10 @@ int main(int argc, char** argv) {
                     {"features_used", fs_.features_used},
                     {"features_rejected_chi2", fs_.features_rejected_chi2},
                     {"features_rejected_triangulation", fs_.features_rejected_triangulation},
-                    {"covariance_repairs", fs_.covariance_repairs}};
+                    {"imu_gaps", fs_.imu_gaps},
+                    {"divergences", fs_.divergences},
+                    {"resets", fs_.resets},
+                    {"last_fault", fs_.last_fault}};
       nlohmann::json cfg = nlohmann::json::object();
       for (const auto& [k, v] : pipeline::configValues(opt, ropt)) cfg[k] = v;
       j["options"] = cfg;
