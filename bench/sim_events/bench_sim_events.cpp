@@ -2,12 +2,14 @@
 //  BM_EventGeneratorStep : one VGA log-intensity update + crossings (pixel updates/s, events/s),
 //                          on a drifting grating (a dense, realistic event load).
 //  BM_NoiseInjector      : noise of the "default"/"noisy" presets for a 1 ms interval at VGA.
-//  BM_SimulateOffice     : the whole stream (stereo render + events + noise + IMU) for VGA stereo in
-//                          the office scene; counter "rtf" = simulated seconds per wall second.
+//  BM_SimulateBaseline / BM_SimulateLinear2Threads / BM_SimulateWarp : the whole stream (stereo render + events + noise + IMU),
+//                          office / vector (VGA) and desk / rpg (240 x 180), today's path, its
+//                          two-thread form, and the motion-compensated path; counter "rtf" = simulated seconds per wall second.
 // The generator step on a static image is the baseline of the first family (same binary).
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <memory>
 
 #include "simulator/events/event_generator.h"
 #include "simulator/events/noise_model.h"
@@ -71,31 +73,65 @@ static void BM_NoiseInjector(benchmark::State& state) {
 }
 BENCHMARK(BM_NoiseInjector)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
-static void BM_SimulateOffice(benchmark::State& state) {
-  const render::Scene scene = render::Scene::load(std::string(ESVIO_SOURCE_DIR) + "/scenes/office.yaml");
+// The whole stream of one scene / rig / handheld motion with the "default" noise, today's code
+// path (sim::baselineOptions: linear interpolation, renders every 0.5 px, supersampling 2) against
+// the two-thread and motion-compensated variants, same process, same trajectory segment. Setup (scene upload, undistortion
+// maps) is excluded: it is paid once per run, not per simulated second. Counter "rtf" = simulated
+// seconds per wall second.
+//   bench_sim_events --benchmark_filter=BM_Simulate --benchmark_repetitions=3
+//     --benchmark_report_aggregates_only=true
+namespace {
+struct SimCase {
+  const char* scene;
+  const char* rig;
+  double duration;
+};
+const SimCase kSimCases[] = {{"office", "vector", 0.1}, {"desk", "rpg", 0.3}};
+
+// mode 0: today's path (linear, 0.5 px, supersampling 2, one thread); 1: the same with the
+// second thread (identical events); 2: motion-compensated interpolation (renders 4 px apart),
+// supersampling 2, two threads.
+void simulateCase(benchmark::State& state, int mode) {
+  const SimCase& c = kSimCases[state.range(0)];
+  const render::Scene scene =
+      render::Scene::load(std::string(ESVIO_SOURCE_DIR) + "/scenes/" + c.scene + ".yaml");
   sim::SimulationOptions opt;
-  sim::rigPreset("vector", &opt.rig);
+  sim::rigPreset(c.rig, &opt.rig);
   sim::eventGeneratorPreset("default", &opt.events);
   sim::noisePreset("default", &opt.noise);
-  opt.render.supersampling = static_cast<int>(state.range(0));
-  opt.duration = 0.02;
+  opt = sim::baselineOptions(opt);
+  opt.threads = mode == 0 ? 1 : 2;
+  if (mode == 2) opt.interpolation = sim::Interpolation::kMotionCompensated;
+  opt.duration = c.duration;
   const sim::Se3Spline traj =
       sim::makeTrajectory("handheld", sim::motionRegionOf(scene), opt.rig, 1.0, 3);
   opt.t_start = traj.t0() + 0.5;
   size_t events = 0, renders = 0;
   for (auto _ : state) {
-    sim::Simulation simulation(opt, scene, traj);
+    state.PauseTiming();
+    auto simulation = std::make_unique<sim::Simulation>(opt, scene, traj);
+    state.ResumeTiming();
     sim::SimPacket p;
-    while (simulation.next(&p)) {
+    while (simulation->next(&p)) {
       events += p.events[0].size() + p.events[1].size();
       ++renders;
     }
+    state.PauseTiming();
+    simulation.reset();
+    state.ResumeTiming();
   }
   const double sim_seconds = opt.duration * state.iterations();
   state.counters["rtf"] = benchmark::Counter(sim_seconds, benchmark::Counter::kIsRate);
-  state.counters["renders/s"] = benchmark::Counter(double(renders), benchmark::Counter::kIsRate);
-  state.counters["events/s"] = benchmark::Counter(double(events), benchmark::Counter::kIsRate);
-  state.SetLabel("office VGA stereo, supersampling " + std::to_string(state.range(0)));
+  state.counters["renders/sim_s"] = double(renders) / sim_seconds;
+  state.counters["Mev/sim_s"] = double(events) / sim_seconds / 1e6;
+  const char* names[] = {" baseline (linear, 1 thread)", " linear, 2 threads", " warp, 2 threads"};
+  state.SetLabel(std::string(c.scene) + " " + c.rig + names[mode]);
 }
-BENCHMARK(BM_SimulateOffice)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->Iterations(1)
-    ->UseRealTime();
+}  // namespace
+
+static void BM_SimulateBaseline(benchmark::State& state) { simulateCase(state, 0); }
+static void BM_SimulateLinear2Threads(benchmark::State& state) { simulateCase(state, 1); }
+static void BM_SimulateWarp(benchmark::State& state) { simulateCase(state, 2); }
+BENCHMARK(BM_SimulateBaseline)->DenseRange(0, 1)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_SimulateLinear2Threads)->DenseRange(0, 1)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_SimulateWarp)->DenseRange(0, 1)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();

@@ -68,6 +68,34 @@ void EventGenerator::reset(const cv::Mat& intensity, double t) {
   initialized_ = true;
 }
 
+void EventGenerator::crossings(int i, double L0, double L1, double t0, double dt) {
+  if (L1 == L0) return;
+  double& ref = L_ref_.ptr<double>()[i];
+  // Cheap reject first: most pixels stay inside their threshold band.
+  if (L1 < ref + cur_pos_.ptr<double>()[i] && L1 > ref - cur_neg_.ptr<double>()[i]) return;
+  double& cp = cur_pos_.ptr<double>()[i];
+  double& cn = cur_neg_.ptr<double>()[i];
+  const double inv_slope = dt / (L1 - L0);
+  // Walk the crossings in time order; only one direction is possible within a linear interval.
+  const bool up = L1 > L0;
+  while (true) {
+    const double level = up ? ref + cp : ref - cn;
+    if (up ? level > L1 : level < L1) break;
+    const double te = t0 + (level - L0) * inv_slope;
+    if (te - t_last_event_[i] >= opt_.refractory_period) {
+      pending_.push_back({te, static_cast<uint32_t>(i), static_cast<int8_t>(up ? 1 : -1)});
+      t_last_event_[i] = te;
+    }
+    // The reference follows the crossing even inside the refractory period (the event is lost,
+    // the pixel is not blind to the change afterwards).
+    ref = level;
+    if (up)
+      cp = drawThreshold(C_pos_.ptr<double>()[i]);
+    else
+      cn = drawThreshold(C_neg_.ptr<double>()[i]);
+  }
+}
+
 void EventGenerator::step(const cv::Mat& intensity, double t, core::EventArray* out) {
   checkImage(intensity);
   if (!initialized_) throw std::logic_error("EventGenerator::step before reset");
@@ -75,11 +103,6 @@ void EventGenerator::step(const cv::Mat& intensity, double t, core::EventArray* 
   const double t0 = t_, dt = t - t_;
   const float* I = intensity.ptr<float>();
   double* L = L_.ptr<double>();
-  double* ref = L_ref_.ptr<double>();
-  double* cp = cur_pos_.ptr<double>();
-  double* cn = cur_neg_.ptr<double>();
-  const double* Cp = C_pos_.ptr<double>();
-  const double* Cn = C_neg_.ptr<double>();
   const bool lowpass = opt_.lowpass_cutoff_hz > 0.0;
   pending_.clear();
 
@@ -93,27 +116,13 @@ void EventGenerator::step(const cv::Mat& intensity, double t, core::EventArray* 
       L1 = L0 + (1.0 - std::exp(-2.0 * M_PI * fc * dt)) * (L1 - L0);
     }
     L[i] = L1;
-    if (L1 == L0) continue;
-    const double inv_slope = dt / (L1 - L0);
-    // Walk the crossings in time order; only one direction is possible within a linear interval.
-    const bool up = L1 > L0;
-    while (true) {
-      const double level = up ? ref[i] + cp[i] : ref[i] - cn[i];
-      if (up ? level > L1 : level < L1) break;
-      const double te = t0 + (level - L0) * inv_slope;
-      if (te - t_last_event_[i] >= opt_.refractory_period) {
-        pending_.push_back({te, static_cast<uint32_t>(i), static_cast<int8_t>(up ? 1 : -1)});
-        t_last_event_[i] = te;
-      }
-      // The reference follows the crossing even inside the refractory period (the event is lost,
-      // the pixel is not blind to the change afterwards).
-      ref[i] = level;
-      if (up)
-        cp[i] = drawThreshold(Cp[i]);
-      else
-        cn[i] = drawThreshold(Cn[i]);
-    }
+    crossings(i, L0, L1, t0, dt);
   }
+  emitPending(out);
+  t_ = t;
+}
+
+void EventGenerator::emitPending(core::EventArray* out) {
   // Pixels were visited in index order, so a stable sort by time gives ties by pixel index.
   std::stable_sort(pending_.begin(), pending_.end(),
                    [](const Pending& a, const Pending& b) { return a.t < b.t; });
@@ -122,6 +131,115 @@ void EventGenerator::step(const cv::Mat& intensity, double t, core::EventArray* 
     out->push_back(core::Event{e.t, static_cast<uint16_t>(e.pixel % width_),
                                static_cast<uint16_t>(e.pixel / width_), e.p});
   }
+}
+
+void EventGenerator::logImage(const cv::Mat& intensity, double log_eps, cv::Mat* L) {
+  cv::Mat tmp;
+  cv::max(intensity, 0.0, tmp);
+  tmp += log_eps;
+  cv::log(tmp, *L);
+}
+
+namespace {
+// Catmull-Rom weights of the four taps around a sample at fraction f in [0, 1) past tap 1. A
+// cubic keeps an edge's profile under a sub-pixel shift, where a bilinear lookup at half a pixel
+// averages two pixels (a second box blur: edges crossed by the warp fire too early / too late by
+// up to half the time the edge takes to cross a pixel).
+inline void catmullRom(float f, float* w) {
+  const float f2 = f * f, f3 = f2 * f;
+  w[0] = 0.5f * (-f3 + 2 * f2 - f);
+  w[1] = 0.5f * (3 * f3 - 5 * f2 + 2);
+  w[2] = 0.5f * (-3 * f3 + 4 * f2 + f);
+  w[3] = 0.5f * (f3 - f2);
+}
+
+// Bicubic (Catmull-Rom) lookup with clamping to the image (replicated border); exact at pixel
+// centres.
+inline float bicubic(const float* img, int w, int h, float x, float y) {
+  x = std::clamp(x, 0.0f, static_cast<float>(w - 1));
+  y = std::clamp(y, 0.0f, static_cast<float>(h - 1));
+  const int xi = static_cast<int>(x), yi = static_cast<int>(y);
+  float wx[4], wy[4];
+  catmullRom(x - xi, wx);
+  catmullRom(y - yi, wy);
+  int cx[4], cy[4];
+  for (int k = 0; k < 4; ++k) {
+    cx[k] = std::clamp(xi - 1 + k, 0, w - 1);
+    cy[k] = std::clamp(yi - 1 + k, 0, h - 1);
+  }
+  float sum = 0.0f;
+  for (int j = 0; j < 4; ++j) {
+    const float* r = img + static_cast<size_t>(cy[j]) * w;
+    sum += wy[j] * (wx[0] * r[cx[0]] + wx[1] * r[cx[1]] + wx[2] * r[cx[2]] + wx[3] * r[cx[3]]);
+  }
+  // Anti-ringing: the cubic overshoots a step by up to ~7 % of its height, which at a sharp
+  // high-contrast edge (a log step of 2) is most of a threshold and would fire spurious events.
+  // Clamp to the range of the four nearest pixels (the bilinear footprint).
+  const float* r1 = img + static_cast<size_t>(cy[1]) * w;
+  const float* r2 = img + static_cast<size_t>(cy[2]) * w;
+  const float lo = std::min(std::min(r1[cx[1]], r1[cx[2]]), std::min(r2[cx[1]], r2[cx[2]]));
+  const float hi = std::max(std::max(r1[cx[1]], r1[cx[2]]), std::max(r2[cx[1]], r2[cx[2]]));
+  return std::clamp(sum, lo, hi);
+}
+}  // namespace
+
+void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv::Mat& L1m,
+                                const cv::Mat& d1m, const cv::Mat& intensity1, double sample_px,
+                                int max_samples, double t, core::EventArray* out) {
+  checkImage(intensity1);
+  if (!initialized_) throw std::logic_error("EventGenerator::stepWarped before reset");
+  if (!(t > t_)) throw std::invalid_argument("EventGenerator: time must increase");
+  auto check = [&](const cv::Mat& m, int type, const char* what) {
+    if (m.type() != type || m.cols != width_ || m.rows != height_ || !m.isContinuous())
+      throw std::invalid_argument(std::string("EventGenerator::stepWarped: bad ") + what);
+  };
+  check(L0m, CV_32FC1, "L0");
+  check(L1m, CV_32FC1, "L1");
+  check(d0m, CV_32FC2, "d0");
+  check(d1m, CV_32FC2, "d1");
+  if (!(sample_px > 0.0) || max_samples < 1)
+    throw std::invalid_argument("EventGenerator::stepWarped: sample_px must be > 0, max_samples >= 1");
+  const double t0 = t_, dt = t - t_;
+  const float* L0 = L0m.ptr<float>();
+  const float* L1 = L1m.ptr<float>();
+  const float* d0 = d0m.ptr<float>();
+  const float* d1 = d1m.ptr<float>();
+  const float* I = intensity1.ptr<float>();
+  double* L = L_.ptr<double>();
+  const bool lowpass = opt_.lowpass_cutoff_hz > 0.0;
+  const float inv_step = static_cast<float>(1.0 / sample_px);
+  pending_.clear();
+
+  for (int y = 0, i = 0; y < height_; ++y) {
+    for (int x = 0; x < width_; ++x, ++i) {
+      const float d0x = d0[2 * i], d0y = d0[2 * i + 1], d1x = d1[2 * i], d1y = d1[2 * i + 1];
+      const float len = std::sqrt(std::max(d0x * d0x + d0y * d0y, d1x * d1x + d1y * d1y));
+      const int n = std::clamp(static_cast<int>(std::ceil(len * inv_step)), 1, max_samples);
+      // A pixel that moves less than sample_px gets one sample (L1 itself): the linear path.
+      double Lprev = L[i];
+      double fc_decay = 0.0;
+      if (lowpass) {
+        const double fc = opt_.lowpass_cutoff_hz * std::max(static_cast<double>(I[i]), 0.05);
+        fc_decay = 1.0 - std::exp(-2.0 * M_PI * fc * dt / n);
+      }
+      for (int k = 1; k <= n; ++k) {
+        double Lk;
+        if (k == n) {
+          Lk = L1[i];
+        } else {
+          const float a = static_cast<float>(k) / static_cast<float>(n);
+          const float s0 = bicubic(L0, width_, height_, x - a * d0x, y - a * d0y);
+          const float s1 = bicubic(L1, width_, height_, x + (1 - a) * d1x, y + (1 - a) * d1y);
+          Lk = (1 - a) * s0 + a * s1;
+        }
+        if (lowpass) Lk = Lprev + fc_decay * (Lk - Lprev);
+        crossings(i, Lprev, Lk, t0 + dt * (k - 1) / n, dt / n);
+        Lprev = Lk;
+      }
+      L[i] = Lprev;
+    }
+  }
+  emitPending(out);
   t_ = t;
 }
 

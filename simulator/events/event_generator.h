@@ -51,6 +51,27 @@ class EventGenerator {
   /// Throws std::invalid_argument for a wrong image size/type or non-increasing t.
   void step(const cv::Mat& intensity, double t, core::EventArray* out);
 
+  /// Motion-compensated step to time t (the render interval (t_, t]). Log intensities L0 (render
+  /// at t_) and L1 (render at t), CV_32FC1 from logImage(); displacement fields d0 (CV_32FC2,
+  /// where the surface seen at each pixel at t_ is at time t, minus the pixel) and d1 (the pixel
+  /// minus where the surface seen at it at time t was at t_). Pixel x at fraction a of the
+  /// interval sees
+  ///   L(x, a) = (1 - a) L0(x - a d0(x)) + a L1(x + (1 - a) d1(x))
+  /// (bicubic lookups clamped to the four nearest pixels; exact at a = 0 and 1; each term is the
+  /// render nearest in time warped along the motion, the blend hides occlusion seams). It is
+  /// sampled n = ceil(max(|d0|, |d1|) / sample_px) times (at most max_samples) per pixel and is
+  /// linear in time between samples, as in step(). The
+  /// pixel state must be that of L0 (after reset()/step()/stepWarped() on the render at t_).
+  /// `intensity1` drives the low-pass cut-off. Output as step().
+  void stepWarped(const cv::Mat& L0, const cv::Mat& d0, const cv::Mat& L1, const cv::Mat& d1,
+                  const cv::Mat& intensity1, double sample_px, int max_samples, double t,
+                  core::EventArray* out);
+
+  /// L = log(log_eps + max(I, 0)) in single precision (cv::log: SIMD polynomial; measured error
+  /// against std::log in double < 1e-6 log units on [0, 1], test LogImageMatchesStdLog), i.e.
+  /// five orders of magnitude below any contrast threshold.
+  static void logImage(const cv::Mat& intensity, double log_eps, cv::Mat* L);
+
   double time() const { return t_; }
   bool initialized() const { return initialized_; }
   /// Frozen per-pixel thresholds (CV_64FC1), for tests and for integrating events back.
@@ -62,6 +83,9 @@ class EventGenerator {
 
  private:
   void checkImage(const cv::Mat& intensity) const;
+  void emitPending(core::EventArray* out);
+  /// Events of pixel i while its log intensity goes linearly from L0 at t0 to L1 at t0 + dt.
+  void crossings(int i, double L0, double L1, double t0, double dt);
   double drawThreshold(double frozen);
 
   int width_, height_;

@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <initializer_list>
 #include <stdexcept>
 
 #include "estimator/io/input_error.h"
@@ -34,6 +35,23 @@ class Reader {
     }
   }
 
+  // A misspelt key (`scal:`, `textrue:`) would otherwise be ignored without a word and the scene
+  // silently rendered with the default: reject every key that is not read, at its line.
+  void keys(const YAML::Node& map, const std::string& where,
+            std::initializer_list<const char*> allowed) const {
+    for (const auto& kv : map) {
+      const std::string key = kv.first.Scalar();
+      bool ok = false;
+      for (const char* a : allowed) ok = ok || key == a;
+      if (ok) continue;
+      std::string list;
+      for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
+      throw io::InputError(file_, std::to_string(kv.first.Mark().line + 1),
+                           (where.empty() ? "" : where + ".") + key +
+                               ": unknown key (expected " + list + ")");
+    }
+  }
+
   std::string string(const YAML::Node& n, const std::string& where) const {
     if (!n || !n.IsScalar()) fail(where, "expected a string");
     return n.Scalar();
@@ -51,6 +69,7 @@ class Reader {
   core::Pose pose(const YAML::Node& n, const std::string& where) const {
     if (!n) return {};
     if (!n.IsMap()) fail(where, "expected a map with p and q_wxyz or rpy_deg");
+    keys(n, where, {"p", "q_wxyz", "rpy_deg"});
     const Eigen::Vector3d p = n["p"] ? vec<3>(n["p"], where + ".p") : Eigen::Vector3d::Zero();
     if (n["q_wxyz"] && n["rpy_deg"]) fail(where, "give q_wxyz or rpy_deg, not both");
     if (n["q_wxyz"]) {
@@ -112,6 +131,7 @@ Scene Scene::load(const fs::path& yaml_file) {
     throw io::InputError(file, "line " + std::to_string(e.mark.line + 1), e.msg);
   }
   if (!root.IsMap()) r.fail("", "expected a YAML map at the top level");
+  r.keys(root, "", {"name", "background", "lighting", "meshes", "views"});
   const fs::path dir = yaml_file.parent_path();
   Scene s;
   s.name = root["name"] ? r.string(root["name"], "name") : yaml_file.stem().string();
@@ -121,6 +141,7 @@ Scene Scene::load(const fs::path& yaml_file) {
   }
   if (const YAML::Node l = root["lighting"]) {
     if (!l.IsMap()) r.fail("lighting", "expected a map");
+    r.keys(l, "lighting", {"ambient", "directional", "direction_inW"});
     if (l["ambient"]) s.lighting.ambient = r.number(l["ambient"], "lighting.ambient");
     if (l["directional"]) s.lighting.directional = r.number(l["directional"], "lighting.directional");
     if (l["direction_inW"]) {
@@ -137,6 +158,7 @@ Scene Scene::load(const fs::path& yaml_file) {
     const std::string w = "meshes[" + std::to_string(i) + "]";
     const YAML::Node m = meshes[i];
     if (!m.IsMap()) r.fail(w, "expected a map");
+    r.keys(m, w, {"file", "T_MtoW", "scale", "texture"});
     const fs::path model = dir / r.string(m["file"], w + ".file");
     const core::Pose T_MtoW = r.pose(m["T_MtoW"], w + ".T_MtoW");
     Eigen::Vector3d scale = Eigen::Vector3d::Ones();
@@ -164,6 +186,7 @@ Scene Scene::load(const fs::path& yaml_file) {
       const std::string w = "views[" + std::to_string(i) + "]";
       const YAML::Node v = views[i];
       if (!v.IsMap()) r.fail(w, "expected a map");
+      r.keys(v, w, {"name", "T_CtoW", "p_CinW", "look_at_W"});
       SceneView view;
       view.name = r.string(v["name"], w + ".name");
       if (v["T_CtoW"]) {

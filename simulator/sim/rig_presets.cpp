@@ -1,5 +1,10 @@
 #include "simulator/sim/rig_presets.h"
 
+#include <filesystem>
+#include <stdexcept>
+
+#include "estimator/io/calibration_io.h"
+
 namespace esvio::sim {
 
 namespace {
@@ -72,6 +77,18 @@ bool rigPreset(const std::string& name, core::RigCalibration* out) {
   placeRight(&rig, R_LtoR, p_LinR);
   *out = rig;
   return true;
+}
+
+core::RigCalibration rigFromSpec(const std::string& spec, const std::string& flag) {
+  core::RigCalibration rig;
+  if (rigPreset(spec, &rig)) return rig;
+  if (!std::filesystem::exists(spec)) {
+    std::string names;
+    for (const std::string& n : rigPresetNames()) names += (names.empty() ? "" : ", ") + n;
+    throw std::invalid_argument(flag + ": '" + spec + "' is neither a preset (" + names +
+                                ") nor a file");
+  }
+  return io::readRigCalibration(spec);
 }
 
 }  // namespace esvio::sim

@@ -21,4 +21,8 @@ namespace esvio::sim {
 bool rigPreset(const std::string& name, core::RigCalibration* out);
 std::vector<std::string> rigPresetNames();
 
+/// A preset name or a calibration file (io::readRigCalibration); throws std::invalid_argument
+/// naming `flag` when it is neither.
+core::RigCalibration rigFromSpec(const std::string& spec, const std::string& flag = "--rig");
+
 }  // namespace esvio::sim

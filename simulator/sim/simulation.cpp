@@ -1,7 +1,10 @@
 #include "simulator/sim/simulation.h"
 
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <exception>
+#include <thread>
 #include <limits>
 #include <stdexcept>
 
@@ -17,8 +20,19 @@ uint64_t deriveSeed(uint64_t seed, uint64_t stream) {
 }
 }  // namespace
 
+SimulationOptions baselineOptions(SimulationOptions o) {
+  o.interpolation = Interpolation::kLinear;
+  o.sampling.max_pixel_motion = 0.5;
+  o.sampling.max_log_change = 0.5;
+  o.render.supersampling = 2;
+  return o;
+}
+
 std::string SimulationOptions::validate() const {
   if (std::string e = rig.validate(); !e.empty()) return "rig." + e;
+  if (threads < 1 || threads > 2) return "threads: must be 1 or 2";
+  if (!(mc_render_pixel_motion > 0.0) || !std::isfinite(mc_render_pixel_motion))
+    return "mc_render_pixel_motion: must be > 0";
   if (!std::isfinite(t_start)) return "t_start: not finite";
   if (!std::isfinite(duration) || duration <= 0.0) return "duration: must be > 0";
   if (std::string e = events.validate(); !e.empty()) return "events." + e;
@@ -30,6 +44,44 @@ std::string SimulationOptions::validate() const {
 }
 
 namespace {
+// Per pixel: normalised undistorted coordinates and the Jacobian d(pixel)/d(normalised), the
+// inverse of the central-difference derivative of the undistortion map (one-sided at the border).
+// Used to turn a displacement of normalised coordinates into pixels: exact to first order, and
+// the displacements between renders are a few pixels.
+void precomputeRays(const core::CameraModel& cam, cv::Mat* xn, cv::Mat* J) {
+  const int w = cam.width(), h = cam.height();
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  xn->create(h, w, CV_32FC2);
+  J->create(h, w, CV_32FC4);
+  std::vector<core::Vec2> n(static_cast<size_t>(w) * h);
+  std::vector<char> ok(n.size());
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const size_t i = static_cast<size_t>(y) * w + x;
+      ok[i] = cam.undistort(core::Vec2(x, y), &n[i]) && n[i].allFinite();
+      xn->at<cv::Vec2f>(y, x) = ok[i] ? cv::Vec2f(static_cast<float>(n[i].x()), static_cast<float>(n[i].y()))
+                                      : cv::Vec2f(nan, nan);
+    }
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const int xa = std::max(x - 1, 0), xb = std::min(x + 1, w - 1);
+      const int ya = std::max(y - 1, 0), yb = std::min(y + 1, h - 1);
+      const size_t ia = static_cast<size_t>(y) * w + xa, ib = static_cast<size_t>(y) * w + xb;
+      const size_t ja = static_cast<size_t>(ya) * w + x, jb = static_cast<size_t>(yb) * w + x;
+      cv::Vec4f& out = J->at<cv::Vec4f>(y, x);
+      if (!(ok[ia] && ok[ib] && ok[ja] && ok[jb]) || xb == xa || yb == ya) {
+        out = cv::Vec4f(nan, nan, nan, nan);
+        continue;
+      }
+      core::Mat22 A;  // columns: d(xn)/du, d(xn)/dv
+      A.col(0) = (n[ib] - n[ia]) / (xb - xa);
+      A.col(1) = (n[jb] - n[ja]) / (yb - ya);
+      const core::Mat22 Ji = A.inverse();
+      out = cv::Vec4f(static_cast<float>(Ji(0, 0)), static_cast<float>(Ji(0, 1)),
+                      static_cast<float>(Ji(1, 0)), static_cast<float>(Ji(1, 1)));
+    }
+}
+
 void checkOptionsAndRange(const SimulationOptions& opt, const Se3Spline& traj) {
   if (std::string e = opt.validate(); !e.empty())
     throw std::invalid_argument("SimulationOptions." + e);
@@ -55,7 +107,12 @@ ImuSynthResult simulateImu(const SimulationOptions& options, const Se3Spline& tr
 
 Simulation::Simulation(const SimulationOptions& options, const render::Scene& scene,
                        Se3Spline trajectory)
-    : opt_(options), traj_(std::move(trajectory)), sampler_(options.sampling) {
+    : opt_(options), traj_(std::move(trajectory)), sampler_([&] {
+        AdaptiveSamplingOptions s = options.sampling;
+        if (options.interpolation == Interpolation::kMotionCompensated)
+          s.max_pixel_motion = options.mc_render_pixel_motion;
+        return s;
+      }()) {
   checkOptionsAndRange(opt_, traj_);
   t_ = opt_.t_start;
   t_end_ = opt_.t_start + opt_.duration;
@@ -84,6 +141,10 @@ Simulation::Simulation(const SimulationOptions& options, const render::Scene& sc
     noise_[i] = std::make_unique<NoiseInjector>(cam.width(), cam.height(), nz);
     last_[i] = renderer_->render(cameraPose(i, t_), cam);
     gen_[i]->reset(last_[i].intensity, t_ - td);
+    if (opt_.interpolation == Interpolation::kMotionCompensated) {
+      precomputeRays(cam, &xn_[i], &J_[i]);
+      EventGenerator::logImage(last_[i].intensity, opt_.events.log_eps, &log_last_[i]);
+    }
   }
 }
 
@@ -130,6 +191,44 @@ double Simulation::maxPixelSpeed(double tau, const std::array<render::RenderResu
   return speed;
 }
 
+float Simulation::displacementField(int i, double tau_from, double tau_to, const cv::Mat& depth,
+                                    cv::Mat* d) const {
+  // The surface point seen at pixel x (normalised ray r = (xn, 1), depth Z) at tau_from is
+  // P = Z r in that camera frame and T_rel P = R P + p in the camera frame at tau_to; dividing by
+  // Z (a homogeneous point, so Z = inf is the point at infinity): q = R r + p / Z, and the new
+  // normalised coordinates are q.xy / q.z. Their difference to xn is taken to pixels with the
+  // per-pixel Jacobian.
+  const core::Pose T_rel = cameraPose(i, tau_to).inverse() * cameraPose(i, tau_from);
+  const Eigen::Matrix3f R = T_rel.R().cast<float>();
+  const Eigen::Vector3f p = T_rel.p.cast<float>();
+  const int w = depth.cols, h = depth.rows;
+  d->create(h, w, CV_32FC2);
+  float best = 0.0f;
+  for (int y = 0; y < h; ++y) {
+    const float* z = depth.ptr<float>(y);
+    const cv::Vec2f* xn = xn_[i].ptr<cv::Vec2f>(y);
+    const cv::Vec4f* J = J_[i].ptr<cv::Vec4f>(y);
+    cv::Vec2f* out = d->ptr<cv::Vec2f>(y);
+    for (int x = 0; x < w; ++x) {
+      const float inv_z = z[x] > 0.0f ? 1.0f / z[x] : 0.0f;  // 1 / inf = 0
+      const float rx = xn[x][0], ry = xn[x][1];
+      const float qx = R(0, 0) * rx + R(0, 1) * ry + R(0, 2) + p.x() * inv_z;
+      const float qy = R(1, 0) * rx + R(1, 1) * ry + R(1, 2) + p.y() * inv_z;
+      const float qz = R(2, 0) * rx + R(2, 1) * ry + R(2, 2) + p.z() * inv_z;
+      float dx = 0.0f, dy = 0.0f;
+      if (qz > 1e-3f) {
+        const float ux = qx / qz - rx, uy = qy / qz - ry;
+        dx = J[x][0] * ux + J[x][1] * uy;
+        dy = J[x][2] * ux + J[x][3] * uy;
+        if (!std::isfinite(dx) || !std::isfinite(dy)) dx = dy = 0.0f;
+      }
+      out[x] = cv::Vec2f(dx, dy);
+      best = std::max(best, dx * dx + dy * dy);
+    }
+  }
+  return std::sqrt(best);
+}
+
 bool Simulation::next(SimPacket* packet) {
   if (t_ >= t_end_) return false;
   const double dt = sampler_.nextInterval(last_log_rate_, maxPixelSpeed(t_, last_));
@@ -139,19 +238,60 @@ bool Simulation::next(SimPacket* packet) {
 
   packet->t_begin = t_;
   packet->t_end = t1;
-  double log_rate = 0.0;
-  for (int i = 0; i < 2; ++i) {
-    const core::CameraModel& cam = opt_.rig.cam[i].model;
-    render::RenderResult r = renderer_->render(cameraPose(i, t1), cam);
-    const cv::Mat L_before = gen_[i]->logIntensity().clone();
+  // Per camera: events (+ noise) of the interval from the renders at t_ and t1. The cameras share
+  // nothing but read-only options, so with threads = 2 camera 0's events are made on a worker
+  // while camera 1 is rendered (the GL context stays on this thread); the output is the same
+  // bit for bit whatever the thread count.
+  std::array<render::RenderResult, 2> r;
+  std::array<double, 2> log_rate{0.0, 0.0};
+  auto events = [&](int i) {
     packet->events[i].clear();
-    gen_[i]->step(r.intensity, t1 - td, &packet->events[i]);
-    noise_[i]->apply(t_ - td, t1 - td, r.intensity, &packet->events[i], &packet->labels[i]);
-    log_rate = std::max(log_rate, AdaptiveSampler::maxLogRate(L_before, gen_[i]->logIntensity(),
-                                                              t1 - t_));
-    last_[i] = r;
+    if (opt_.interpolation == Interpolation::kMotionCompensated) {
+      cv::Mat L1, d0, d1;
+      EventGenerator::logImage(r[i].intensity, opt_.events.log_eps, &L1);
+      // d0: where what pixel x shows at t_ is at t1, minus x; d1: x minus where what it shows at
+      // t1 was at t_ (the negated field of the render at t1 mapped back to t_).
+      displacementField(i, t_, t1, last_[i].depth, &d0);
+      displacementField(i, t1, t_, r[i].depth, &d1);
+      d1 = -d1;
+      gen_[i]->stepWarped(log_last_[i], d0, L1, d1, r[i].intensity,
+                          opt_.sampling.max_pixel_motion, kMaxWarpSamples, t1 - td,
+                          &packet->events[i]);
+      log_last_[i] = L1;
+    } else {
+      const cv::Mat L_before = gen_[i]->logIntensity().clone();
+      gen_[i]->step(r[i].intensity, t1 - td, &packet->events[i]);
+      log_rate[i] = AdaptiveSampler::maxLogRate(L_before, gen_[i]->logIntensity(), t1 - t_);
+    }
+    noise_[i]->apply(t_ - td, t1 - td, r[i].intensity, &packet->events[i], &packet->labels[i]);
+  };
+  r[0] = renderer_->render(cameraPose(0, t1), opt_.rig.cam[0].model);
+  if (opt_.threads > 1) {
+    std::exception_ptr worker_error;
+    std::thread worker([&] {
+      try {
+        events(0);
+      } catch (...) {
+        worker_error = std::current_exception();
+      }
+    });
+    try {
+      r[1] = renderer_->render(cameraPose(1, t1), opt_.rig.cam[1].model);
+      events(1);
+    } catch (...) {
+      worker.join();
+      throw;
+    }
+    worker.join();
+    if (worker_error) std::rethrow_exception(worker_error);
+  } else {
+    events(0);
+    r[1] = renderer_->render(cameraPose(1, t1), opt_.rig.cam[1].model);
+    events(1);
   }
-  last_log_rate_ = log_rate;
+  last_ = r;
+  const double log_rate_max = std::max(log_rate[0], log_rate[1]);
+  last_log_rate_ = log_rate_max;
   packet->render = last_;
 
   packet->imu.clear();

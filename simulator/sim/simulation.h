@@ -10,6 +10,17 @@
 // image speed of the visible scene points (the motion field of the last render's depth under the
 // current camera twist, see maxPixelSpeed in simulation.cpp).
 //
+// Interpolation between renders (SimulationOptions::interpolation):
+//  kLinear             today's ESIM path: each pixel's log intensity is linear in time between two
+//                      renders, so renders must be sampling.max_pixel_motion (0.5 px) apart.
+//  kMotionCompensated  renders are mc_render_pixel_motion (default 4 px) apart; in between, each
+//                      pixel's log intensity is predicted by warping both renders along the motion
+//                      field (depth of each render + the known trajectory), sampled every
+//                      sampling.max_pixel_motion of that pixel's own image motion and linear in time
+//                      between those samples (EventGenerator::stepWarped). Static scenes under
+//                      static lighting change intensity only through motion, so the log-change
+//                      bound of the sampler is not applied to renders in this mode.
+//
 // Clocks: events are stamped in the camera clock t_cam = tau - timeshift_cam_imu for a render at
 // true time tau (Kalibr: t_imu = t_cam + timeshift); the IMU and ground truth are in the IMU clock.
 #include <array>
@@ -29,8 +40,16 @@
 
 namespace esvio::sim {
 
+enum class Interpolation { kLinear, kMotionCompensated };
+
 struct SimulationOptions {
   core::RigCalibration rig;
+  /// kLinear stays the default: kMotionCompensated renders 3-4x less but its events are measurably
+  /// less exact (simulator/README.md, fidelity table); opt in with esvio_sim --interpolation warp.
+  Interpolation interpolation = Interpolation::kLinear;
+  /// kMotionCompensated: largest image motion [px] between two renders (the adaptive sampler's
+  /// pixel-motion bound for renders; sampling.max_pixel_motion is then the warped-sample spacing).
+  double mc_render_pixel_motion = 4.0;
   double t_start = 0.0;   ///< s, IMU clock; must lie in the trajectory's range
   double duration = 10.0; ///< s
   EventGeneratorOptions events;
@@ -38,11 +57,18 @@ struct SimulationOptions {
   AdaptiveSamplingOptions sampling;
   ImuSynthOptions imu;
   render::RendererOptions render;
+  /// 1 or 2: with 2, one camera's events are made while the other camera is rendered. The
+  /// output does not depend on it.
+  int threads = 2;
   /// Seed of everything random; per-camera and per-source streams are derived from it.
   uint64_t seed = 1;
 
   std::string validate() const;
 };
+
+/// Today's (pre-issue-12) code path, kept as the baseline of the benchmarks and the fidelity
+/// report: linear interpolation, renders every 0.5 px, supersampling 2.
+SimulationOptions baselineOptions(SimulationOptions options);
 
 /// One render interval of the stream.
 struct SimPacket {
@@ -81,11 +107,22 @@ class Simulation {
 
  private:
   double maxPixelSpeed(double tau, const std::array<render::RenderResult, 2>& last) const;
+  /// Image displacement [px] of the surface seen at each pixel of camera i's render at tau_from
+  /// (depth) to where it projects at tau_to (CV_32FC2; 0 where unknown). Returns the largest norm.
+  float displacementField(int i, double tau_from, double tau_to, const cv::Mat& depth,
+                          cv::Mat* d) const;
 
   /// Normalised undistorted coordinates (x, y) of every kFlowStride-th pixel of each camera, for
   /// the motion-field bound; NaN where undistortion fails.
   static constexpr int kFlowStride = 4;
+  /// Cap on warped samples per pixel and render interval (a pixel moving 32 px at 0.5 px spacing
+  /// when the sampler's prediction undershoots).
+  static constexpr int kMaxWarpSamples = 64;
   std::array<cv::Mat, 2> grid_xy_;
+  /// Full resolution (kMotionCompensated): normalised coordinates (CV_32FC2) and the Jacobian
+  /// d(pixel)/d(normalised) (CV_32FC4, row-major 2x2) of every pixel; NaN where undistortion fails.
+  std::array<cv::Mat, 2> xn_, J_;
+  std::array<cv::Mat, 2> log_last_;  ///< log intensity of last_ (CV_32FC1, kMotionCompensated)
 
   SimulationOptions opt_;
   Se3Spline traj_;

@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 
+#include "estimator/io/input_error.h"
 #include "estimator/io/trajectory_io.h"
 #include "simulator/motion/trajectory_generators.h"
 
@@ -47,6 +49,34 @@ MotionRegion motionRegionOf(const render::Scene& scene) {
   }
   return r;
 }
+
+namespace {
+// A recording in millimetres (or with a wrong time unit) fits a spline as well as one in metres,
+// and then synthesises an IMU of thousands of m/s^2 without a word. Limits far above any handheld,
+// drone or car recording (10 g, 100 m/s; a handheld rig reaches ~2 g, a racing drone ~4 g) but
+// far below what a 1000x unit error implies.
+constexpr double kMaxPlausibleAccel = 100.0;  // m/s^2
+constexpr double kMaxPlausibleSpeed = 100.0;  // m/s
+
+void checkPlausible(const std::string& spec, const Se3Spline& s) {
+  double vmax = 0.0, amax = 0.0;
+  const int n = std::max(2, static_cast<int>(std::ceil((s.t1() - s.t0()) * 200.0)));
+  for (int k = 0; k <= n; ++k) {
+    const Kinematics kin = s.evaluate(s.t0() + (s.t1() - s.t0()) * k / n);
+    vmax = std::max(vmax, kin.v_IinG.norm());
+    amax = std::max(amax, kin.a_IinG.norm());
+  }
+  if (vmax > kMaxPlausibleSpeed || amax > kMaxPlausibleAccel) {
+    char buf[256];
+    std::snprintf(buf, sizeof(buf),
+                  "implies speeds up to %.4g m/s and accelerations up to %.4g m/s^2 (limits %g m/s, "
+                  "%g m/s^2): physically implausible; positions must be in metres and times in "
+                  "seconds (millimetres?)",
+                  vmax, amax, kMaxPlausibleSpeed, kMaxPlausibleAccel);
+    throw io::InputError(spec, "", buf);
+  }
+}
+}  // namespace
 
 Se3Spline makeTrajectory(const std::string& spec, const MotionRegion& region,
                          const core::RigCalibration& rig, double duration, uint64_t seed,
@@ -91,6 +121,7 @@ Se3Spline makeTrajectory(const std::string& spec, const MotionRegion& region,
   // 50 ms knots with light smoothing: keeps hand motion, removes mocap jitter (fit residuals of
   // the rpg and IJRR recordings are reported by tests/sim_motion).
   const Se3Spline fit = Se3Spline::fit(rec, 0.05, 1e-3);
+  checkPlausible(spec, fit);
   const core::Pose centre(core::Quat::Identity(), region.handheld_center - mean);
   return fit.transformed(P * centre);
 }

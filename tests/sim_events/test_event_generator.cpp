@@ -109,6 +109,75 @@ TEST(EventGenerator, MovingEdgeTimestampsMatchAnalyticCrossings) {
   EXPECT_LE(max_err, dt);  // within the sampling bound
 }
 
+// The same edge rendered only every 4 px of motion: stepWarped with the (here exact) displacement
+// fields times the events as well as renders every 0.1 px do with step(), and linear
+// interpolation between the same sparse renders does not (the assertion on `linear_err` shows the
+// scenario really needs the warp).
+TEST(EventGenerator, MotionCompensatedStepTimesEdgeFromSparseRenders) {
+  const int w = 40;
+  const double a = 0.1, b = 0.8, x0 = 5.0, v = 500.0, wd = 1.5, dt = 8e-3;  // 4 px per render
+  auto frame = [&](double t) {
+    cv::Mat I(1, w, CV_32FC1);
+    for (int x = 0; x < w; ++x)
+      I.at<float>(0, x) = static_cast<float>(a + b / (1.0 + std::exp((x - x0 - v * t) / wd)));
+    return I;
+  };
+  EventGeneratorOptions opt;
+  opt.log_eps = 1e-3;
+  const cv::Mat d(1, w, CV_32FC2, cv::Scalar(v * dt, 0.0));  // translation: d0 = d1 = v dt
+  std::vector<double> L0(w);
+  for (int x = 0; x < w; ++x) L0[x] = std::log(opt.log_eps + frame(0.0).at<float>(0, x));
+  auto maxError = [&](bool warped, int* total) {
+    EventGenerator gen(w, 1, opt);
+    gen.reset(frame(0.0), 0.0);
+    core::EventArray all;
+    cv::Mat Lprev;
+    EventGenerator::logImage(frame(0.0), opt.log_eps, &Lprev);
+    for (int k = 1; k <= 7; ++k) {  // 56 ms: 28 px
+      const cv::Mat I = frame(k * dt);
+      cv::Mat L;
+      EventGenerator::logImage(I, opt.log_eps, &L);
+      if (warped)
+        gen.stepWarped(Lprev, d, L, d, I, 0.1, 64, k * dt, &all);
+      else
+        gen.step(I, k * dt, &all);
+      Lprev = L;
+    }
+    std::vector<int> seen(w, 0);
+    double err = 0.0;
+    for (size_t i = 0; i < all.size(); ++i) {
+      EXPECT_EQ(all.p[i], 1);
+      const int x = all.x[i];
+      const int n = ++seen[x];
+      const double s = (std::exp(L0[x] + n * opt.C_pos) - opt.log_eps - a) / b;
+      const double t_true = (x - x0 - wd * std::log(1.0 / s - 1.0)) / v;
+      err = std::max(err, std::abs(all.t[i] - t_true));
+    }
+    *total = static_cast<int>(all.size());
+    return err;
+  };
+  int n_warped = 0, n_linear = 0;
+  const double warped_err = maxError(true, &n_warped);
+  const double linear_err = maxError(false, &n_linear);
+  EXPECT_GT(n_warped, 100);
+  EXPECT_EQ(n_warped, n_linear);  // same crossings, only their times differ
+  EXPECT_LE(warped_err, 2e-4);    // the bound step() reaches with renders every 0.1 px
+  EXPECT_GT(linear_err, 1e-3);
+}
+
+TEST(EventGenerator, LogImageMatchesStdLog) {
+  cv::Mat I(1, 100001, CV_32FC1);
+  for (int i = 0; i < I.cols; ++i) I.at<float>(0, i) = static_cast<float>(i * 1e-5);
+  I.at<float>(0, 0) = -0.5f;  // clamped to 0
+  cv::Mat L;
+  EventGenerator::logImage(I, 0.02, &L);
+  double worst = 0.0;
+  for (int i = 0; i < I.cols; ++i)
+    worst = std::max(worst, std::abs(L.at<float>(0, i) -
+                                     std::log(0.02 + std::max(0.0, double(I.at<float>(0, i))))));
+  EXPECT_LT(worst, 1e-6);
+}
+
 TEST(EventGenerator, RefractoryPeriodSeparatesEventsOfAPixel) {
   EventGeneratorOptions opt;
   opt.refractory_period = 3e-3;

@@ -217,5 +217,26 @@ TEST(RenderLoading, SceneYamlErrorsNameFileAndField) {
   expectInputError(writeFile(dir, "g.yaml", "meshes: [{file: junk.obj}]\n"), "meshes[0].file");
 }
 
+// Issue 16: misspelt keys were ignored (the mesh rendered unscaled, untextured). Now the file, the
+// line of the key and the key's path are named.
+TEST(RenderLoading, SceneYamlRejectsUnknownKeysWithFileAndLine) {
+  const auto dir = esvio::test::scratchDir();
+  test::writeCheckerPlane(dir);
+  expectInputError(writeFile(dir, "s.yaml",
+                             "name: x\nmeshes:\n  - file: checker_plane.obj\n    scal: 2\n"),
+                   "s.yaml:4: meshes[0].scal: unknown key (expected file, T_MtoW, scale, texture)");
+  expectInputError(writeFile(dir, "t.yaml",
+                             "meshes:\n  - file: checker_plane.obj\n    textrue: a.png\n"),
+                   "t.yaml:3: meshes[0].textrue: unknown key");
+  expectInputError(writeFile(dir, "u.yaml", "lightning: {ambient: 1}\nmeshes: [{file: checker_plane.obj}]\n"),
+                   "u.yaml:1: lightning: unknown key");
+  expectInputError(writeFile(dir, "v.yaml",
+                             "meshes: [{file: checker_plane.obj, T_MtoW: {p: [0, 0, 0], rpy: [0, 0, 0]}}]\n"),
+                   "v.yaml:1: meshes[0].T_MtoW.rpy: unknown key");
+  expectInputError(writeFile(dir, "w.yaml",
+                             "meshes: [{file: checker_plane.obj}]\nviews:\n  - {name: a, p_CinW: [0, 0, 1], look_at: [1, 0, 1]}\n"),
+                   "w.yaml:3: views[0].look_at: unknown key");
+}
+
 }  // namespace
 }  // namespace esvio::render

@@ -1,5 +1,5 @@
 esvio_test(NAME test_simulation
-  SOURCES test_simulation.cpp test_rig_presets.cpp test_noise_config.cpp test_bundled_scenes.cpp test_gt_features.cpp
+  SOURCES test_simulation.cpp test_rig_presets.cpp test_noise_config.cpp test_bundled_scenes.cpp test_gt_features.cpp test_input_checks.cpp test_fidelity.cpp
   DEPS VoxelESVIO::simulation VoxelESVIO::io)
 # The CLI test runs the built esvio_sim binary.
 if(TARGET esvio_sim)

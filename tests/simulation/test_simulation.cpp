@@ -109,6 +109,31 @@ TEST(Simulation, SameSeedIsBitIdenticalOtherSeedDiffers) {
   }
 }
 
+// One camera's events are made on a worker thread while the other is rendered (threads = 2, the
+// default); the stream must not depend on it, in either interpolation mode.
+TEST(Simulation, ThreadCountDoesNotChangeTheStream) {
+  const auto dir = test::scratchDir();
+  const fs::path scene = fixture::writeRoomScene(dir);
+  for (const Interpolation mode : {Interpolation::kMotionCompensated, Interpolation::kLinear}) {
+    SimulationOptions opt = fixture::shortRunOptions(0.05, 3);
+    noisePreset("noisy", &opt.noise);
+    eventGeneratorPreset("noisy", &opt.events);
+    opt.interpolation = mode;
+    opt.threads = 1;
+    const SimRun a = simulate(scene, opt, 2);
+    opt.threads = 2;
+    const SimRun b = simulate(scene, opt, 2);
+    for (int i = 0; i < 2; ++i) {
+      ASSERT_GT(a.events[i].size(), 500u);
+      EXPECT_EQ(a.events[i].t, b.events[i].t);
+      EXPECT_EQ(a.events[i].x, b.events[i].x);
+      EXPECT_EQ(a.events[i].y, b.events[i].y);
+      EXPECT_EQ(a.events[i].p, b.events[i].p);
+      EXPECT_EQ(a.labels[i], b.labels[i]);
+    }
+  }
+}
+
 TEST(Simulation, DatasetWriterOutputReadsBackExactly) {
   const auto dir = test::scratchDir();
   const fs::path scene_yaml = fixture::writeRoomScene(dir);

@@ -83,6 +83,8 @@ int main(int argc, char** argv) {
   double max_render_rate = 5000.0, min_render_rate = 200.0;
   double gt_feature_rate = 0.0, gt_pixel_noise = 0.0;
   bool overwrite = false, quiet = false, no_events = false;
+  std::string interpolation = "linear";
+  double warp_render_px = sim::SimulationOptions{}.mc_render_pixel_motion;
   app.add_option("--scene", scene_file, "scene YAML (scenes/<name>.yaml)")->required();
   app.add_option("--rig", rig_spec, "rig preset (vector, dsec, rpg) or calibration file")
       ->capture_default_str();
@@ -105,6 +107,12 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--min-render-rate", min_render_rate, "renders per second at least")
       ->capture_default_str();
+  app.add_option("--interpolation", interpolation,
+                 "between renders: linear (ESIM, renders every 0.5 px) or warp (motion-compensated, "
+                 "renders every --warp-render-px; 3-4x fewer renders, see simulator/README.md)")
+      ->capture_default_str();
+  app.add_option("--warp-render-px", warp_render_px, "with --interpolation warp: px between renders")
+      ->capture_default_str();
   app.add_option("--gt-features", gt_feature_rate,
                  "also write ground-truth feature tracks at this rate [Hz] (gt_features.csv)");
   app.add_option("--gt-pixel-noise", gt_pixel_noise, "pixel noise of those tracks [px]");
@@ -116,13 +124,14 @@ int main(int argc, char** argv) {
                               .usage_errors = tools::UsageErrors::kCli11,
                               .newline_before_errors = true};
   return tools::runCli(app, argc, argv, cli, [&] {
-    sim::SimulationOptions opt;
-    if (!sim::rigPreset(rig_spec, &opt.rig)) {
-      if (!fs::exists(rig_spec))
-        throw std::invalid_argument("--rig: '" + rig_spec + "' is neither a preset (" +
-                                    "vector, dsec, rpg) nor a file");
-      opt.rig = io::readRigCalibration(rig_spec);
+    // Checked here so the error names the flag, not the option struct it ends up in.
+    if (!(duration > 0.0) || !std::isfinite(duration)) {
+      char buf[96];
+      std::snprintf(buf, sizeof(buf), "--duration: must be > 0 (got %g)", duration);
+      throw std::invalid_argument(buf);
     }
+    sim::SimulationOptions opt;
+    opt.rig = sim::rigFromSpec(rig_spec);
     const sim::NoiseConfig noise = sim::loadNoiseConfig(noise_spec);
     opt.events = noise.events;
     opt.noise = noise.noise;
@@ -131,6 +140,11 @@ int main(int argc, char** argv) {
     opt.render.supersampling = supersampling;
     opt.sampling.max_rate_hz = max_render_rate;
     opt.sampling.min_rate_hz = min_render_rate;
+    if (interpolation == "warp")
+      opt.interpolation = sim::Interpolation::kMotionCompensated;
+    else if (interpolation != "linear")
+      throw std::invalid_argument("--interpolation: expected linear or warp, got '" + interpolation + "'");
+    opt.mc_render_pixel_motion = warp_render_px;
     sim::DatasetWriterOptions wo;
     wo.overwrite = overwrite;
     wo.preview_interval = preview;
@@ -199,6 +213,8 @@ int main(int argc, char** argv) {
     meta["render.supersampling"] = static_cast<int64_t>(supersampling);
     meta["render.max_rate_hz"] = max_render_rate;
     meta["render.min_rate_hz"] = min_render_rate;
+    meta["render.interpolation"] = interpolation;
+    if (interpolation == "warp") meta["render.warp_render_px"] = warp_render_px;
     meta["stats.renders"] = static_cast<int64_t>(renders);
     meta["stats.imu_samples"] = static_cast<int64_t>(writer.imuCount());
     if (no_events) meta["no_events"] = true;

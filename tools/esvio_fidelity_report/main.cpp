@@ -1,0 +1,104 @@
+// esvio_fidelity_report: simulates one scene, rig, motion and seed with the fast defaults, with
+// today's baseline path (--baseline) and with the dense reference (denseReference() in
+// simulator/sim/fidelity.h), and prints per camera: signal events, count difference, per-pixel
+// count-map correlation and the timestamp error of matched events, plus each run's wall time.
+// Exit code 0 whether or not the issue-12 bounds hold (it is a report); the bounds are printed.
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "simulator/sim/fidelity.h"
+#include "simulator/sim/noise_config.h"
+#include "simulator/sim/rig_presets.h"
+#include "simulator/sim/trajectory_source.h"
+#include "tools/common/cli.h"
+
+using namespace esvio;
+
+namespace {
+void printRow(const char* name, const sim::RunRecord& run, const sim::RunRecord* ref,
+              const core::RigCalibration& rig, double duration) {
+  std::printf("%-9s renders %6zu  wall %8.2f s  rtf %7.4f", name, run.renders, run.wall_s,
+              duration / run.wall_s);
+  if (ref) std::printf("  speed-up vs reference %6.1fx", ref->wall_s / run.wall_s);
+  std::printf("\n");
+  if (!ref) {
+    std::printf("          events L %zu R %zu\n", run.events[0].size(), run.events[1].size());
+    return;
+  }
+  const auto f = sim::compareRuns(run, *ref, rig);
+  for (int i = 0; i < 2; ++i)
+    std::printf("  cam %d: events %9zu (ref %9zu, %+6.2f %%)  map corr %.4f  matched %9zu  "
+                "dt median %.3f ms  p90 %.3f ms\n",
+                i, f[i].n_fast, f[i].n_ref, 100.0 * f[i].count_rel, f[i].map_corr, f[i].matched,
+                1e3 * f[i].dt_median, 1e3 * f[i].dt_p90);
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Event fidelity of the fast simulator against a dense reference"};
+  std::string scene_file, rig_spec = "rpg", traj_spec = "handheld", noise_spec = "default";
+  double duration = 0.1, skip = 0.5;
+  uint64_t seed = 1;
+  bool baseline = false;
+  int supersampling = 2;
+  std::string interpolation = "warp";  // what is evaluated
+  sim::SimulationOptions defaults;
+  double render_px = defaults.mc_render_pixel_motion, sample_px = defaults.sampling.max_pixel_motion;
+  app.add_option("--scene", scene_file, "scene YAML")->required();
+  app.add_option("--rig", rig_spec, "rig preset or calibration file")->capture_default_str();
+  app.add_option("--trajectory", traj_spec, "handheld, driving, or a file")->capture_default_str();
+  app.add_option("--noise", noise_spec, "noise preset or YAML (signal events are compared)")
+      ->capture_default_str();
+  app.add_option("--duration", duration, "simulated seconds")->capture_default_str();
+  app.add_option("--skip", skip, "seconds of trajectory skipped before the run")->capture_default_str();
+  app.add_option("--seed", seed, "seed")->capture_default_str();
+  app.add_option("--supersampling", supersampling, "fast run: anti-aliasing factor")
+      ->capture_default_str();
+  app.add_option("--interpolation", interpolation, "fast run: warp or linear")->capture_default_str();
+  app.add_option("--render-px", render_px, "fast run, warp: image motion between renders [px]")
+      ->capture_default_str();
+  app.add_option("--sample-px", sample_px,
+                 "fast run: image motion between log-intensity samples [px] (linear: renders)")
+      ->capture_default_str();
+  double min_rate = defaults.sampling.min_rate_hz;
+  app.add_option("--min-rate", min_rate, "fast run: renders per second at least")->capture_default_str();
+  app.add_flag("--baseline", baseline, "also run today's baseline path (linear, 0.5 px, ss2)");
+  const tools::CliOptions cli{.tool = "esvio_fidelity_report",
+                              .usage_errors = tools::UsageErrors::kCli11,
+                              .newline_before_errors = false};
+  return tools::runCli(app, argc, argv, cli, [&] {
+    sim::SimulationOptions opt;
+    opt.rig = sim::rigFromSpec(rig_spec);
+    const sim::NoiseConfig noise = sim::loadNoiseConfig(noise_spec);
+    opt.events = noise.events;
+    opt.noise = noise.noise;
+    opt.duration = duration;
+    opt.seed = seed;
+    opt.render.supersampling = supersampling;
+    if (interpolation == "linear") opt.interpolation = sim::Interpolation::kLinear;
+    else if (interpolation != "warp") throw std::invalid_argument("--interpolation: warp or linear");
+    opt.mc_render_pixel_motion = render_px;
+    opt.sampling.min_rate_hz = min_rate;
+    opt.sampling.max_pixel_motion = sample_px;
+    const render::Scene scene = render::Scene::load(scene_file);
+    const sim::Se3Spline traj =
+        sim::makeTrajectory(traj_spec, sim::motionRegionOf(scene), opt.rig, skip + duration, seed);
+    opt.t_start = traj.t0() + skip;
+    std::printf("scene %s rig %s trajectory %s noise %s seed %llu: %.3f s from t0 + %.2f s\n",
+                scene_file.c_str(), rig_spec.c_str(), traj_spec.c_str(), noise_spec.c_str(),
+                static_cast<unsigned long long>(seed), duration, skip);
+    std::printf("bounds (issue 12): count within 3 %%, map corr >= 0.95, dt median <= 0.2 ms, "
+                "p90 <= 1 ms\n");
+    const sim::RunRecord ref = sim::runAndRecord(sim::denseReference(opt), scene, traj);
+    printRow("reference", ref, nullptr, opt.rig, duration);
+    const sim::RunRecord fast = sim::runAndRecord(opt, scene, traj);
+    printRow("fast", fast, &ref, opt.rig, duration);
+    if (baseline) {
+      const sim::RunRecord base = sim::runAndRecord(sim::baselineOptions(opt), scene, traj);
+      printRow("baseline", base, &ref, opt.rig, duration);
+    }
+    return 0;
+  });
+}
