@@ -1,5 +1,7 @@
 #include "simulator/events/event_generator.h"
 
+#include <opencv2/imgproc.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -210,11 +212,41 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
   const float inv_step = static_cast<float>(1.0 / sample_px);
   pending_.clear();
 
+  // Exact shortcut. Every warped sample of pixel x is a convex blend of two lookups, each clamped
+  // to the range of the 2 x 2 pixels around a point within |d| <= R - 1 of x, so it lies within
+  // [min, max] of L0 and L1 over the (2R + 1)^2 window around x (and the low-pass output within
+  // that range and the current L). A pixel whose window range sits strictly inside its
+  // threshold band fires no event whatever the path: it takes L1 without being sampled (not with
+  // the low-pass filter, whose state after n sub-steps depends on the path).
+  float d_max = 0.0f;
+  for (int i = 0; i < width_ * height_; ++i)
+    d_max = std::max({d_max, d0[2 * i] * d0[2 * i] + d0[2 * i + 1] * d0[2 * i + 1],
+                      d1[2 * i] * d1[2 * i] + d1[2 * i + 1] * d1[2 * i + 1]});
+  const int R = std::min(static_cast<int>(std::ceil(std::sqrt(d_max))) + 1, 64);
+  const cv::Mat window = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * R + 1, 2 * R + 1));
+  cv::Mat lo0, hi0, lo1, hi1;
+  cv::erode(L0m, lo0, window, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+  cv::dilate(L0m, hi0, window, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+  cv::erode(L1m, lo1, window, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+  cv::dilate(L1m, hi1, window, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+  const float* plo0 = lo0.ptr<float>();
+  const float* phi0 = hi0.ptr<float>();
+  const float* plo1 = lo1.ptr<float>();
+  const float* phi1 = hi1.ptr<float>();
+  const double* ref = L_ref_.ptr<double>();
+  const double* cp = cur_pos_.ptr<double>();
+  const double* cn = cur_neg_.ptr<double>();
+
   for (int y = 0, i = 0; y < height_; ++y) {
     for (int x = 0; x < width_; ++x, ++i) {
       const float d0x = d0[2 * i], d0y = d0[2 * i + 1], d1x = d1[2 * i], d1y = d1[2 * i + 1];
       const float len = std::sqrt(std::max(d0x * d0x + d0y * d0y, d1x * d1x + d1y * d1y));
-      const int n = std::clamp(static_cast<int>(std::ceil(len * inv_step)), 1, max_samples);
+      int n = std::clamp(static_cast<int>(std::ceil(len * inv_step)), 1, max_samples);
+      if (n > 1 && !lowpass) {
+        const double lo = std::min({static_cast<double>(std::min(plo0[i], plo1[i])), L[i]});
+        const double hi = std::max({static_cast<double>(std::max(phi0[i], phi1[i])), L[i]});
+        if (hi < ref[i] + cp[i] && lo > ref[i] - cn[i]) n = 1;
+      }
       // A pixel that moves less than sample_px gets one sample (L1 itself): the linear path.
       double Lprev = L[i];
       double fc_decay = 0.0;

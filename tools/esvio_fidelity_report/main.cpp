@@ -78,7 +78,8 @@ int main(int argc, char** argv) {
     opt.seed = seed;
     opt.render.supersampling = supersampling;
     if (interpolation == "linear") opt.interpolation = sim::Interpolation::kLinear;
-    else if (interpolation != "warp") throw std::invalid_argument("--interpolation: warp or linear");
+    else if (interpolation == "warp") opt.interpolation = sim::Interpolation::kMotionCompensated;
+    else throw std::invalid_argument("--interpolation: warp or linear");
     opt.mc_render_pixel_motion = render_px;
     opt.sampling.min_rate_hz = min_rate;
     opt.sampling.max_pixel_motion = sample_px;
@@ -94,7 +95,7 @@ int main(int argc, char** argv) {
     const sim::RunRecord ref = sim::runAndRecord(sim::denseReference(opt), scene, traj);
     printRow("reference", ref, nullptr, opt.rig, duration);
     const sim::RunRecord fast = sim::runAndRecord(opt, scene, traj);
-    printRow("fast", fast, &ref, opt.rig, duration);
+    printRow(interpolation.c_str(), fast, &ref, opt.rig, duration);
     if (baseline) {
       const sim::RunRecord base = sim::runAndRecord(sim::baselineOptions(opt), scene, traj);
       printRow("baseline", base, &ref, opt.rig, duration);
