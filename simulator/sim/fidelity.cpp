@@ -73,7 +73,8 @@ std::array<CameraFidelity, 2> compareRuns(const RunRecord& fast, const RunRecord
       for (int pol = 0; pol < 2; ++pol) {
         const auto& x = ta[2 * px + pol];
         const auto& y = tb[2 * px + pol];
-        for (size_t k = 0; k < std::min(x.size(), y.size()); ++k) dt.push_back(std::abs(x[k] - y[k]));
+        for (size_t k = 0; k < std::min(x.size(), y.size()); ++k)
+          dt.push_back(std::abs(x[k] - y[k]));
       }
     }
     const double n = double(n_px);

@@ -22,9 +22,9 @@ core::RigCalibration halfRpgRig() {
   for (auto& c : rig.cam) {
     const core::Vec4 F = c.model.intrinsics();
     const double s = 0.5;
-    c.model = core::CameraModel(120, 90, core::Vec4(F[0] * s, F[1] * s, (F[2] + 0.5) * s - 0.5,
-                                                    (F[3] + 0.5) * s - 0.5),
-                                c.model.model(), c.model.distortion());
+    c.model = core::CameraModel(
+        120, 90, core::Vec4(F[0] * s, F[1] * s, (F[2] + 0.5) * s - 0.5, (F[3] + 0.5) * s - 0.5),
+        c.model.model(), c.model.distortion());
   }
   return rig;
 }

@@ -29,10 +29,11 @@ void printRow(const char* name, const sim::RunRecord& run, const sim::RunRecord*
   }
   const auto f = sim::compareRuns(run, *ref, rig);
   for (int i = 0; i < 2; ++i)
-    std::printf("  cam %d: events %9zu (ref %9zu, %+6.2f %%)  map corr %.4f  matched %9zu  "
-                "dt median %.3f ms  p90 %.3f ms\n",
-                i, f[i].n_fast, f[i].n_ref, 100.0 * f[i].count_rel, f[i].map_corr, f[i].matched,
-                1e3 * f[i].dt_median, 1e3 * f[i].dt_p90);
+    std::printf(
+        "  cam %d: events %9zu (ref %9zu, %+6.2f %%)  map corr %.4f  matched %9zu  "
+        "dt median %.3f ms  p90 %.3f ms\n",
+        i, f[i].n_fast, f[i].n_ref, 100.0 * f[i].count_rel, f[i].map_corr, f[i].matched,
+        1e3 * f[i].dt_median, 1e3 * f[i].dt_p90);
 }
 }  // namespace
 
@@ -45,25 +46,29 @@ int main(int argc, char** argv) {
   int supersampling = 2;
   std::string interpolation = "warp";  // what is evaluated
   sim::SimulationOptions defaults;
-  double render_px = defaults.mc_render_pixel_motion, sample_px = defaults.sampling.max_pixel_motion;
+  double render_px = defaults.mc_render_pixel_motion,
+         sample_px = defaults.sampling.max_pixel_motion;
   app.add_option("--scene", scene_file, "scene YAML")->required();
   app.add_option("--rig", rig_spec, "rig preset or calibration file")->capture_default_str();
   app.add_option("--trajectory", traj_spec, "handheld, driving, or a file")->capture_default_str();
   app.add_option("--noise", noise_spec, "noise preset or YAML (signal events are compared)")
       ->capture_default_str();
   app.add_option("--duration", duration, "simulated seconds")->capture_default_str();
-  app.add_option("--skip", skip, "seconds of trajectory skipped before the run")->capture_default_str();
+  app.add_option("--skip", skip, "seconds of trajectory skipped before the run")
+      ->capture_default_str();
   app.add_option("--seed", seed, "seed")->capture_default_str();
   app.add_option("--supersampling", supersampling, "fast run: anti-aliasing factor")
       ->capture_default_str();
-  app.add_option("--interpolation", interpolation, "fast run: warp or linear")->capture_default_str();
+  app.add_option("--interpolation", interpolation, "fast run: warp or linear")
+      ->capture_default_str();
   app.add_option("--render-px", render_px, "fast run, warp: image motion between renders [px]")
       ->capture_default_str();
   app.add_option("--sample-px", sample_px,
                  "fast run: image motion between log-intensity samples [px] (linear: renders)")
       ->capture_default_str();
   double min_rate = defaults.sampling.min_rate_hz;
-  app.add_option("--min-rate", min_rate, "fast run: renders per second at least")->capture_default_str();
+  app.add_option("--min-rate", min_rate, "fast run: renders per second at least")
+      ->capture_default_str();
   app.add_flag("--baseline", baseline, "also run today's baseline path (linear, 0.5 px, ss2)");
   const tools::CliOptions cli{.tool = "esvio_fidelity_report",
                               .usage_errors = tools::UsageErrors::kCli11,
@@ -77,9 +82,12 @@ int main(int argc, char** argv) {
     opt.duration = duration;
     opt.seed = seed;
     opt.render.supersampling = supersampling;
-    if (interpolation == "linear") opt.interpolation = sim::Interpolation::kLinear;
-    else if (interpolation == "warp") opt.interpolation = sim::Interpolation::kMotionCompensated;
-    else throw std::invalid_argument("--interpolation: warp or linear");
+    if (interpolation == "linear")
+      opt.interpolation = sim::Interpolation::kLinear;
+    else if (interpolation == "warp")
+      opt.interpolation = sim::Interpolation::kMotionCompensated;
+    else
+      throw std::invalid_argument("--interpolation: warp or linear");
     opt.mc_render_pixel_motion = render_px;
     opt.sampling.min_rate_hz = min_rate;
     opt.sampling.max_pixel_motion = sample_px;
@@ -90,8 +98,9 @@ int main(int argc, char** argv) {
     std::printf("scene %s rig %s trajectory %s noise %s seed %llu: %.3f s from t0 + %.2f s\n",
                 scene_file.c_str(), rig_spec.c_str(), traj_spec.c_str(), noise_spec.c_str(),
                 static_cast<unsigned long long>(seed), duration, skip);
-    std::printf("bounds (issue 12): count within 3 %%, map corr >= 0.95, dt median <= 0.2 ms, "
-                "p90 <= 1 ms\n");
+    std::printf(
+        "bounds (issue 12): count within 3 %%, map corr >= 0.95, dt median <= 0.2 ms, "
+        "p90 <= 1 ms\n");
     const sim::RunRecord ref = sim::runAndRecord(sim::denseReference(opt), scene, traj);
     printRow("reference", ref, nullptr, opt.rig, duration);
     const sim::RunRecord fast = sim::runAndRecord(opt, scene, traj);
