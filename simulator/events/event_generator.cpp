@@ -222,7 +222,10 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
   for (int i = 0; i < width_ * height_; ++i)
     d_max = std::max({d_max, d0[2 * i] * d0[2 * i] + d0[2 * i + 1] * d0[2 * i + 1],
                       d1[2 * i] * d1[2 * i] + d1[2 * i + 1] * d1[2 * i + 1]});
-  const int R = std::min(static_cast<int>(std::ceil(std::sqrt(d_max))) + 1, 64);
+  const float r_f = std::sqrt(d_max);
+  // Beyond 63 px (a sampler prediction far off) the window would be costly: no skipping then.
+  const bool can_skip = !lowpass && std::isfinite(r_f) && r_f <= 63.0f;
+  const int R = can_skip ? static_cast<int>(std::ceil(r_f)) + 1 : 1;
   const cv::Mat window = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * R + 1, 2 * R + 1));
   cv::Mat lo0, hi0, lo1, hi1;
   cv::erode(L0m, lo0, window, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
@@ -241,8 +244,10 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
     for (int x = 0; x < width_; ++x, ++i) {
       const float d0x = d0[2 * i], d0y = d0[2 * i + 1], d1x = d1[2 * i], d1y = d1[2 * i + 1];
       const float len = std::sqrt(std::max(d0x * d0x + d0y * d0y, d1x * d1x + d1y * d1y));
-      int n = std::clamp(static_cast<int>(std::ceil(len * inv_step)), 1, max_samples);
-      if (n > 1 && !lowpass) {
+      // Clamped as a float first: a huge or non-finite displacement must not reach the int cast.
+      const float n_f = std::isfinite(len) ? std::min(std::ceil(len * inv_step), float(max_samples)) : 1.0f;
+      int n = std::max(1, static_cast<int>(n_f));
+      if (n > 1 && can_skip) {
         const double lo = std::min({static_cast<double>(std::min(plo0[i], plo1[i])), L[i]});
         const double hi = std::max({static_cast<double>(std::max(phi0[i], phi1[i])), L[i]});
         if (hi < ref[i] + cp[i] && lo > ref[i] - cn[i]) n = 1;
