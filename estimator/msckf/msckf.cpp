@@ -47,7 +47,7 @@ Msckf::Msckf(const MsckfOptions& opt, const core::RigCalibration& rig)
   e = rig.validate();
   if (!e.empty()) throw std::invalid_argument("rig." + e);
   if (opt_.map_points.enabled)
-    maps_ = std::make_unique<MapPointSystem>(opt_.map_points, opt_.updater);
+    maps_.emplace(opt_.map_points, opt_.updater);
 }
 
 bool Msckf::feedImu(const core::ImuSample& m) {
@@ -164,7 +164,7 @@ void Msckf::reset(double t_imu, const std::string& why) {
   db_ = FeatureDatabase();
   keyframes_ = KeyframePolicy(opt_.keyframe);
   init_frames_.clear();
-  if (maps_) maps_ = std::make_unique<MapPointSystem>(opt_.map_points, opt_.updater);
+  if (maps_) maps_.emplace(opt_.map_points, opt_.updater);
 }
 
 bool Msckf::feedFrame(double t_cam, const std::vector<FeatureObservation>& obs) {

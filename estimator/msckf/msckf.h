@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <deque>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -93,7 +94,7 @@ class Msckf {
   void setInitialCalibration(const core::RigCalibration& rig) { rig_ = rig; }
 
   /// The map-point system (voxel map, selection, management), nullptr when map points are off.
-  const MapPointSystem* mapPoints() const { return maps_.get(); }
+  const MapPointSystem* mapPoints() const { return maps_ ? &*maps_ : nullptr; }
 
   bool initialized() const { return initialized_; }
   const State& state() const { return state_; }
@@ -129,7 +130,7 @@ class Msckf {
   DynamicInitReport dynamic_report_;
   FeatureDatabase db_;
   State state_;
-  std::unique_ptr<MapPointSystem> maps_;
+  std::optional<MapPointSystem> maps_;  // optional, not a pointer: a copy of the filter copies it
   bool initialized_ = false;
   double last_frame_t_ = -1e300;
   MsckfStats stats_;

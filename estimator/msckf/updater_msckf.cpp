@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <exception>
 #include <map>
 #include <thread>
 
@@ -29,6 +30,23 @@ UpdaterMsckf::UpdaterMsckf(const UpdaterOptions& opt)
       triangulator_(opt.triangulator),
       chi2_(opt.chi2_probability, 500),
       ws_(std::make_shared<UpdaterWorkspace>()) {}
+
+// A copy gets scratch of its own: two filters copied from one must not share (and race on) it.
+UpdaterMsckf::UpdaterMsckf(const UpdaterMsckf& o)
+    : opt_(o.opt_),
+      triangulator_(o.triangulator_),
+      chi2_(o.chi2_),
+      ws_(std::make_shared<UpdaterWorkspace>()) {}
+
+UpdaterMsckf& UpdaterMsckf::operator=(const UpdaterMsckf& o) {
+  if (this != &o) {
+    opt_ = o.opt_;
+    triangulator_ = o.triangulator_;
+    chi2_ = o.chi2_;
+    ws_ = std::make_shared<UpdaterWorkspace>();
+  }
+  return *this;
+}
 
 namespace {
 // Residual at the current clone estimate, Jacobians at its first estimate when FEJ is on.
@@ -703,11 +721,23 @@ UpdateStats UpdaterMsckf::update(State& s, const FeatureDatabase& db,
   if (nthreads == 1) {
     process(0, nf, w.gate[0]);
   } else {
+    // An exception (e.g. bad_alloc) must not escape a worker (std::terminate): each worker keeps
+    // its own, and the first one is rethrown here once all have joined.
+    std::vector<std::exception_ptr> errors(nthreads);
+    auto guarded = [&](int k, int i0, int i1) {
+      try {
+        process(i0, i1, w.gate[k]);
+      } catch (...) {
+        errors[k] = std::current_exception();
+      }
+    };
     std::vector<std::thread> pool;
     for (int k = 1; k < nthreads; ++k)
-      pool.emplace_back(process, k * nf / nthreads, (k + 1) * nf / nthreads, std::ref(w.gate[k]));
-    process(0, nf / nthreads, w.gate[0]);
+      pool.emplace_back(guarded, k, k * nf / nthreads, (k + 1) * nf / nthreads);
+    guarded(0, 0, nf / nthreads);
     for (std::thread& th : pool) th.join();
+    for (const std::exception_ptr& e : errors)
+      if (e) std::rethrow_exception(e);
   }
 
   if (!qr) {

@@ -78,10 +78,15 @@ struct FeatureSystem {
 
 struct UpdaterWorkspace;
 
-/// Not thread-safe: update() reuses scratch buffers (shared by copies of the updater).
+/// Not thread-safe: update() reuses scratch buffers. A copy has its own, so copies (e.g. of a
+/// whole filter) may run on different threads.
 class UpdaterMsckf {
  public:
   explicit UpdaterMsckf(const UpdaterOptions& opt = {});
+  UpdaterMsckf(const UpdaterMsckf& o);
+  UpdaterMsckf& operator=(const UpdaterMsckf& o);
+  UpdaterMsckf(UpdaterMsckf&&) = default;
+  UpdaterMsckf& operator=(UpdaterMsckf&&) = default;
 
   /// Ranks `candidates` by the number of window clones observing them, uses the top
   /// max_features, and updates s. attempted (optional) receives the ids of the selected

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <thread>
 
 #include "tests/msckf/msckf_runner.h"
 
@@ -95,4 +96,36 @@ TEST(MsckfFaults, PropagatorRefusesToIntegrateAcrossAGap) {
   EXPECT_TRUE(q.propagateTo(s, 0.6));
   po.max_gap = 0.0;
   EXPECT_NE(po.validate().find("max_gap"), std::string::npos);
+}
+
+// Copies of a filter are independent: two copies of one initialised filter (with map points and
+// a 2-thread updater) run the same frames on two threads at once and end bit-identical to a run
+// of the original alone. (The updater's scratch was shared by copies before: a data race.)
+TEST(MsckfFaults, CopiesOfAFilterRunOnTwoThreadsWithoutSharingState) {
+  const World w = makeWorld(handheld(4.0, 8));
+  msckf::MsckfOptions mo;
+  mo.map_points.enabled = true;
+  mo.updater.threads = 2;
+  msckf::Msckf base(mo, w.rig);
+  base.initialize(w.trueState(w.t_begin + 0.1), msckf::Mat15::Identity() * 1e-8);
+  auto run = [&](msckf::Msckf* f) {
+    size_t k = 0;
+    for (const Frame& fr : w.frames) {
+      while (k < w.imu.size() && w.imu[k].t <= fr.t_cam + 0.01) f->feedImu(w.imu[k++]);
+      if (fr.t_cam < w.t_begin + 0.15) continue;
+      f->feedFrame(fr.t_cam, fr.obs);
+    }
+  };
+  msckf::Msckf a = base, b = base;
+  std::thread ta(run, &a), tb(run, &b);
+  ta.join();
+  tb.join();
+  run(&base);
+  EXPECT_GT(base.stats().updates, 50u);
+  EXPECT_GT(base.mapPoints()->stats().points_used, 100u);
+  for (const msckf::Msckf* f : {&a, &b}) {
+    EXPECT_EQ(f->state().imu.p_IinG, base.state().imu.p_IinG);
+    EXPECT_EQ(f->state().P, base.state().P);
+    EXPECT_EQ(f->mapPoints()->map().size(), base.mapPoints()->map().size());
+  }
 }
