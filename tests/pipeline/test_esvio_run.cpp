@@ -82,7 +82,7 @@ TEST(EsvioRun, EventsWithGroundTruthInitStayNearTheTrajectory) {
                     "--init", "groundtruth", "--stats", stats.string(), "--quiet"},
       dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("timing median per frame: events"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("(a) event processing"), std::string::npos) << r.out;
   const Score s = score(ds, out);
   std::printf("[events] poses %zu path %.2f m ATE %.4f m (%.2f %%)\n", s.poses, s.path, s.ate,
               100.0 * s.ate / s.path);
