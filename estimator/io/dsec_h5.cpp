@@ -736,8 +736,10 @@ DsecEventReader::DsecEventReader(const std::string& path, int width, int height)
     m.ms_to_idx[i] = static_cast<uint64_t>(raw[i]);
   }
   // Spot checks at both ends and 30 evenly spaced entries; next() checks every entry it passes.
-  if (!m.ms_to_idx.empty()) {
-    const std::size_t L = std::min(m.ms_to_idx.size(), static_cast<std::size_t>(needed));
+  // L = 0 for a file without events, whose table may still hold trailing entries (all 0, as
+  // checked above): nothing to check against t then.
+  const std::size_t L = std::min(m.ms_to_idx.size(), static_cast<std::size_t>(needed));
+  if (L > 0) {
     for (std::size_t s = 0; s <= 31; ++s) m.spotCheckMs(std::min(L - 1, s * (L - 1) / 31));
   }
 }

@@ -16,6 +16,7 @@
 
 #include "estimator/io/dsec_h5.h"
 #include "estimator/io/input_error.h"
+#include "tests/io/dsec_raw_file.h"
 #include "tests/test_util.h"
 
 namespace esvio::io {
@@ -23,6 +24,8 @@ namespace {
 
 namespace fs = std::filesystem;
 using core::EventArray;
+using test_raw::RawFile;
+using test_raw::writeRaw;
 
 constexpr int kW = 640;
 constexpr int kH = 480;
@@ -118,14 +121,6 @@ EventArray readAll(DsecEventReader& r, std::size_t chunk) {
 
 // ---- raw HDF5 files for the bad-input tests --------------------------------------------------
 
-struct RawFile {
-  std::vector<int64_t> p, t, x, y, ms_to_idx;
-  int64_t t_offset = 0;
-  hid_t t_type = H5T_STD_U32LE;
-  bool with_p = true, with_t = true, with_x = true, with_y = true, with_ms = true,
-       with_offset = true;
-};
-
 /// A valid DSEC-layout description of n events (relative t from 0).
 RawFile validRaw(std::size_t n) {
   const Stream s = makeStream(n, 99, 0);
@@ -139,42 +134,6 @@ RawFile validRaw(std::size_t n) {
   f.ms_to_idx = msToIdxByDefinition(f.t);
   f.t_offset = 1'600'000'000'000'000;
   return f;
-}
-
-void writeRawDataset(hid_t file, const char* name, hid_t type, const std::vector<int64_t>& v) {
-  const hsize_t dims[1] = {v.size()};
-  hid_t space = H5Screate_simple(1, dims, nullptr);
-  hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
-  H5Pset_create_intermediate_group(lcpl, 1);
-  hid_t d = H5Dcreate2(file, name, type, space, lcpl, H5P_DEFAULT, H5P_DEFAULT);
-  ASSERT_GE(d, 0);
-  if (!v.empty()) {
-    ASSERT_GE(H5Dwrite(d, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), 0);
-  }
-  H5Dclose(d);
-  H5Pclose(lcpl);
-  H5Sclose(space);
-}
-
-std::string writeRaw(const fs::path& dir, const RawFile& f, const char* name = "events.h5") {
-  const std::string path = (dir / name).string();
-  hid_t file = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  EXPECT_GE(file, 0);
-  if (f.with_p) writeRawDataset(file, "/events/p", H5T_STD_U8LE, f.p);
-  if (f.with_t) writeRawDataset(file, "/events/t", f.t_type, f.t);
-  if (f.with_x) writeRawDataset(file, "/events/x", H5T_STD_U16LE, f.x);
-  if (f.with_y) writeRawDataset(file, "/events/y", H5T_STD_U16LE, f.y);
-  if (f.with_ms) writeRawDataset(file, "/ms_to_idx", H5T_STD_U64LE, f.ms_to_idx);
-  if (f.with_offset) {
-    hid_t space = H5Screate(H5S_SCALAR);
-    hid_t d =
-        H5Dcreate2(file, "/t_offset", H5T_STD_I64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    H5Dwrite(d, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, &f.t_offset);
-    H5Dclose(d);
-    H5Sclose(space);
-  }
-  H5Fclose(file);
-  return path;
 }
 
 /// Opens path and streams it; returns the InputError text ("" if none was thrown).
@@ -372,6 +331,32 @@ TEST(DsecH5, EmptyStream) {
   EventArray out;
   EXPECT_FALSE(r.next(out, 10));
   EXPECT_TRUE(r.read(0.0, 1e9).empty());
+}
+
+// A file without events whose /ms_to_idx still has entries (all 0: [0] from writers that emit
+// millisecond 0, or a zero-filled table): valid and empty. The spot check used to index entry
+// L - 1 with L = 0 and crashed.
+TEST(DsecH5, ZeroEventsWithZeroMsToIdxEntriesReadAsEmpty) {
+  const auto dir = test::scratchDir();
+  for (const std::vector<int64_t>& ms : {std::vector<int64_t>{0}, std::vector<int64_t>(500, 0)}) {
+    RawFile f;
+    f.ms_to_idx = ms;
+    f.t_offset = 1'600'000'000'000'000;
+    const std::string path = writeRaw(dir, f);
+    DsecEventReader r(path, kW, kH);
+    EXPECT_EQ(r.size(), 0u);
+    EXPECT_EQ(r.msToIdx().size(), ms.size());
+    EXPECT_TRUE(r.read(1.6e9, 1.6e9 + 1.0).empty());
+    EventArray out;
+    EXPECT_FALSE(r.nextWindow(out, 0.01));
+    EXPECT_FALSE(r.next(out, 10));
+  }
+  // A zero-event file with a non-zero entry is still refused.
+  RawFile bad;
+  bad.ms_to_idx = {0, 1};
+  const std::string path = writeRaw(dir, bad, "bad.h5");
+  EXPECT_NE(errorOf(path).find("/ms_to_idx: entry 1 = 1 is outside [0, 0]"), std::string::npos)
+      << errorOf(path);
 }
 
 // ---- time windows and streaming ----------------------------------------------------------------
