@@ -17,7 +17,8 @@ class AtomicTextWriter;
 
 /// Streaming reader. The header must name the seven columns in order; each may carry a unit
 /// ("t [s]") or a leading '#'. Throws InputError "path:LINE: what" for missing columns, trailing
-/// garbage, non-numbers, NaN/inf, non-increasing t and a truncated last line.
+/// garbage, non-numbers, NaN/inf, non-increasing t. A last line without an end of line is read
+/// (text_parse.h).
 class ImuCsvReader {
  public:
   explicit ImuCsvReader(const std::string& path);

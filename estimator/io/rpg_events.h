@@ -27,8 +27,8 @@ struct RpgEventsOptions {
 
 /// Throws InputError "path:LINE: what" for a missing file, a missing sensor size, missing
 /// columns, trailing garbage, non-numbers, NaN/inf or negative t, non-integer or out-of-sensor
-/// pixels, polarity other than 0/1, decreasing t, and a truncated last line. Equal timestamps are
-/// legal: sensors emit many events in the same microsecond.
+/// pixels, polarity other than 0/1, decreasing t. A last line without an end of line is read
+/// (text_parse.h). Equal timestamps are legal: sensors emit many events in the same microsecond.
 class RpgEventReader {
  public:
   explicit RpgEventReader(const std::string& path, const RpgEventsOptions& options = {});

@@ -28,8 +28,6 @@ bool LineReader::next(std::string_view* line) {
     return false;
   }
   ++line_no_;
-  // getline sets eofbit only when it ran into the end of the file before a '\n'.
-  if (in_.eof()) fail("truncated last line (no end of line; file cut short?)");
   std::string_view v(buf_);
   if (!v.empty() && v.back() == '\r') v.remove_suffix(1);
   *line = v;

@@ -23,8 +23,10 @@ class LineReader {
   explicit LineReader(const std::string& path);
 
   /// Next line without its end of line ("\n" or "\r\n"); false at the end of the file. A final
-  /// line without an end of line is an error ("truncated last line"): every writer ends its lines,
-  /// so a missing one means the file was cut short and its last number may be incomplete.
+  /// line without an end of line is returned like any other: editors and many tools write files
+  /// that way, so it is no sign of a cut. A file cut short mid-line shows as a line with too few
+  /// fields, which every reader checks (expectFieldCount); a cut inside the last number cannot
+  /// be told from a shorter number in any text format.
   bool next(std::string_view* line);
 
   /// 1-based number of the line last returned by next().

@@ -25,7 +25,8 @@ struct GtFeatureFrame {
 
 /// Throws io::InputError "path:LINE: what" for: a missing file or header, a wrong column count,
 /// non-numbers / NaN / inf, a negative or non-integer id, cam not 0 or 1, t decreasing from one
-/// line to the next, the same (id, cam) twice in one frame, a truncated last line.
+/// line to the next, the same (id, cam) twice in one frame. A last line without an end of line
+/// is read (text_parse.h); one cut short has too few columns.
 class GtFeatureCsvReader {
  public:
   explicit GtFeatureCsvReader(const std::string& path);

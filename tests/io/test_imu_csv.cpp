@@ -189,10 +189,15 @@ TEST(ImuCsvErrors, NonIncreasingTime) {
   expectInputError([&] { readAll(p); }, p, 3, "is not after the previous sample");
 }
 
-TEST(ImuCsvErrors, TruncatedLastLine) {
+TEST(ImuCsvErrors, LastLineWithoutNewlineIsReadButACutOneIsNot) {
   std::string p;
   readBad(kHeader + kRow + "0.2,0,0,0,0,0,9.8", &p);
-  expectInputError([&] { readAll(p); }, p, 3, "truncated last line");
+  const auto v = readAll(p);
+  ASSERT_EQ(v.size(), 2u);
+  EXPECT_EQ(v[1].t, 0.2);
+  EXPECT_EQ(v[1].a.z(), 9.8);
+  readBad(kHeader + kRow + "0.2,0,0,0,0", &p);
+  expectInputError([&] { readAll(p); }, p, 3, "column 6 (ay) missing");
 }
 
 TEST(ImuCsvErrors, ErrorSurfacesThroughBatchRead) {

@@ -162,9 +162,15 @@ TEST(RpgEventsErrors, BadHeader) {
   expectInputError([&] { RpgEventReader r(p); }, p, 1, "sensor size 240x0 out of range");
 }
 
-TEST(RpgEventsErrors, TruncatedLastLine) {
-  const std::string p = writeFile(scratchDir(), "e.txt", kHead + "0.2 10 2");
-  expectInputError([&] { readAll(p); }, p, 3, "truncated last line");
+TEST(RpgEventsErrors, LastLineWithoutNewlineIsReadButACutOneIsNot) {
+  const auto dir = scratchDir();
+  const std::string ok = writeFile(dir, "e.txt", kHead + "0.2 10 2 0");
+  const core::EventArray ev = readAll(ok);
+  ASSERT_EQ(ev.size(), 2u);
+  EXPECT_EQ(ev.y[1], 2);
+  EXPECT_EQ(ev.p[1], -1);
+  const std::string cut = writeFile(dir, "cut.txt", kHead + "0.2 10 2");
+  expectInputError([&] { readAll(cut); }, cut, 3, "column 4 (p) missing");
 }
 
 }  // namespace

@@ -263,9 +263,21 @@ TEST(TrajectoryIoErrors, ZeroNormQuaternion) {
   expectInputError([&] { readTrajectory(p); }, p, 2, "quaternion has zero norm");
 }
 
-TEST(TrajectoryIoErrors, TruncatedLastLine) {
-  const std::string p = writeFile(scratchDir(), "t.txt", std::string(kGood) + "2 0 0 0 0 0 0 1");
-  expectInputError([&] { readTrajectory(p); }, p, 2, "truncated last line");
+// A last line without an end of line is valid (editors and many tools write that), in both
+// formats; a line cut short inside the record is still refused by its column count.
+TEST(TrajectoryIoErrors, LastLineWithoutNewlineIsReadButACutOneIsNot) {
+  const auto dir = scratchDir();
+  const std::string tum = writeFile(dir, "t.txt", std::string(kGood) + "2 0.5 0 0 0 0 0 1");
+  const core::Trajectory a = readTrajectory(tum);
+  ASSERT_EQ(a.size(), 2u);
+  EXPECT_EQ(a[1].t, 2.0);
+  EXPECT_EQ(a[1].T.p.x(), 0.5);
+  const std::string csv = writeFile(dir, "t.csv", "10,1,2,3,0,0,0,1\r\n20,1,2,3,0,0,0,1");
+  const core::Trajectory b = readTrajectory(csv);
+  ASSERT_EQ(b.size(), 2u);
+  EXPECT_EQ(b[1].t, 20e-9);
+  const std::string cut = writeFile(dir, "cut.txt", std::string(kGood) + "2 0.5 0 0 0 0");
+  expectInputError([&] { readTrajectory(cut); }, cut, 2, "column 7 (qz) missing");
 }
 
 TEST(TrajectoryIoErrors, EsimTimestampNotInteger) {

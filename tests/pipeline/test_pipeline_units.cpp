@@ -215,8 +215,10 @@ TEST(PipelineUnits, GtFeatureReaderGroupsFramesAndNamesBadLines) {
             p + "d.csv:3: id 3 cam 0 appears twice at t 1");
   EXPECT_NE(err("m.csv", head + "1.0,3,0,10,20,10\n").find("m.csv:2: column 7 (v_true) missing"),
             std::string::npos);
-  EXPECT_NE(err("t.csv", head + "1.0,3,0,10,20,10,20").find("t.csv:2: truncated last line"),
-            std::string::npos);
+  // No end of line after the last line is fine; a line cut short is not.
+  EXPECT_EQ(err("t.csv", head + "1.0,3,0,10,20,10,20"), "");
+  EXPECT_EQ(err("u.csv", head + "1.0,3,0,10,20"),
+            p + "u.csv:2: column 6 (u_true) missing: expected 7 columns, found 5");
 }
 
 TEST(PipelineUnits, GroundTruthInitGivesPoseVelocityAndBiases) {
