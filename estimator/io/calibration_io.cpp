@@ -4,6 +4,7 @@
 
 #include <Eigen/SVD>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <set>
@@ -14,6 +15,13 @@
 
 namespace esvio::io {
 namespace {
+
+// "0.00213" for messages: how far off a value is, not its exact bits.
+std::string threeDigits(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.3g", x);
+  return buf;
+}
 
 using core::Mat3;
 using core::Mat4;
@@ -182,10 +190,12 @@ Pose poseFrom3x4(Ctx& c, const Mat34& T, const std::string& where, const YAML::N
   return Pose(rotation(c, T.leftCols<3>(), where, n), Vec3(T.col(3)));
 }
 
-// Rotation angle and translation distance between two poses, both below tol.
-bool posesAgree(const Pose& A, const Pose& B, double tol) {
-  const double angle = core::logSO3(A.R().transpose() * B.R()).norm();
-  return angle <= tol && (A.p - B.p).norm() <= tol;
+// Rotation angle [rad] and translation distance [m] between two poses.
+struct PoseDifference {
+  double angle, distance;
+};
+PoseDifference poseDifference(const Pose& A, const Pose& B) {
+  return {core::logSO3(A.R().transpose() * B.R()).norm(), (A.p - B.p).norm()};
 }
 
 // rig.validate() message "cam0.intrinsics: fx must be > 0" -> InputError(file, field, reason).
@@ -340,10 +350,13 @@ core::RigCalibration kalibrFromNode(Ctx& c, const YAML::Node& root) {
   }
   // Kalibr writes T_cn_cnm1 next to T_cam_imu; a mismatch means the file was edited by hand.
   if (c1.has_T_cn_cnm1 && c1.has_T_cam_imu) {
-    if (!posesAgree(c1.T_prevtoC, rig.T_C0toC1(), c.opt().consistency_tolerance)) {
+    const PoseDifference d = poseDifference(c1.T_prevtoC, rig.T_C0toC1());
+    const double tol = c.opt().consistency_tolerance;
+    if (d.angle > tol || d.distance > tol) {
       c.fail("cam1.T_cn_cnm1", c1.T_cn_cnm1_node,
-             "disagrees with cam1.T_cam_imu * inverse(cam0.T_cam_imu) by more than " +
-                 formatDouble(c.opt().consistency_tolerance));
+             "disagrees with cam1.T_cam_imu * inverse(cam0.T_cam_imu) by " + threeDigits(d.angle) +
+                 " rad and " + threeDigits(d.distance) + " m (tolerance " + formatDouble(tol) +
+                 " rad and m): correct one of the three transforms, or remove T_cn_cnm1");
     }
   }
   if (c0.has_timeshift) rig.timeshift_cam_imu = c0.timeshift;
@@ -440,8 +453,14 @@ RosCam readRosCam(Ctx& c, const YAML::Node& n) {
 bool pairedMatrix(Ctx& cl, Ctx& cr, bool has_l, const Mat34& l, const YAML::Node& nl, bool has_r,
                   const Mat34& r, const YAML::Node& nr, const std::string& key, Mat34* out,
                   Ctx** from, YAML::Node* node) {
-  if (has_l && has_r && (l - r).cwiseAbs().maxCoeff() > cl.opt().consistency_tolerance)
-    cr.fail(key, nr, "differs from the one in " + cl.file());
+  if (has_l && has_r) {
+    const double diff = (l - r).cwiseAbs().maxCoeff();
+    if (diff > cl.opt().consistency_tolerance)
+      cr.fail(key, nr,
+              "differs from the one in " + cl.file() + " by up to " + threeDigits(diff) +
+                  " in an element (tolerance " + formatDouble(cl.opt().consistency_tolerance) +
+                  ")");
+  }
   if (has_l) {
     *out = l;
     *from = &cl;

@@ -49,8 +49,14 @@ struct CalibrationReadOptions {
   /// T_right_left (a typo'd element, 0.0187 instead of ~0.0045) is 0.0116 from a rotation.
   double rotation_repair_tolerance = 2e-2;
   /// T_cn_cnm1 vs the two T_cam_imu, and the duplicated T_right_left/T_b_c of a ROS pair, must
-  /// agree to this: rotation angle [rad] and translation [m].
-  double consistency_tolerance = 1e-6;
+  /// agree to this: rotation angle [rad] and translation [m] (ROS pair: largest element
+  /// difference). 1e-3, not 1e-6: files rounded to 4 decimals are common, and rounding every
+  /// element by up to 5e-5 moves each rotation by up to ~1e-4 rad and each translation by up to
+  /// 8.7e-5 m, so the composition of the three transforms disagrees by up to ~3.2e-4 rad and
+  /// ~2.6e-4 m + 2.1e-4 |p_cam0| m (measured on random rigs: tests/io/test_calibration_rounding).
+  /// 1e-3 (0.06 deg, 1 mm) still catches a hand edit of any consequence; it is below what a
+  /// Kalibr calibration is accurate to.
+  double consistency_tolerance = 1e-3;
   /// Print warnings (rotation repairs, IMU frame defaulted) on stderr, each once per read call.
   bool warn_on_stderr = true;
 
