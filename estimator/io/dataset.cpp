@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <stdexcept>
@@ -37,6 +38,36 @@ void DatasetPaths::checkComplete(bool require_groundtruth) const {
     if (!fs::is_regular_file(*f, ec))
       throw InputError(dir, "", "missing " + fs::path(*f).filename().string());
   }
+}
+
+std::string timeText(double t) {
+  char buf[64];
+  if (std::abs(t) < kMaxPlausibleSeconds)
+    std::snprintf(buf, sizeof(buf), "%.3f", t);
+  else
+    std::snprintf(buf, sizeof(buf), "%.4g", t);
+  return buf;
+}
+
+void requirePlausibleSeconds(const std::string& file, const std::string& where, double t) {
+  if (std::abs(t) < kMaxPlausibleSeconds) return;
+  const double a = std::abs(t);
+  const char* unit = a >= 1e17   ? "nanoseconds (divide by 1e9)"
+                     : a >= 1e14 ? "microseconds (divide by 1e6)"
+                                 : "milliseconds (divide by 1e3)";
+  throw InputError(file, where,
+                   "time " + timeText(t) + " s is implausible (over 3000 years): it looks like " +
+                       unit + "; times must be in seconds");
+}
+
+void requireOverlap(const TimeSpan& a, const TimeSpan& b, const std::string& clock) {
+  if (b.last >= a.first && b.first <= a.last) return;
+  const double gap = b.first > a.last ? b.first - a.last : a.first - b.last;
+  throw InputError(b.file, "",
+                   "times [" + timeText(b.first) + ", " + timeText(b.last) + "] s do not overlap " +
+                       fs::path(a.file).filename().string() + "'s [" + timeText(a.first) + ", " +
+                       timeText(a.last) + "] s (" + clock + "; " + timeText(gap) +
+                       " s apart): the clocks or units differ; bring both to seconds of one clock");
 }
 
 namespace {

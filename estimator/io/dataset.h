@@ -36,6 +36,29 @@ struct DatasetPaths {
   void checkComplete(bool require_groundtruth = true) const;
 };
 
+/// The time span of one input stream, for the up-front clock checks (seconds, in one clock).
+struct TimeSpan {
+  std::string file;  ///< named in the errors
+  double first = 0.0, last = 0.0;
+};
+
+/// Times at or beyond this are not seconds: 1e11 s is over 3000 years, while epoch times in
+/// milliseconds, microseconds or nanoseconds are 1.7e12, 1.7e15, 1.7e18.
+inline constexpr double kMaxPlausibleSeconds = 1e11;
+
+/// Throws InputError(file, where, ...) unless |t| < kMaxPlausibleSeconds, saying which unit the
+/// value looks like.
+void requirePlausibleSeconds(const std::string& file, const std::string& where, double t);
+
+/// Throws InputError(b.file, "", ...) naming both files and both ranges when the spans do not
+/// overlap (a clock or unit mismatch: streaming them would run through the gap, or produce
+/// nothing). `clock` says which clock the numbers are in, e.g. "camera clock".
+void requireOverlap(const TimeSpan& a, const TimeSpan& b, const std::string& clock);
+
+/// "12.345" for a time in seconds in messages (millisecond resolution); "1.7e+18" beyond
+/// kMaxPlausibleSeconds.
+std::string timeText(double t);
+
 /// A meta.yaml value: text, number, integer, flag or list of numbers.
 using MetaValue = std::variant<std::string, double, int64_t, bool, std::vector<double>>;
 /// Keys are dotted paths ("noise.imu.gyroscope_noise_density") written as nested maps; each

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -36,6 +37,35 @@ bool LineReader::next(std::string_view* line) {
 
 void LineReader::fail(const std::string& what) const {
   throw InputError(path_, std::to_string(line_no_), what);
+}
+
+std::string lastDataLine(const std::string& path) {
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  if (!in) return "";
+  const std::streamoff size = in.tellg();
+  const std::streamoff n = std::min<std::streamoff>(size, 64 * 1024);
+  std::string tail(static_cast<std::size_t>(n), '\0');
+  in.seekg(size - n);
+  if (!in.read(tail.data(), n)) return "";
+  std::string_view rest(tail);
+  // When the window starts inside the file (n < size), its first line may be cut: never the
+  // answer. begin_min is where the first whole line starts.
+  std::size_t begin_min = 0;
+  if (n < size) {
+    const std::size_t nl = rest.find('\n');
+    if (nl == std::string_view::npos) return "";
+    begin_min = nl + 1;
+  }
+  while (!rest.empty()) {
+    const std::size_t nl = rest.rfind('\n', rest.size() - 1);
+    const std::size_t begin = nl == std::string_view::npos ? 0 : nl + 1;
+    if (begin < begin_min) return "";
+    const std::string_view line = rest.substr(begin);
+    if (!isBlankOrComment(line)) return std::string(trim(line));
+    if (nl == std::string_view::npos) break;
+    rest = rest.substr(0, nl);
+  }
+  return "";
 }
 
 std::string_view trim(std::string_view s) {

@@ -43,6 +43,11 @@ class LineReader {
   std::size_t line_no_ = 0;
 };
 
+/// The file's last line that is neither blank nor a comment, without its end of line, read from
+/// the end of the file (cheap whatever its size); empty if the last 64 KiB hold none or the file
+/// cannot be read. For a quick look at where a stream ends; its reader still checks the line.
+std::string lastDataLine(const std::string& path);
+
 /// Removes leading and trailing blanks (space, tab, CR).
 std::string_view trim(std::string_view s);
 

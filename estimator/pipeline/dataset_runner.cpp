@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <stdexcept>
@@ -11,6 +12,7 @@
 #include "estimator/io/dsec_h5.h"
 #include "estimator/io/imu_csv.h"
 #include "estimator/io/input_error.h"
+#include "estimator/io/text_parse.h"
 #include "estimator/io/trajectory_io.h"
 #include "estimator/pipeline/gt_features_csv.h"
 
@@ -93,6 +95,143 @@ DatasetRunner::DatasetRunner(const std::string& dir, const core::RigCalibration&
       gt_.clear();
     }
   }
+  checkClocks();
+}
+
+namespace {
+
+std::string seconds(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.3g", s);
+  return buf;
+}
+
+}  // namespace
+
+void DatasetRunner::checkClocks() {
+  const double td = rig_.timeshift_cam_imu;  // t_imu = t_cam + td
+  const bool events = opt_.features == FeatureSource::kEvents;
+  InputFaults& f = faults_;
+
+  // The IMU, read once in full: it is small (~40 bytes a sample) and gaps need every sample.
+  io::ImuCsvReader imu(paths_.imu);
+  std::vector<double> t_imu;
+  for (core::ImuSample m; imu.next(&m);) t_imu.push_back(m.t);
+  if (t_imu.empty()) throw io::InputError(paths_.imu, "", "no IMU samples (only the header)");
+  io::requirePlausibleSeconds(paths_.imu, "", t_imu.front());
+  io::requirePlausibleSeconds(paths_.imu, "", t_imu.back());
+  f.imu_samples = t_imu.size();
+  if (t_imu.size() >= 2) {
+    std::vector<double> dt(t_imu.size() - 1);
+    for (std::size_t i = 0; i + 1 < t_imu.size(); ++i) dt[i] = t_imu[i + 1] - t_imu[i];
+    std::vector<double> sorted = dt;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    f.imu_median_interval_s = sorted[sorted.size() / 2];
+    // 10 Hz .. 100 kHz: slower is no IMU for odometry, and times in milliseconds or
+    // nanoseconds counted from 0 land outside by factors of 1000.
+    if (f.imu_median_interval_s < 1e-5 || f.imu_median_interval_s > 0.1)
+      throw io::InputError(paths_.imu, "",
+                           "median sample interval " + seconds(f.imu_median_interval_s) +
+                               " s is implausible for an IMU (expected 1e-05 to 0.1 s, 10 Hz to "
+                               "100 kHz): are the times in seconds?");
+    f.imu_gap_bound_s = 10.0 * f.imu_median_interval_s;
+    std::size_t longest = 0;
+    for (std::size_t i = 0; i < dt.size(); ++i) {
+      if (dt[i] > f.imu_gap_bound_s) ++f.imu_gaps;
+      if (dt[i] > dt[longest]) longest = i;
+    }
+    f.imu_gap_max_s = dt[longest];
+    if (f.imu_gaps > 0)
+      f.warnings.push_back(paths_.imu + ": " + std::to_string(f.imu_gaps) + " gap(s) longer than " +
+                           seconds(f.imu_gap_bound_s) +
+                           " s (10x the median interval), the longest " + seconds(f.imu_gap_max_s) +
+                           " s after t = " + io::timeText(t_imu[longest]) + " s: no IMU there");
+  }
+  // All spans in the camera clock.
+  const io::TimeSpan imu_span{paths_.imu, t_imu.front() - td, t_imu.back() - td};
+  const std::string clock = "camera clock, imu.csv times minus timeshift_cam_imu";
+
+  std::vector<io::TimeSpan> data;  // what the frames come from
+  if (events) {
+    const char* name[2] = {"left", "right"};
+    std::array<std::optional<io::TimeSpan>, 2> cam;
+    for (int i = 0; i < 2; ++i) {
+      const io::DsecEventReader& r = *s_->events[i];
+      if (r.size() == 0) {
+        f.camera_without_events[i] = true;
+        f.warnings.push_back(r.path() + ": no events at all: the " + name[i] +
+                             " camera is blind for the whole run");
+        continue;
+      }
+      io::requirePlausibleSeconds(r.path(), "/t_offset", r.tFirst());
+      cam[i] = io::TimeSpan{r.path(), r.tFirst(), r.tLast()};
+      data.push_back(*cam[i]);
+      events_t_last_ = data.size() == 1 ? r.tLast() : std::max(events_t_last_, r.tLast());
+    }
+    if (!cam[0] && !cam[1])
+      throw io::InputError(paths_.events_left, "",
+                           "no events, and none in events_right.h5 either: nothing to track "
+                           "(for a dataset without events use --features gt)");
+    if (cam[0] && cam[1]) {
+      io::requireOverlap(*cam[0], *cam[1], "camera clock");
+      for (int i = 0; i < 2; ++i) {
+        const io::TimeSpan& me = *cam[i];
+        const io::TimeSpan& other = *cam[1 - i];
+        const double missing =
+            std::max(0.0, me.first - other.first) + std::max(0.0, other.last - me.last);
+        if (missing > 0.5) {
+          f.camera_missing_s[i] = missing;
+          f.warnings.push_back(me.file + ": events over [" + io::timeText(me.first) + ", " +
+                               io::timeText(me.last) + "] s only, the " + name[1 - i] +
+                               " camera over [" + io::timeText(other.first) + ", " +
+                               io::timeText(other.last) + "] s: the " + name[i] +
+                               " camera is blind for " + seconds(missing) + " s of it");
+        }
+      }
+    }
+  } else {
+    double t0 = 0.0;
+    if (s_->features->peekTime(&t0)) {
+      io::requirePlausibleSeconds(s_->features->path(), "", t0);
+      double t1 = t0;
+      const std::string last = io::lastDataLine(s_->features->path());
+      const std::size_t comma = last.find(',');
+      double v = 0.0;
+      // A malformed last line is its reader's to report, when the run gets there.
+      if (io::parseDouble(io::trim(std::string_view(last).substr(0, comma)), &v) && v >= t0) t1 = v;
+      data.push_back({s_->features->path(), t0 - td, t1 - td});
+    }
+  }
+  if (data.empty()) return;
+  for (const io::TimeSpan& d : data) io::requireOverlap(imu_span, d, clock);
+
+  double first = data[0].first, last = data[0].last;
+  for (const io::TimeSpan& d : data) {
+    first = std::min(first, d.first);
+    last = std::max(last, d.last);
+  }
+  const double bound = std::max(f.imu_gap_bound_s, 0.05);
+  const double before = imu_span.first - first, after = last - imu_span.last;
+  if (before > bound) {
+    f.imu_missing_start_s = before;
+    f.warnings.push_back(paths_.imu + ": starts " + seconds(before) + " s after the " +
+                         (events ? "events" : "feature tracks") + " (first IMU sample at " +
+                         io::timeText(t_imu.front()) + " s): no IMU for the frames before");
+  }
+  if (after > bound) {
+    f.imu_missing_end_s = after;
+    f.warnings.push_back(paths_.imu + ": ends " + seconds(after) + " s before the " +
+                         (events ? "events" : "feature tracks") + " (last IMU sample at " +
+                         io::timeText(t_imu.back()) + " s): no IMU for the frames after");
+  }
+  if (gt_.empty()) return;
+  const io::TimeSpan gt{paths_.groundtruth, gt_.front().t - td, gt_.back().t - td};
+  if (opt_.init == InitMode::kGroundTruth) {
+    io::requireOverlap({data[0].file, first, last}, gt, clock);
+  } else if (gt.last < first || gt.first > last) {
+    gt_.clear();  // only the progress hint, and a wrong one
+    f.warnings.push_back(paths_.groundtruth + ": does not overlap the data in time; ignored");
+  }
 }
 
 DatasetRunner::~DatasetRunner() = default;
@@ -161,7 +300,8 @@ void DatasetRunner::run(Odometry& odo, const Progress& progress) {
       // Every event with t < tb is in; file times are whole microseconds, so also every event
       // with t <= tb - 0.5 us (the front-end's promise is "t <= t_end"). Capped at the last
       // event: no frame beyond the data, so the frames do not depend on event_window.
-      const double t_last = std::max(s_->events[0]->tLast(), s_->events[1]->tLast());
+      // (An empty file's tLast() is its t_offset, no event time: events_t_last_ skips it.)
+      const double t_last = events_t_last_;
       odo.feedEvents(left, right, std::min(tb - 0.5e-6, t_last));
       events_done = tb > t_last;
     }

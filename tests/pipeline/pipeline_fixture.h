@@ -40,10 +40,13 @@ inline std::string quote(const std::string& s) {
   return q + "'";
 }
 
-/// Runs ESVIO_TOOLS_DIR/<tool> with the arguments; stdout/stderr go to files in `dir`.
+/// Runs ESVIO_TOOLS_DIR/<tool> with the arguments; stdout/stderr go to files in `dir`. With
+/// timeout_s > 0 the tool is killed after that long (exit code 124), so a test of a former hang
+/// fails instead of hanging.
 inline ToolResult runTool(const std::string& tool, const std::vector<std::string>& args,
-                          const fs::path& dir) {
-  std::string cmd = quote((fs::path(ESVIO_TOOLS_DIR) / tool).string());
+                          const fs::path& dir, int timeout_s = 0) {
+  std::string cmd = timeout_s > 0 ? "timeout " + std::to_string(timeout_s) + " " : std::string();
+  cmd.append(quote((fs::path(ESVIO_TOOLS_DIR) / tool).string()));
   // append() rather than "literal" + std::string&&: GCC 12 warns falsely (-Wrestrict, PR 105329)
   // on the latter.
   for (const auto& a : args) cmd.append(" ").append(quote(a));

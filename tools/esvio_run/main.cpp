@@ -124,6 +124,10 @@ int main(int argc, char** argv) {
                                   where + ": runner." + e);
 
     pipeline::DatasetRunner runner(dataset, rig, opt, ropt);
+    // Faults in the input that still leave something to run on: said before the run, counted
+    // in --stats.
+    for (const std::string& w : runner.inputFaults().warnings)
+      std::fprintf(stderr, "esvio_run: warning: %s\n", w.c_str());
     pipeline::Odometry odo(rig, opt);
     tools::ProgressLine progress;
     runner.run(odo, [&](double done, double total) {
@@ -230,6 +234,17 @@ int main(int argc, char** argv) {
                     {"features_rejected_chi2", fs_.features_rejected_chi2},
                     {"features_rejected_triangulation", fs_.features_rejected_triangulation},
                     {"covariance_repairs", fs_.covariance_repairs}};
+      const pipeline::InputFaults& in = runner.inputFaults();
+      j["input_faults"] = {{"imu_samples", in.imu_samples},
+                           {"imu_median_interval_s", in.imu_median_interval_s},
+                           {"imu_gap_bound_s", in.imu_gap_bound_s},
+                           {"imu_gaps", in.imu_gaps},
+                           {"imu_gap_max_s", in.imu_gap_max_s},
+                           {"imu_missing_start_s", in.imu_missing_start_s},
+                           {"imu_missing_end_s", in.imu_missing_end_s},
+                           {"camera_without_events", in.camera_without_events},
+                           {"camera_missing_s", in.camera_missing_s},
+                           {"warnings", in.warnings}};
       nlohmann::json cfg = nlohmann::json::object();
       for (const auto& [k, v] : pipeline::configValues(opt, ropt)) cfg[k] = v;
       j["options"] = cfg;

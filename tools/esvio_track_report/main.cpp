@@ -185,8 +185,33 @@ int main(int argc, char** argv) {
     }
     frontend::truth::TrackEvaluator eval(rig, truth_opt);
 
-    const double t0 = std::min(reader[0].tFirst(), reader[1].tFirst());
-    double t_stop = std::max(reader[0].tLast(), reader[1].tLast());
+    // The span of the cameras that have events (an empty file's tFirst() is its t_offset, not
+    // an event time; counting it could make a loop of 1e11 windows). The clocks must overlap:
+    // streaming through a gap between them takes hours and scores nothing.
+    std::vector<io::TimeSpan> spans;
+    for (int i = 0; i < 2; ++i) {
+      if (reader[i].size() == 0) {
+        std::fprintf(stderr, "esvio_track_report: warning: %s: no events at all\n",
+                     reader[i].path().c_str());
+        continue;
+      }
+      io::requirePlausibleSeconds(reader[i].path(), "/t_offset", reader[i].tFirst());
+      spans.push_back({reader[i].path(), reader[i].tFirst(), reader[i].tLast()});
+    }
+    if (spans.empty())
+      throw io::InputError(paths.events_left, "",
+                           "no events, and none in events_right.h5 either: nothing to track");
+    if (spans.size() == 2) io::requireOverlap(spans[0], spans[1], "camera clock");
+    if (!gt.empty())
+      io::requireOverlap(spans[0],
+                         {paths.groundtruth, gt.front().t - rig.timeshift_cam_imu,
+                          gt.back().t - rig.timeshift_cam_imu},
+                         "camera clock, ground-truth times minus timeshift_cam_imu");
+    double t0 = spans[0].first, t_stop = spans[0].last;
+    for (const io::TimeSpan& s : spans) {
+      t0 = std::min(t0, s.first);
+      t_stop = std::max(t_stop, s.last);
+    }
     if (duration > 0.0) t_stop = std::min(t_stop, t0 + duration);
     const double dt = 0.01;
     std::deque<LabelledEvent> pending;  // left events not yet assigned to a frame
