@@ -10,10 +10,14 @@ namespace esvio::frontend {
 std::string EventFrontendOptions::validate() const {
   if (const std::string e = time_surface.validate(); !e.empty()) return "time_surface." + e;
   if (const std::string e = tracker.validate(); !e.empty()) return "tracker." + e;
-  if (mode == FrameMode::kFixedRate && !(std::isfinite(frame_rate) && frame_rate > 0.0))
-    return "frame_rate: must be positive [Hz]";
-  if (mode == FrameMode::kEventCount && events_per_frame < 1)
-    return "events_per_frame: must be at least 1";
+  // Upper bounds: every frame runs the tracker (milliseconds), so 1e9 Hz never finishes a
+  // second of data; 1 kHz is already far beyond what the tracker sustains. Likewise a frame every
+  // few events.
+  if (mode == FrameMode::kFixedRate &&
+      !(std::isfinite(frame_rate) && frame_rate > 0.0 && frame_rate <= 1000.0))
+    return "frame_rate: must be in (0, 1000] Hz";
+  if (mode == FrameMode::kEventCount && (events_per_frame < 100 || events_per_frame > 100000000))
+    return "events_per_frame: must be in 100..1e8, got " + std::to_string(events_per_frame);
   return "";
 }
 

@@ -63,17 +63,28 @@ FbFlow forwardBackwardKlt(const std::vector<cv::Mat>& from, const std::vector<cv
 
 std::string StereoTrackerOptions::validate() const {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
-  if (smoothing_kernel < 0 || (smoothing_kernel > 0 && smoothing_kernel % 2 == 0))
-    return "smoothing_kernel: must be 0 or an odd size";
-  if (max_features < 1) return "max_features: must be at least 1";
-  if (!positive(min_distance)) return "min_distance: must be positive";
+  // Upper bounds: far beyond any useful setting, low enough that OpenCV neither allocates
+  // gigabytes (a KLT window of 100001 px asks for 40 GB) nor runs for hours.
+  auto oddIn = [](int v, int lo, int hi) { return v >= lo && v <= hi && v % 2 == 1; };
+  const std::string got = ", got ";
+  if (smoothing_kernel != 0 && !oddIn(smoothing_kernel, 1, 31))
+    return "smoothing_kernel: must be 0 or an odd size in 1..31" + got +
+           std::to_string(smoothing_kernel);
+  if (max_features < 1 || max_features > 10000)
+    return "max_features: must be in 1..10000" + got + std::to_string(max_features);
+  if (!(positive(min_distance) && min_distance <= 10000.0))
+    return "min_distance: must be in (0, 10000] px";
   if (!(quality_level > 0.0 && quality_level < 1.0)) return "quality_level: must be in (0, 1)";
-  if (block_size < 3 || block_size % 2 == 0) return "block_size: must be an odd size >= 3";
-  if (border < 0) return "border: must be >= 0";
-  if (!(duplicate_distance >= 0.0)) return "duplicate_distance: must be >= 0";
-  if (klt_window < 5 || klt_window % 2 == 0) return "klt_window: must be an odd size >= 5";
+  if (!oddIn(block_size, 3, 31))
+    return "block_size: must be an odd size in 3..31" + got + std::to_string(block_size);
+  if (border < 0 || border > 10000) return "border: must be in 0..10000 px";
+  if (!(duplicate_distance >= 0.0 && duplicate_distance <= 1000.0))
+    return "duplicate_distance: must be in [0, 1000] px";
+  if (!oddIn(klt_window, 5, 101))
+    return "klt_window: must be an odd size in 5..101 px" + got + std::to_string(klt_window);
   if (klt_levels < 0 || klt_levels > 8) return "klt_levels: must be in 0..8";
-  if (klt_iterations < 1) return "klt_iterations: must be at least 1";
+  if (klt_iterations < 1 || klt_iterations > 1000)
+    return "klt_iterations: must be in 1..1000" + got + std::to_string(klt_iterations);
   if (!positive(klt_epsilon)) return "klt_epsilon: must be positive";
   if (!positive(fb_threshold)) return "fb_threshold: must be positive";
   if (!(std::isfinite(klt_error_ratio) && (klt_error_ratio == 0.0 || klt_error_ratio >= 1.0)))
@@ -86,7 +97,8 @@ std::string StereoTrackerOptions::validate() const {
   if (!positive(stereo_fb_threshold)) return "stereo_fb_threshold: must be positive";
   if (!positive(stereo_epipolar_threshold)) return "stereo_epipolar_threshold: must be positive";
   if (!(stereo_min_depth >= 0.0)) return "stereo_min_depth: must be >= 0";
-  if (!(stereo_max_depth > stereo_min_depth)) return "stereo_max_depth: must exceed stereo_min_depth";
+  if (!(stereo_max_depth > stereo_min_depth && std::isfinite(stereo_max_depth)))
+    return "stereo_max_depth: must be finite and exceed stereo_min_depth";
   if (!positive(stereo_init_depth)) return "stereo_init_depth: must be positive";
   if (!(std::isfinite(stereo_depth_change) && stereo_depth_change >= 0.0))
     return "stereo_depth_change: must be >= 0 (0 = off)";
@@ -98,9 +110,9 @@ StereoTrackerOptions StereoTrackerOptions::forImageWidth(int width) {
   const double s = std::max(width, 1) / 640.0;
   o.min_distance = std::max(6.0, o.min_distance * s);
   const int win = static_cast<int>(std::lround(o.klt_window * s)) | 1;
-  o.klt_window = std::max(15, win);
+  o.klt_window = std::clamp(win, 15, 101);  // within validate()'s range for any sensor
   o.klt_levels = width >= 480 ? 3 : 2;
-  o.max_features = std::max(60, static_cast<int>(std::lround(o.max_features * s)));
+  o.max_features = std::clamp(static_cast<int>(std::lround(o.max_features * s)), 60, 10000);
   return o;
 }
 

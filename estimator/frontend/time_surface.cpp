@@ -7,7 +7,8 @@
 namespace esvio::frontend {
 
 std::string TimeSurfaceOptions::validate() const {
-  if (!(std::isfinite(eta) && eta > 0.0)) return "eta: must be a positive number of seconds";
+  // Above 10 s every pixel that ever fired stays bright: no longer a time surface.
+  if (!(std::isfinite(eta) && eta > 0.0 && eta <= 10.0)) return "eta: must be in (0, 10] s";
   return "";
 }
 

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <sstream>
 
 #include "estimator/io/input_error.h"
@@ -229,8 +230,16 @@ std::string lineOf(const YAML::Node& n) {
 // Walks the map, applying every scalar leaf; prefix is the dotted path so far.
 void apply(const YAML::Node& node, const std::string& prefix, const std::string& name,
            const std::vector<Binding>& table) {
+  // yaml-cpp keeps both entries of a repeated key and a lookup finds one of them: a silently
+  // ignored value. YAML itself forbids repeated keys in a map.
+  std::map<std::string, int> first_line;
   for (const auto& kv : node) {
     const std::string key = prefix + kv.first.as<std::string>();
+    const int line = kv.first.Mark().line + 1;
+    if (const auto [it, fresh] = first_line.emplace(key, line); !fresh)
+      throw io::InputError(name, std::to_string(line),
+                           "duplicate key '" + key + "' (first at line " +
+                               std::to_string(it->second) + "): remove one of the two");
     const YAML::Node& v = kv.second;
     const bool is_parent = std::any_of(table.begin(), table.end(), [&](const Binding& b) {
       return b.key.size() > key.size() && b.key.compare(0, key.size() + 1, key + ".") == 0;

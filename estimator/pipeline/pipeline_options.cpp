@@ -44,7 +44,8 @@ std::string GroundTruthInitOptions::validate() const {
   if (!positive(sigma_velocity)) return "sigma_velocity: must be > 0 [m/s]";
   if (!positive(sigma_bg)) return "sigma_bg: must be > 0 [rad/s]";
   if (!positive(sigma_ba)) return "sigma_ba: must be > 0 [m/s^2]";
-  if (!positive(velocity_half_window)) return "velocity_half_window: must be > 0 [s]";
+  if (!(positive(velocity_half_window) && velocity_half_window <= 1.0))
+    return "velocity_half_window: must be in (0, 1] s";
   return "";
 }
 
@@ -53,9 +54,11 @@ std::string PipelineOptions::validate() const {
   if (!(e = frontend.validate()).empty()) return "frontend." + e;
   if (!(e = msckf.validate()).empty()) return "msckf." + e;
   if (!(e = groundtruth_init.validate()).empty()) return "groundtruth_init." + e;
-  if (!std::isfinite(output_rate) || output_rate < 0.0)
-    return "output_rate: must be >= 0 [Hz] (0 = every frame)";
-  if (!std::isfinite(imu_margin) || imu_margin < 0.0) return "imu_margin: must be >= 0 [s]";
+  if (!(output_rate >= 0.0 && output_rate <= 10000.0))
+    return "output_rate: must be in [0, 10000] Hz (0 = every frame)";
+  // A frame waits for IMU up to this far ahead: beyond a second it waits for data that a
+  // propagation would extrapolate over anyway.
+  if (!(imu_margin >= 0.0 && imu_margin <= 1.0)) return "imu_margin: must be in [0, 1] s";
   return "";
 }
 
@@ -66,8 +69,12 @@ PipelineOptions PipelineOptions::defaultsFor(const core::RigCalibration& rig) {
 }
 
 std::string RunnerOptions::validate() const {
-  if (!positive(event_window)) return "event_window: must be > 0 [s]";
-  if (!std::isfinite(imu_lookahead) || imu_lookahead < 0.0) return "imu_lookahead: must be >= 0 [s]";
+  // Windows below 0.1 ms make millions of reads per second of data (a hang, not an error);
+  // above 10 s the events of one window of a busy recording no longer fit in memory.
+  if (!(event_window >= 1e-4 && event_window <= 10.0))
+    return "event_window: must be in [0.0001, 10] s";
+  if (!(imu_lookahead >= 0.0 && imu_lookahead <= 10.0))
+    return "imu_lookahead: must be in [0, 10] s";
   if (!std::isfinite(max_duration) || max_duration < 0.0)
     return "max_duration: must be >= 0 [s] (0 = all)";
   return "";
