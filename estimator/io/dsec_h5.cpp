@@ -119,11 +119,21 @@ bool ensureBlosc() {
 
 std::string partialPath(const std::string& path) { return path + ".partial"; }
 
+/// A creation property list (file, group or dataset) that does not stamp the object with its
+/// creation / modification times, which HDF5 does by default: with them two writes of the same
+/// data differ byte for byte and a dataset cannot be verified by checksum.
+Hid untimedPlist(hid_t cls, const std::string& path) {
+  Hid p(H5Pcreate(cls), H5Pclose);
+  if (!p.valid() || H5Pset_obj_track_times(p.get(), false) < 0)
+    throw std::runtime_error(path + ": cannot set up HDF5 creation properties: " + hdf5Error());
+  return p;
+}
+
 /// Dataset creation properties: chunked, extendible, compressed as asked.
 Hid makeDcpl(std::size_t chunk, H5Compression compression, int level, const std::string& path) {
-  Hid dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  Hid dcpl = untimedPlist(H5P_DATASET_CREATE, path);
   const hsize_t dims[1] = {static_cast<hsize_t>(chunk)};
-  bool ok = dcpl.valid() && H5Pset_chunk(dcpl.get(), 1, dims) >= 0 &&
+  bool ok = H5Pset_chunk(dcpl.get(), 1, dims) >= 0 &&
             H5Pset_fill_time(dcpl.get(), H5D_FILL_TIME_NEVER) >= 0;
   if (ok && compression == H5Compression::kGzip) {
     // Shuffle groups the bytes of multi-byte integers; slowly varying t and y compress far better.
@@ -239,7 +249,8 @@ void writeStringAttribute(hid_t obj, const char* name, const std::string& value,
 
 Hid createPartialFile(const std::string& path) {
   const std::string partial = partialPath(path);
-  Hid file(H5Fcreate(partial.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+  Hid fcpl = untimedPlist(H5P_FILE_CREATE, path);  // the root group's times
+  Hid file(H5Fcreate(partial.c_str(), H5F_ACC_TRUNC, fcpl.get(), H5P_DEFAULT), H5Fclose);
   if (!file.valid())
     throw std::runtime_error(partial + ": cannot create HDF5 file: " + hdf5Error());
   return file;
@@ -429,6 +440,12 @@ DsecEventWriter::DsecEventWriter(const std::string& path, const Options& options
   const std::size_t c = options.chunk_size;
   const H5Compression z = options.compression;
   const int l = options.level;
+  {  // explicitly, not as an intermediate group of /events/p: those get the default (timed) plist
+    Hid gcpl = untimedPlist(H5P_GROUP_CREATE, path);
+    Hid g(H5Gcreate2(f, "/events", H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose);
+    if (!g.valid())
+      throw std::runtime_error(path + ":/events: cannot create group: " + hdf5Error());
+  }
   // Dataset order as in DSEC files (alphabetical, as h5py lists them).
   impl_->p = std::make_unique<Appender<uint8_t>>(f, "/events/p", c, z, l, path);
   impl_->t = std::make_unique<Appender<uint32_t>>(f, "/events/t", c, z, l, path);
@@ -521,7 +538,8 @@ void DsecEventWriter::close() {
   {
     const int64_t offset = m.t_offset_us.value_or(0);
     Hid space(H5Screate(H5S_SCALAR), H5Sclose);
-    Hid d(H5Dcreate2(f, "/t_offset", H5T_STD_I64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT,
+    Hid dcpl = untimedPlist(H5P_DATASET_CREATE, m.path);
+    Hid d(H5Dcreate2(f, "/t_offset", H5T_STD_I64LE, space.get(), H5P_DEFAULT, dcpl.get(),
                      H5P_DEFAULT),
           H5Dclose);
     if (!d.valid() ||
