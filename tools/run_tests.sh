@@ -21,10 +21,29 @@ cmake --build build/asan -j"$jobs"
 # The longest system runs (20-60 s each under the sanitizers) are left to the Release stage above
 # to keep the whole run under 30 minutes on 2 cores; the same code paths run under the
 # sanitizers in the shorter tests of the same suites (DynamicInit.NoiseFree*, MsckfSystem.*,
-# EsvioRun.Gt*).
-asan_skip='DynamicInit\.NoisyMovingStartWithinBounds|MsckfInit\.FullRunFromMovingStartWithAutoInit'
-asan_skip+='|EsvioRun\.EventsWithGroundTruthInitStayNearTheTrajectory|DynamicInit\.RejectsNoMotion'
-asan_skip+='|MsckfSystem\.OnlineCalibrationConverges|MsckfSystem\.NoiseFreeHandheldDrift|DynamicInit\.DrivingStart|BundledScene\.'
+# EsvioRun.Gt*). Whole test names, anchored: an unanchored name skips every test it is a prefix
+# of (DynamicInit.RejectsNoMotion once skipped the garbage-input test
+# DynamicInit.RejectsNoMotionTooFewFeaturesAndGarbage, which most needs the sanitizers). A
+# trailing "/*" stands for every parameter of a value-parameterised test (ctest names them
+# Prefix/Suite.Test/param). Every line defining the list starts with "asan_skip"
+# (tests/pipeline/test_ci_skip_list.cpp evaluates them and checks them against the tests).
+asan_skip_tests=(DynamicInit.NoisyMovingStartWithinBounds MsckfInit.FullRunFromMovingStartWithAutoInit)
+asan_skip_tests+=(EsvioRun.EventsWithGroundTruthInitStayNearTheTrajectory)
+asan_skip_tests+=(MsckfSystem.OnlineCalibrationConverges MsckfSystem.NoiseFreeHandheldDriftBelow1cmOver60s)
+asan_skip_tests+=(DynamicInit.DrivingStartTiltBelowHalfADegree)
+asan_skip_tests+=("Scenes/BundledScene.RendersEveryViewWithFewBlankPixelsAndManyCorners/*")
+asan_skip_tests+=("Scenes/BundledScene.SimulatesToADatasetTheReadersLoad/*")
+asan_skip_tests+=(BundledScene.StreetDrivingOnGroundTruthTracksWithin005Percent)
+asan_skip_regex() { local r="${1//./\\.}"; [[ $r == */\* ]] && r="${r%\*}.*"; printf '%s' "$r"; }
+asan_skip="^($(for t in "${asan_skip_tests[@]}"; do printf '%s|' "$(asan_skip_regex "$t")"; done))"
+asan_skip="${asan_skip%|)})\$"
+# A renamed test must not silently drop out of the list: every entry names an existing test.
+for t in "${asan_skip_tests[@]}"; do
+  if ! (cd build/asan && ctest -N -R "^$(asan_skip_regex "$t")\$" | grep -q ' Test *#'); then
+    echo "tools/run_tests.sh: no test '$t' for the sanitizer skip list; update asan_skip_tests" >&2
+    exit 1
+  fi
+done
 (cd build/asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest -j"$jobs" --output-on-failure --timeout 1200 -E "$asan_skip")
