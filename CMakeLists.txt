@@ -23,6 +23,19 @@ if(ESVIO_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
+# libFuzzer targets for the text readers (tests/fuzz): Debian's clang, e.g.
+#   cmake -S . -B build/fuzz -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ -DESVIO_FUZZ=ON
+# Everything is built with the fuzzer's coverage instrumentation and ASan + UBSan; only the
+# fuzz_* binaries link the fuzzer's main. The default build needs none of it.
+option(ESVIO_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only)" OFF)
+if(ESVIO_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "ESVIO_FUZZ=ON needs clang: -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)

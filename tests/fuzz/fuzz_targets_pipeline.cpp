@@ -1,0 +1,47 @@
+#include "tests/fuzz/fuzz_targets.h"
+
+#include "estimator/pipeline/gt_features_csv.h"
+#include "estimator/pipeline/pipeline_config.h"
+#include "estimator/pipeline/pipeline_options.h"
+
+// The targets of the readers in estimator/pipeline (a separate file: the io targets' fuzz
+// binaries then need only the io library).
+namespace esvio::fuzz {
+namespace fs = std::filesystem;
+
+namespace {
+
+void pipelineConfig(const fs::path&, const uint8_t* d, std::size_t n) {
+  pipeline::PipelineOptions o;
+  pipeline::RunnerOptions r;
+  pipeline::applyConfigText(std::string(reinterpret_cast<const char*>(d), n), "opts.yaml", &o, &r);
+  // What esvio_run does next; an invalid value is a message, never a crash.
+  if (o.validate().empty() && r.validate().empty()) pipeline::configValues(o, r);
+}
+
+void gtFeatures(const fs::path& dir, const uint8_t* d, std::size_t n) {
+  pipeline::GtFeatureCsvReader r(writeInput(dir, "gt_features.csv", d, n));
+  pipeline::GtFeatureFrame f;
+  double t = 0.0;
+  while (r.peekTime(&t) && r.next(&f)) {
+  }
+}
+
+}  // namespace
+
+const std::vector<Target>& pipelineTargets() {
+  static const std::vector<Target> t = {{"pipeline_config", &pipelineConfig},
+                                        {"gt_features", &gtFeatures}};
+  return t;
+}
+
+const std::vector<Target>& targets() {
+  static const std::vector<Target> all = [] {
+    std::vector<Target> v = ioTargets();
+    v.insert(v.end(), pipelineTargets().begin(), pipelineTargets().end());
+    return v;
+  }();
+  return all;
+}
+
+}  // namespace esvio::fuzz

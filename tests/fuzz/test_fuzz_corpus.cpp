@@ -1,0 +1,35 @@
+// Replays the fuzz corpus (tests/fuzz/corpus/<target>/: seeds and the inputs the fuzzers found)
+// through every target in an ordinary build: no clang needed, and a fixed reader stays fixed.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+
+#include "tests/fuzz/fuzz_targets.h"
+#include "tests/test_util.h"
+
+namespace fs = std::filesystem;
+
+TEST(FuzzCorpus, EveryInputEndsNormallyOrWithAnInputError) {
+  const fs::path dir = esvio::test::scratchDir();
+  const fs::path corpus = esvio::test::sourceDir() / "tests" / "fuzz" / "corpus";
+  std::size_t total = 0;
+  for (const esvio::fuzz::Target& t : esvio::fuzz::targets()) {
+    const fs::path folder = corpus / t.name;
+    ASSERT_TRUE(fs::is_directory(folder)) << folder;
+    std::size_t n = 0;
+    for (const auto& e : fs::directory_iterator(folder)) {
+      std::ifstream in(e.path(), std::ios::binary);
+      const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+      SCOPED_TRACE(e.path().string());
+      // runOne aborts on anything but success or an InputError: the test then crashes.
+      esvio::fuzz::runOne(t, dir, reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
+      ++n;
+    }
+    EXPECT_GE(n, 3u) << t.name << ": a seed corpus of at least three files";
+    total += n;
+  }
+  std::printf("[fuzz corpus] %zu inputs over %zu targets\n", total, esvio::fuzz::targets().size());
+}
