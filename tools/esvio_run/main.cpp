@@ -155,6 +155,10 @@ int main(int argc, char** argv) {
                                   where + ": runner." + e);
 
     pipeline::DatasetRunner runner(dataset, rig, opt, ropt);
+    // Faults in the input that still leave something to run on: said before the run, counted
+    // in --stats.
+    for (const std::string& w : runner.inputFaults().warnings)
+      std::fprintf(stderr, "esvio_run: warning: %s\n", w.c_str());
     pipeline::Odometry odo(rig, opt);
     tools::ProgressLine progress;
     runner.run(odo, [&](double done, double total) {
@@ -315,6 +319,17 @@ int main(int argc, char** argv) {
                     {"divergences", fs_.divergences},
                     {"resets", fs_.resets},
                     {"last_fault", fs_.last_fault}};
+      const pipeline::InputFaults& in = runner.inputFaults();
+      j["input_faults"] = {{"imu_samples", in.imu_samples},
+                           {"imu_median_interval_s", in.imu_median_interval_s},
+                           {"imu_gap_bound_s", in.imu_gap_bound_s},
+                           {"imu_gaps", in.imu_gaps},
+                           {"imu_gap_max_s", in.imu_gap_max_s},
+                           {"imu_missing_start_s", in.imu_missing_start_s},
+                           {"imu_missing_end_s", in.imu_missing_end_s},
+                           {"camera_without_events", in.camera_without_events},
+                           {"camera_missing_s", in.camera_missing_s},
+                           {"warnings", in.warnings}};
       nlohmann::json cfg = nlohmann::json::object();
       for (const auto& [k, v] : pipeline::configValues(opt, ropt)) cfg[k] = v;
       j["options"] = cfg;
