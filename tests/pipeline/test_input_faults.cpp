@@ -137,7 +137,7 @@ TEST(InputFaults, CameraWithoutEventsIsAWarningNotACrash) {
 }
 
 // The IMU stops 1 s before the feature tracks end, and has a 0.5 s gap: exit 0 as before, but
-// now two warning lines and the counters in --stats.
+// now two warning lines and the counters in --stats (and the filter's reset at the gap a third).
 TEST(InputFaults, ImuThatStopsEarlyOrHasAGapIsWarnedAndCounted) {
   const auto dir = test::scratchDir();
   std::string frames = "t,id,cam,u,v,u_true,v_true\n";
@@ -166,7 +166,13 @@ TEST(InputFaults, ImuThatStopsEarlyOrHasAGapIsWarnedAndCounted) {
                        "esvio_run: warning: " +
                        path +
                        ": ends 1 s before the feature tracks (last IMU sample at 11.000 s): no "
-                       "IMU for the frames after\n");
+                       "IMU for the frames after\n"
+                       // During the run the filter does not integrate across the gap: it resets
+                       // (and, with --init groundtruth, starts again from the ground truth).
+                       "esvio_run: warning: the filter reset 1 time(s) (IMU gaps 1, divergences "
+                       "0) and initialised again; last: t 10.500000: IMU gap of 0.500 s (bound "
+                       "propagator.max_gap 0.100 s)\n");
+  EXPECT_EQ(nlohmann::json::parse(tp::readAll(stats)).at("msckf").at("resets").get<int>(), 1);
   const nlohmann::json j = nlohmann::json::parse(tp::readAll(stats)).at("input_faults");
   EXPECT_EQ(j.at("imu_gaps").get<int>(), 1);
   EXPECT_NEAR(j.at("imu_gap_max_s").get<double>(), 0.5, 1e-9);

@@ -244,8 +244,8 @@ int main(int argc, char** argv) {
     }
     if (fs_.resets > 0)
       std::fprintf(stderr,
-                   "esvio_run: warning: the filter reset %llu times (%llu IMU gaps, %llu "
-                   "divergences) and initialised again; last: %s\n",
+                   "esvio_run: warning: the filter reset %llu time(s) (IMU gaps %llu, divergences "
+                   "%llu) and initialised again; last: %s\n",
                    static_cast<unsigned long long>(fs_.resets),
                    static_cast<unsigned long long>(fs_.imu_gaps),
                    static_cast<unsigned long long>(fs_.divergences), fs_.last_fault.c_str());
