@@ -105,6 +105,15 @@ struct World {
   }
 };
 
+/// The hand-held room world of the given duration [s] and seed, other options at their defaults.
+inline WorldOptions handheld(double duration, uint64_t seed) {
+  WorldOptions wo;
+  wo.kind = WorldOptions::Kind::kHandheld;
+  wo.duration = duration;
+  wo.seed = seed;
+  return wo;
+}
+
 inline World makeWorld(const WorldOptions& o) {
   World w;
   w.rig = makeRig(o.baseline, o.focal);

@@ -17,14 +17,6 @@ using namespace esvio::test;
 
 namespace {
 
-WorldOptions handheld(double duration, uint64_t seed) {
-  WorldOptions wo;
-  wo.kind = WorldOptions::Kind::kHandheld;
-  wo.duration = duration;
-  wo.seed = seed;
-  return wo;
-}
-
 msckf::MsckfOptions withMapPoints(voxelmap::SelectionMode sel, bool management) {
   msckf::MsckfOptions mo;
   mo.map_points.enabled = true;

@@ -11,16 +11,6 @@
 using namespace esvio;
 using namespace esvio::test;
 
-namespace {
-WorldOptions handheld(double duration, uint64_t seed) {
-  WorldOptions wo;
-  wo.kind = WorldOptions::Kind::kHandheld;
-  wo.duration = duration;
-  wo.seed = seed;
-  return wo;
-}
-}  // namespace
-
 TEST(MsckfFaults, ImuGapResetsAndTheFilterRecovers) {
   World w = makeWorld(handheld(14.0, 5));
   const double t_gap = w.t_begin + 5.0, gap = 0.5;

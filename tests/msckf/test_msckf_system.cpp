@@ -9,16 +9,6 @@
 using namespace esvio;
 using namespace esvio::test;
 
-namespace {
-WorldOptions handheld(double duration, uint64_t seed) {
-  WorldOptions wo;
-  wo.kind = WorldOptions::Kind::kHandheld;
-  wo.duration = duration;
-  wo.seed = seed;
-  return wo;
-}
-}  // namespace
-
 TEST(MsckfSystem, NoiseFreeHandheldDriftBelow1cmOver60s) {
   WorldOptions wo = handheld(60.0, 1);
   wo.imu_noise = false;
