@@ -39,8 +39,11 @@ asan_skip_regex() { local r="${1//./\\.}"; [[ $r == */\* ]] && r="${r%\*}.*"; pr
 asan_skip="^($(for t in "${asan_skip_tests[@]}"; do printf '%s|' "$(asan_skip_regex "$t")"; done))"
 asan_skip="${asan_skip%|)})\$"
 # A renamed test must not silently drop out of the list: every entry names an existing test.
+# (The listing is captured first: with pipefail, `ctest -N | grep -q` fails whenever grep exits
+# before ctest has written everything, ctest then dying of SIGPIPE.)
 for t in "${asan_skip_tests[@]}"; do
-  if ! (cd build/asan && ctest -N -R "^$(asan_skip_regex "$t")\$" | grep -q ' Test *#'); then
+  listing=$(cd build/asan && ctest -N -R "^$(asan_skip_regex "$t")\$")
+  if ! grep -q ' Test *#' <<<"$listing"; then
     echo "tools/run_tests.sh: no test '$t' for the sanitizer skip list; update asan_skip_tests" >&2
     exit 1
   fi
