@@ -102,6 +102,12 @@ bool symmetricEkfUpdate(State& s, const Eigen::MatrixXd& H, const Eigen::VectorX
   return true;
 }
 
+// r^T S^-1 r, or +inf when S is not positive definite (the gate then refuses).
+double mahalanobis(const Eigen::MatrixXd& S, const Eigen::VectorXd& r) {
+  Eigen::LLT<Eigen::MatrixXd> llt(S);
+  return llt.info() == Eigen::Success ? r.dot(llt.solve(r)) : 1e300;
+}
+
 // Midpoint triangulation of one stereo pair in the left camera frame: rays f0 (C0) and f1 (C1)
 // with x_C0 = R_1to0 x_C1 + p_1in0; depths from the 2x2 normal equations of
 // d0 f0 - d1 R f1 = p. Cheap (no iteration): only seeds the voxel lookup.
@@ -254,9 +260,8 @@ UpdateStats MapPointSystem::selectAndUpdate(State& s, double t_cam) {
     H << sys.H_x, sys.H_f;
     Eigen::MatrixXd S = H * s.P(cols, cols) * H.transpose();
     S.diagonal().array() += upd_opt_.pixel_sigma * upd_opt_.pixel_sigma;
-    Eigen::LLT<Eigen::MatrixXd> llt(S);
     const int dof = static_cast<int>(sys.r.rows());
-    const double gamma = llt.info() == Eigen::Success ? sys.r.dot(llt.solve(sys.r)) : 1e300;
+    const double gamma = mahalanobis(S, sys.r);
     if (!(gamma <= upd_opt_.chi2_multiplier * chi2_(dof))) {
       ++us.rejected_chi2;
       ++stats_.points_rejected_chi2;
@@ -328,8 +333,7 @@ void MapPointSystem::registerNew(State& s, const FeatureDatabase& db,
     const Eigen::MatrixXd P_cc = s.P(cols, cols);
     Eigen::MatrixXd S2 = H2 * P_cc * H2.transpose();
     S2.diagonal().array() += s2;
-    Eigen::LLT<Eigen::MatrixXd> llt(S2);
-    const double gamma = llt.info() == Eigen::Success ? r2.dot(llt.solve(r2)) : 1e300;
+    const double gamma = mahalanobis(S2, r2);
     const Eigen::Vector3d diag = R_f.diagonal().cwiseAbs();
     if (!(gamma <= upd_opt_.chi2_multiplier * chi2_(m - 3)) ||
         !(diag.minCoeff() > 1e-9 * diag.maxCoeff())) {

@@ -47,6 +47,17 @@ void corruptTracks(World* w, double fraction, uint64_t seed) {
     }
 }
 
+struct Variants {
+  RunResult off, full, seq, none;  ///< no map points; full; sequential selection; no management
+};
+// The four variants of the paper's Table V on one world.
+Variants runVariants(const World& w) {
+  return {runMsckf(w, msckf::MsckfOptions{}, RunOptions{}),
+          runMsckf(w, withMapPoints(voxelmap::SelectionMode::kVoxel, true), RunOptions{}),
+          runMsckf(w, withMapPoints(voxelmap::SelectionMode::kSequential, true), RunOptions{}),
+          runMsckf(w, withMapPoints(voxelmap::SelectionMode::kVoxel, false), RunOptions{})};
+}
+
 double pct(const RunResult& r) { return 100.0 * r.ate / r.distance; }
 
 // A state with IMU + 4 clones and a stereo track of one point seen by every clone: the fixture of
@@ -174,20 +185,14 @@ TEST(MapPoints, StateMapAndFeatureDatabaseStayConsistent) {
 // Paper Table V on ground-truth tracks (1 px, Kalibr IMU noise, hand-held 30 s in a room,
 // synthetic_world.h): map points on against off, and the two ablations. Measured (ATE % of the
 // distance, off / full / sequential / no management; map purity full / no management), seeds 1-3:
-//   0.0343 / 0.0275 / 0.0264 / 0.0273, 0.802 / 0.798;  0.0355 / 0.0175 / 0.0197 / 0.0176,
-//   0.835 / 0.834;  0.0315 / 0.0250 / 0.0254 / 0.0254, 0.830 / 0.830.
+//   0.0343 / 0.0256 / 0.0258 / 0.0263, 0.781 / 0.783;  0.0355 / 0.0218 / 0.0213 / 0.0232,
+//   0.828 / 0.837;  0.0315 / 0.0246 / 0.0233 / 0.0245, 0.829 / 0.824 (max_in_state 25, budget 20).
 TEST(MapPoints, HandheldAblationMapPointsReduceAte) {
   double ratio_sum = 0.0;
   const int seeds = 3;
   for (uint64_t seed = 1; seed <= seeds; ++seed) {
     const World w = makeWorld(handheld(30.0, seed));
-    const RunResult off = runMsckf(w, msckf::MsckfOptions{}, RunOptions{});
-    const RunResult full =
-        runMsckf(w, withMapPoints(voxelmap::SelectionMode::kVoxel, true), RunOptions{});
-    const RunResult seq =
-        runMsckf(w, withMapPoints(voxelmap::SelectionMode::kSequential, true), RunOptions{});
-    const RunResult none =
-        runMsckf(w, withMapPoints(voxelmap::SelectionMode::kVoxel, false), RunOptions{});
+    const auto [off, full, seq, none] = runVariants(w);
     std::printf("seed %llu, %.1f m: ATE off %.4f %%, full %.4f %%, sequential %.4f %%, "
                 "no management %.4f %%; map points registered %llu, used %llu; purity "
                 "full %.3f, no management %.3f\n",
@@ -196,7 +201,7 @@ TEST(MapPoints, HandheldAblationMapPointsReduceAte) {
                 static_cast<unsigned long long>(full.maps.points_used), full.map_purity,
                 none.map_purity);
     // Purity: max(2 cm, 1 % of depth) against the truth, relative to the pose (msckf_runner.h);
-    // measured 0.80-0.84 (depth from a 0.17 m baseline at 2-4 m is the limit).
+    // measured 0.78-0.83 (depth from a 0.17 m baseline at 2-4 m is the limit).
     EXPECT_GT(full.map_purity, 0.75) << "seed " << seed;
     EXPECT_LT(full.ate, off.ate) << "seed " << seed;
     EXPECT_LE(pct(full), 0.05) << "seed " << seed;
@@ -237,13 +242,7 @@ TEST(MapPoints, DISABLED_CorruptedTracksAblationReport) {
   for (uint64_t seed = 1; seed <= 3; ++seed) {
     World w = makeWorld(handheld(30.0, seed));
     corruptTracks(&w, corrupt, seed);
-    const RunResult off = runMsckf(w, msckf::MsckfOptions{}, RunOptions{});
-    const RunResult full =
-        runMsckf(w, withMapPoints(voxelmap::SelectionMode::kVoxel, true), RunOptions{});
-    const RunResult seq =
-        runMsckf(w, withMapPoints(voxelmap::SelectionMode::kSequential, true), RunOptions{});
-    const RunResult none =
-        runMsckf(w, withMapPoints(voxelmap::SelectionMode::kVoxel, false), RunOptions{});
+    const auto [off, full, seq, none] = runVariants(w);
     const auto& g = full.maps.management;
     std::printf("corrupt %.2f seed %llu: ATE off %.4f %% full %.4f %% sequential %.4f %% "
                 "no management %.4f %% | purity %.3f / %.3f | management refused T/P/C "
