@@ -3,5 +3,6 @@
 # or the simulator.
 esvio_library(NAME frontend
   SOURCES time_surface.cpp image_geometry.cpp stereo_tracker.cpp feature_database.cpp
+          gyro_integrator.cpp
           event_frontend.cpp
   DEPS VoxelESVIO::core opencv_core opencv_imgproc opencv_video opencv_calib3d)

@@ -33,11 +33,30 @@ EventFrontend::EventFrontend(const core::RigCalibration& rig, const EventFronten
     : opt_(checked(options)),
       ts_{TimeSurface(rig.cam[0].model.width(), rig.cam[0].model.height(), options.time_surface),
           TimeSurface(rig.cam[1].model.width(), rig.cam[1].model.height(), options.time_surface)},
-      tracker_(rig, options.tracker) {}
+      tracker_(rig, options.tracker),
+      R_C0toI_(rig.cam[0].T_CtoI.R()),
+      timeshift_cam_imu_(rig.timeshift_cam_imu) {}
+
+void EventFrontend::feedGyro(double t_imu, const core::Vec3& w) {
+  if (opt_.gyro_prediction) gyro_.add(t_imu, w);
+}
 
 TrackedFrame EventFrontend::makeFrame(double t) {
   ts_[0].render(t, &image_[0]);
   ts_[1].render(t, &image_[1]);
+  if (opt_.gyro_prediction && have_last_frame_ && gyro_.size() > 0) {
+    core::Mat3 R_I1toI0;
+    if (gyro_.rotation(last_frame_t_ + timeshift_cam_imu_, t + timeshift_cam_imu_, &R_I1toI0)) {
+      // x_C1 = R_ItoC R_I0toI1 R_CtoI x_C0 for a point at infinity.
+      tracker_.setRotationPrior(R_C0toI_.transpose() * R_I1toI0.transpose() * R_C0toI_);
+      ++gyro_frames_;
+    } else {
+      ++gyro_missing_frames_;
+    }
+    gyro_.discardBefore(t + timeshift_cam_imu_);
+  }
+  have_last_frame_ = true;
+  last_frame_t_ = t;
   return tracker_.track(t, image_[0], image_[1]);
 }
 

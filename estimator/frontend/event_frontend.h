@@ -3,12 +3,15 @@
 // Per camera a TimeSurface (paper eq. 1) absorbs the events; at every frame time both surfaces
 // are rendered and the StereoTracker runs on them. Frame times: a fixed rate, or every
 // `events_per_frame` left-camera events (the time of that event).
+// Gyro samples fed with feedGyro() give the tracker a rotation prediction between frames
+// (GyroIntegrator); without them it tracks as before.
 #include <array>
 #include <string>
 #include <vector>
 
 #include "estimator/core/events.h"
 #include "estimator/core/rig.h"
+#include "estimator/frontend/gyro_integrator.h"
 #include "estimator/frontend/stereo_tracker.h"
 #include "estimator/frontend/time_surface.h"
 
@@ -23,6 +26,8 @@ struct EventFrontendOptions {
   double frame_rate = 30.0;      ///< Hz, kFixedRate; the first frame is one period after the
                                  ///< first event
   int events_per_frame = 20000;  ///< left events between frames, kEventCount
+  /// Start the temporal KLT from the gyro's rotation prediction when gyro samples are fed.
+  bool gyro_prediction = true;
   /// Empty when valid, else "field: reason" (nested: "tracker.klt_window: ...").
   std::string validate() const;
 };
@@ -38,6 +43,16 @@ class EventFrontend {
   std::vector<TrackedFrame> process(const core::EventArray& left, const core::EventArray& right,
                                     double t_end);
 
+  /// A gyro sample (IMU clock, rad/s in the IMU frame). Samples must cover a frame's interval
+  /// (plus the rig's time shift) before process() renders the frame, or it has no prediction.
+  void feedGyro(double t_imu, const core::Vec3& w);
+  /// Gyro bias to subtract (e.g. the filter's current estimate).
+  void setGyroBias(const core::Vec3& bg) { gyro_.setBias(bg); }
+  /// Frames whose temporal tracking started from a gyro prediction / had tracks but no
+  /// prediction (gyro samples fed, but not covering the frame's interval).
+  long framesWithGyroPrior() const { return gyro_frames_; }
+  long framesWithoutGyroPrior() const { return gyro_missing_frames_; }
+
   const TimeSurface& timeSurface(int cam) const { return ts_[cam]; }
   const StereoTracker& tracker() const { return tracker_; }
   /// The time-surface images of the last frame (raw sensor pixels).
@@ -51,6 +66,12 @@ class EventFrontend {
   std::array<TimeSurface, 2> ts_;
   StereoTracker tracker_;
   std::array<cv::Mat, 2> image_;
+  GyroIntegrator gyro_;
+  core::Mat3 R_C0toI_;
+  double timeshift_cam_imu_;  ///< t_imu = t_cam + timeshift
+  bool have_last_frame_ = false;
+  double last_frame_t_ = 0.0;
+  long gyro_frames_ = 0, gyro_missing_frames_ = 0;
   bool started_ = false;
   double t_first_ = 0.0;
   long frame_index_ = 0;

@@ -137,6 +137,7 @@ void StereoTracker::reset() {
   tracks_.clear();
   prev_pyr_.clear();
   last_median_depth_ = 0.0;
+  has_rotation_prior_ = false;
 }
 
 bool StereoTracker::inside(const cv::Point2f& p) const {
@@ -194,15 +195,36 @@ void StereoTracker::beginFrame(double t, const cv::Mat& left, const cv::Mat& rig
   buildPyramid(work_[0], &cur_pyr_);
 }
 
+void StereoTracker::setRotationPrior(const core::Mat3& R_CprevToCcur) {
+  rotation_prior_ = R_CprevToCcur;
+  has_rotation_prior_ = R_CprevToCcur.allFinite();
+}
+
+cv::Point2f StereoTracker::predict(const cv::Point2f& uv) const {
+  core::Vec2 xn;
+  if (!geom_[0].toNormalised(toVec(uv), &xn)) return uv;
+  const core::Vec3 b = rotation_prior_ * core::Vec3(xn.x(), xn.y(), 1.0);
+  // Behind or near the image plane's horizon: no useful guess (the KLT starts where it was).
+  if (!(b.z() > 0.1)) return uv;
+  const core::Vec2 uv1 = geom_[0].fromNormalised(b.head<2>() / b.z());
+  return uv1.allFinite() ? toPoint(uv1) : uv;
+}
+
 void StereoTracker::trackTemporal() {
   if (tracks_.empty() || prev_pyr_.empty()) {
     tracks_.clear();
+    has_rotation_prior_ = false;
     return;
   }
   const size_t n = tracks_.size();
   std::vector<cv::Point2f> p0(n), p1;
   for (size_t k = 0; k < n; ++k) p0[k] = tracks_[k].uv;
   p1 = p0;
+  if (has_rotation_prior_) {
+    for (size_t k = 0; k < n; ++k) p1[k] = predict(p0[k]);
+    stats_.rotation_prior = true;
+  }
+  has_rotation_prior_ = false;
   const FbFlow fb = forwardBackwardKlt(prev_pyr_, cur_pyr_, p0, &p1, win_, opt_);
   const float err_limit = errorLimit(fb.err, fb.status, opt_.klt_error_ratio);
   std::vector<Track> kept;

@@ -87,6 +87,8 @@ struct StereoTrackerOptions {
 /// Counts of the last frame (what each check removed).
 struct TrackerStats {
   int tracked = 0;          ///< features carried over from the previous frame
+  /// The temporal KLT started from a rotation prediction (setRotationPrior) this frame.
+  bool rotation_prior = false;
   int lost_klt = 0;
   int lost_fb = 0;
   int lost_error = 0;       ///< KLT residual above klt_error_ratio x median
@@ -108,6 +110,11 @@ class StereoTracker {
 
   /// Tracks one stereo pair of raw time-surface images (CV_8UC1, sensor size) at camera time t.
   TrackedFrame track(double t, const cv::Mat& left, const cv::Mat& right);
+
+  /// For the next frame only: the left camera's rotation since the previous frame
+  /// (x_Ccur = R_CprevToCcur x_Cprev for a point at infinity, e.g. from the gyro). The temporal
+  /// KLT then starts each feature at its pure-rotation prediction instead of where it was.
+  void setRotationPrior(const core::Mat3& R_CprevToCcur);
 
   // Stages of track(), in this order.
   void beginFrame(double t, const cv::Mat& left, const cv::Mat& right);
@@ -140,6 +147,8 @@ class StereoTracker {
   };
   void buildPyramid(const cv::Mat& work, std::vector<cv::Mat>* pyr) const;
   bool inside(const cv::Point2f& p) const;
+  /// Where a feature at uv (working left image) goes under rotation_prior_; uv when it cannot.
+  cv::Point2f predict(const cv::Point2f& uv) const;
 
   StereoTrackerOptions opt_;
   core::RigCalibration rig_;
@@ -156,6 +165,8 @@ class StereoTracker {
   uint64_t next_id_ = 0;
   double last_median_depth_ = 0.0;
   TrackerStats stats_;
+  bool has_rotation_prior_ = false;
+  core::Mat3 rotation_prior_ = core::Mat3::Identity();
 };
 
 }  // namespace esvio::frontend

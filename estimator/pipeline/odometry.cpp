@@ -89,6 +89,7 @@ void Odometry::feedImu(const core::ImuSample& m) {
                                 ")");
   last_imu_t_ = m.t;
   msckf_->feedImu(m);  // non-finite samples are rejected and counted by the filter
+  if (frontend_) frontend_->feedGyro(m.t, m.w);
   ++stats_.imu_samples;
   noteTime(m.t);
   drain(false);
@@ -245,6 +246,8 @@ void Odometry::toFilter(PendingFrame& f) {
     return;
   }
   ++stats_.frames_filtered;
+  // The front-end's gyro prediction subtracts the filter's current bias estimate.
+  if (frontend_) frontend_->setGyroBias(msckf_->state().imu.bg);
   const double t = msckf_->state().imu.t;
   // Strictly increasing stamps (TUM readers require it); thinned to output_rate.
   const bool due = opt_.output_rate <= 0.0 || t - last_out_t_ >= 1.0 / opt_.output_rate - 1e-9;

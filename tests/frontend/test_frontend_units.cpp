@@ -2,7 +2,10 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <map>
 #include <random>
 
 #include "estimator/frontend/event_frontend.h"
@@ -362,4 +365,125 @@ TEST(EventFrontend, FixedRateAndEventCountFrameTimes) {
   EventFrontendOptions bad;
   bad.tracker.klt_levels = -1;
   EXPECT_EQ(bad.validate().rfind("tracker.klt_levels", 0), 0u);
+}
+
+// ---------------------------------------------------------------- gyro prediction
+
+TEST(GyroIntegrator, ExactForARateLinearInTimeAboutAFixedAxis) {
+  // w(t) = (a + b t) n: rotations about one axis commute, so R_I1toI0 = Exp(n * int w dt) and the
+  // midpoint rule on a linear rate is exact (between samples too: the rate is interpolated).
+  const core::Vec3 n = core::Vec3(1, -2, 0.5).normalized();
+  const double a = 0.7, b = -1.3;
+  GyroIntegrator g;
+  for (int k = 0; k <= 40; ++k) {
+    const double t = 10.0 + 0.005 * k;
+    EXPECT_TRUE(g.add(t, (a + b * (t - 10.0)) * n));
+  }
+  const double t0 = 10.0123, t1 = 10.1789;
+  auto angle = [&](double t) { return a * (t - 10.0) + 0.5 * b * (t - 10.0) * (t - 10.0); };
+  core::Mat3 R;
+  ASSERT_TRUE(g.rotation(t0, t1, &R));
+  EXPECT_LT((R - core::expSO3(n * (angle(t1) - angle(t0)))).norm(), 1e-12);
+  // The bias is subtracted from every sample.
+  g.setBias(0.1 * n);
+  ASSERT_TRUE(g.rotation(t0, t1, &R));
+  EXPECT_LT((R - core::expSO3(n * (angle(t1) - angle(t0) - 0.1 * (t1 - t0)))).norm(), 1e-12);
+  // Zero-length interval.
+  ASSERT_TRUE(g.rotation(t0, t0, &R));
+  EXPECT_LT((R - core::Mat3::Identity()).norm(), 1e-15);
+}
+
+TEST(GyroIntegrator, OrderOfNonCommutingRotations) {
+  // 0.1 s about x, then 0.1 s about y (piecewise constant, samples at the switch): the body
+  // rotation is Exp(wx 0.1) Exp(wy 0.1), in that order (x_I0 = R_I1toI0 x_I1).
+  GyroIntegrator g;
+  const core::Vec3 wx(2, 0, 0), wy(0, 3, 0);
+  for (int k = 0; k <= 10; ++k) g.add(0.01 * k, wx);
+  for (int k = 0; k <= 10; ++k) g.add(0.1 + 1e-9 + 0.01 * k, wy);
+  core::Mat3 R;
+  ASSERT_TRUE(g.rotation(0.0, 0.2 + 1e-9, &R));
+  // The 1 ns blend between the two rates contributes ~1e-9 rad.
+  EXPECT_LT((R - core::expSO3(wx * 0.1) * core::expSO3(wy * 0.1)).norm(), 1e-8);
+  EXPECT_GT((R - core::expSO3(wy * 0.1) * core::expSO3(wx * 0.1)).norm(), 1e-2);
+}
+
+TEST(GyroIntegrator, RefusesWhatItDoesNotCover) {
+  GyroIntegrator g;
+  core::Mat3 R;
+  EXPECT_FALSE(g.rotation(0.0, 0.0, &R));  // no samples
+  for (int k = 0; k <= 10; ++k) g.add(0.005 * k, core::Vec3(0, 0, 1));
+  EXPECT_FALSE(g.add(0.02, core::Vec3::Zero()));                          // not after the last
+  EXPECT_FALSE(g.add(0.06, core::Vec3(std::nan(""), 0, 0)));              // non-finite
+  EXPECT_EQ(g.size(), 11u);
+  EXPECT_FALSE(g.rotation(-0.001, 0.01, &R));  // before the first sample
+  EXPECT_FALSE(g.rotation(0.01, 0.051, &R));   // after the last
+  EXPECT_FALSE(g.rotation(0.03, 0.02, &R));    // reversed
+  EXPECT_TRUE(g.rotation(0.01, 0.049, &R));
+  // A dropout longer than max_gap is not bridged.
+  g.add(0.2, core::Vec3(0, 0, 1));
+  EXPECT_FALSE(g.rotation(0.04, 0.1, &R));
+  EXPECT_TRUE(g.rotation(0.04, 0.049, &R));
+  // discardBefore keeps the sample a query from t needs.
+  g.discardBefore(0.0325);
+  EXPECT_TRUE(g.rotation(0.0325, 0.049, &R));
+  EXPECT_FALSE(g.rotation(0.029, 0.049, &R));
+}
+
+TEST(StereoTracker, RotationPriorKeepsTracksThroughAFastPan) {
+  // A pan of 0.3 rad about the camera's y axis between two frames: under a pure rotation the
+  // image maps by the infinite homography H = K R K^-1 (x_C1 = R x_C0), here about 77 px at
+  // the centre: beyond the reach of a 2-level KLT, trivial from the prediction.
+  const core::RigCalibration rig = pinholeRig(320, 240, 250, 0.1);
+  StereoTrackerOptions o;
+  o.smoothing_kernel = 0;
+  o.stereo = false;
+  o.klt_levels = 2;
+  o.temporal_ransac = false;  // a pure rotation makes every epipolar geometry degenerate
+  const core::Mat3 R = core::expSO3(core::Vec3(0, 0.3, 0));
+  core::Mat3 K;
+  K << 250, 0, 159.5, 0, 250, 119.5, 0, 0, 1;
+  const core::Mat3 H = K * R * K.inverse();
+  const cv::Mat I0 = tsTexture(320, 240, 0, 0);
+  cv::Mat Hcv(3, 3, CV_64F), I1;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) Hcv.at<double>(r, c) = H(r, c);
+  cv::warpPerspective(I0, I1, Hcv, I0.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+  auto run = [&](bool prior, std::vector<double>* err) {
+    StereoTracker tracker(rig, o);
+    const TrackedFrame f0 = tracker.track(0.0, I0, I0);
+    std::map<uint64_t, core::Vec2> first;
+    for (const auto& f : f0.features) first[f.id] = f.uv[0];
+    if (prior) tracker.setRotationPrior(R);
+    const TrackedFrame f1 = tracker.track(0.033, I1, I1);
+    EXPECT_EQ(tracker.stats().rotation_prior, prior);
+    size_t expected = 0;  // features whose true position stays well inside the image
+    for (const auto& [id, uv] : first) {
+      const core::Vec3 h = H * core::Vec3(uv.x(), uv.y(), 1.0);
+      const core::Vec2 p = h.head<2>() / h.z();
+      if (p.x() > 15 && p.y() > 15 && p.x() < 305 && p.y() < 225) ++expected;
+    }
+    for (const auto& f : f1.features) {
+      if (f.age != 2) continue;
+      const core::Vec3 h = H * core::Vec3(first.at(f.id).x(), first.at(f.id).y(), 1.0);
+      err->push_back((f.uv[0] - h.head<2>() / h.z()).norm());
+    }
+    return expected;
+  };
+  std::vector<double> with, without;
+  const size_t expected = run(true, &with);
+  run(false, &without);
+  ASSERT_GT(expected, 20u);
+  ASSERT_GE(with.size(), expected * 8 / 10);
+  std::sort(with.begin(), with.end());
+  // The warp is not a pure shift: across the image H's local Jacobian shears and scales the
+  // patch by up to ~10 %, which a translation-only KLT absorbs as a fraction of a pixel.
+  EXPECT_LT(with[with.size() / 2], 0.3);
+  EXPECT_LT(with[with.size() * 9 / 10], 1.0);
+  // Without the prior the KLT cannot reach (most of) them: the prediction is what keeps them.
+  size_t good_without = 0;
+  for (double e : without) good_without += e < 1.0;
+  std::printf("pan 0.3 rad: %zu features in view, tracked with prior %zu (median %.3f px), "
+              "without %zu (%zu within 1 px)\n", expected, with.size(), with[with.size() / 2],
+              without.size(), good_without);
+  EXPECT_LT(good_without, with.size() / 2);
 }

@@ -21,6 +21,7 @@
 #include "estimator/io/calibration_io.h"
 #include "estimator/io/dataset.h"
 #include "estimator/io/dsec_h5.h"
+#include "estimator/io/imu_csv.h"
 #include "estimator/io/input_error.h"
 #include "estimator/io/trajectory_io.h"
 #include "simulator/render/renderer.h"
@@ -109,6 +110,7 @@ int main(int argc, char** argv) {
   double frame_rate = 30.0, duration = 0.0, radius = 3.0;
   int max_features = 0;
   bool undistort = false;
+  std::string gyro_prediction = "on";
   std::vector<std::string> sets;
   frontend::truth::TruthOptions truth_opt;
   app.add_option("--dataset", dataset, "dataset directory written by esvio_sim")->required();
@@ -117,6 +119,10 @@ int main(int argc, char** argv) {
   app.add_option("--duration", duration, "only the first this many seconds (0 = all)");
   app.add_option("--max-features", max_features, "features per frame (0 = scaled default)");
   app.add_flag("--undistort", undistort, "track on undistorted images");
+  app.add_option("--gyro-prediction", gyro_prediction,
+                 "start the temporal KLT at the gyro's rotation prediction (imu.csv)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
   app.add_option("--truth-edge-radius", truth_opt.edge_radius,
                  "px around a feature that must be free of depth edges to score it")
       ->capture_default_str();
@@ -146,10 +152,20 @@ int main(int argc, char** argv) {
     fo.tracker = frontend::StereoTrackerOptions::forImageWidth(rig.cam[0].model.width());
     fo.tracker.undistort = undistort;
     if (max_features > 0) fo.tracker.max_features = max_features;
+    fo.gyro_prediction = gyro_prediction == "on";
     for (const std::string& kv : sets) applySet(kv, &fo);
     if (const std::string e = fo.validate(); !e.empty())
       throw std::invalid_argument("options: " + e);
     frontend::EventFrontend fe(rig, fo);
+    // Gyro samples are fed up to each event window's end (IMU clock) plus a margin, as the
+    // pipeline does, so every frame's interval is covered.
+    std::optional<io::ImuCsvReader> imu;
+    if (fo.gyro_prediction) {
+      if (!fs::exists(paths.imu))
+        throw std::invalid_argument("--gyro-prediction on: no " + paths.imu +
+                                    " (use --gyro-prediction off)");
+      imu.emplace(paths.imu);
+    }
 
     std::array<io::DsecEventReader, 2> reader{
         io::DsecEventReader(paths.events_left, rig.cam[0].model.width(), rig.cam[0].model.height()),
@@ -236,6 +252,12 @@ int main(int argc, char** argv) {
       if (labels_left) lab = labels_left->read(range0.first, range0.second);
       for (size_t k = 0; k < ev[0].size(); ++k)
         pending.push_back({ev[0].t[k], ev[0].x[k], ev[0].y[k], lab.empty() ? uint8_t(0) : lab[k]});
+      if (imu) {
+        double ti;
+        core::ImuSample m;
+        while (imu->peekTime(&ti) && ti <= tb + rig.timeshift_cam_imu + 0.02 && imu->next(&m))
+          fe.feedGyro(m.t, m.w);
+      }
       // Every event with t < tb is in; the files hold microseconds, so t <= tb - 0.5 us too.
       const auto c0 = std::chrono::steady_clock::now();
       std::vector<frontend::TrackedFrame> out = fe.process(ev[0], ev[1], tb - 0.5e-6);
@@ -311,10 +333,14 @@ int main(int argc, char** argv) {
       row("detections without truth (depth edge)", std::to_string(q.no_truth));
     }
     row("stereo match ratio", fmt(q.stereo_ratio));
+    row("track length mean [frames]", fmt(q.track_length.mean, 2));
     row("track length p50 / p90 / max [frames]",
         fmt(q.track_length.p50, 0) + " / " + fmt(q.track_length.p90, 0) + " / " +
             fmt(q.track_length.max, 0));
     row("tracks", std::to_string(q.tracks));
+    row("frames with gyro prediction / without",
+        std::to_string(fe.framesWithGyroPrior()) + " / " +
+            std::to_string(fe.framesWithoutGyroPrior()));
     row("features per frame mean / min", fmt(fpf.mean, 1) + " / " +
                                              fmt(features_per_frame.empty() ? 0.0 : *std::min_element(features_per_frame.begin(), features_per_frame.end()), 0));
     if (have_labels) {
@@ -359,6 +385,9 @@ int main(int argc, char** argv) {
                      {"stereo_epipolar", lost.stereo_lost_epipolar},
                      {"stereo_depth", lost.stereo_lost_depth}};
       j["no_truth"] = q.no_truth;
+      j["gyro_prediction"] = {{"enabled", fo.gyro_prediction},
+                              {"frames_with", fe.framesWithGyroPrior()},
+                              {"frames_without", fe.framesWithoutGyroPrior()}};
       if (have_labels) j["noise_fraction"] = {{"near_features", noise_near}, {"all", noise_all}};
       j["frontend_ms_per_frame"] = frames ? 1e3 * fe_seconds / frames : 0.0;
       const std::string tmp = json_out + ".partial";
