@@ -1,6 +1,6 @@
 esvio_library(NAME msckf
   SOURCES state.cpp propagator.cpp feature_database.cpp measurement.cpp triangulator.cpp
           chi_square.cpp updater_msckf.cpp keyframe_policy.cpp initializer.cpp
-          dynamic_initializer.cpp updater_map_points.cpp msckf.cpp
+          dynamic_initializer.cpp updater_map_points.cpp fault_monitor.cpp msckf.cpp
   DEPS VoxelESVIO::core VoxelESVIO::voxelmap
   PRIVATE_DEPS Threads::Threads)

@@ -17,6 +17,7 @@ std::string MsckfOptions::validate() const {
   if (!(e = keyframe.validate()).empty()) return "keyframe." + e;
   if (!(e = initializer.validate()).empty()) return "initializer." + e;
   if (!(e = map_points.validate()).empty()) return "map_points." + e;
+  if (!(e = faults.validate()).empty()) return "faults." + e;
   if (max_clones < 2) return "max_clones: must be >= 2";
   auto pos = [](double v) { return std::isfinite(v) && v > 0.0; };
   if (!pos(sigma_ext_rot)) return "sigma_ext_rot: must be > 0";
@@ -41,7 +42,8 @@ Msckf::Msckf(const MsckfOptions& opt, const core::RigCalibration& rig)
       updater_(opt_.updater),
       keyframes_(opt_.keyframe),
       initializer_(opt_.initializer),
-      dynamic_initializer_(opt_.initializer.dynamic) {
+      dynamic_initializer_(opt_.initializer.dynamic),
+      monitor_(opt_.faults) {
   std::string e = opt_.validate();
   if (!e.empty()) throw std::invalid_argument("MsckfOptions." + e);
   e = rig.validate();
@@ -60,6 +62,7 @@ void Msckf::initialize(const ImuState& imu, const Mat15& P0) {
   state_ = State(opt_.state, rig_, imu, P0, opt_.sigma_ext_rot, opt_.sigma_ext_pos,
                  opt_.sigma_focal_center, opt_.sigma_distortion, opt_.sigma_time_offset);
   initialized_ = true;
+  monitor_.start(imu);
   init_frames_.clear();
   last_init_failure_.clear();
   stats_.init_method = InitMethod::kExternal;
@@ -159,6 +162,8 @@ void Msckf::reset(double t_imu, const std::string& why) {
   char at[48];
   std::snprintf(at, sizeof at, "t %.6f: ", t_imu);
   stats_.last_fault = at + why;
+  if (stats_.fault_log.size() < MsckfStats::kMaxFaultLog)
+    stats_.fault_log.push_back(stats_.last_fault);
   initialized_ = false;
   state_ = State();
   db_ = FeatureDatabase();
@@ -207,6 +212,17 @@ bool Msckf::feedFrame(double t_cam, const std::vector<FeatureObservation>& obs) 
       reset(t_imu, msg);
     }
     return false;
+  }
+  {
+    // Dead reckoning on the IMU alone past the bound is no odometry: counted, reset.
+    std::size_t n_valid = 0;
+    for (const FeatureObservation& o : obs)
+      n_valid += (o.cam == 0 || o.cam == 1) && o.uv.allFinite() && std::abs(o.t - t_cam) <= 1e-9;
+    if (const std::string why = monitor_.checkFeatures(t_imu, n_valid); !why.empty()) {
+      ++stats_.featureless;
+      reset(t_imu, why);
+      return false;
+    }
   }
   last_frame_t_ = t_cam;
   ++stats_.frames_processed;
@@ -298,6 +314,12 @@ bool Msckf::feedFrame(double t_cam, const std::vector<FeatureObservation>& obs) 
     // trust this state; start over rather than clamp the diagonal and run on.
     ++stats_.divergences;
     reset(t_imu, finite ? "covariance lost positivity or finiteness" : "state not finite");
+    return false;
+  }
+  if (const std::string why = monitor_.checkMotion(state_.imu); !why.empty()) {
+    ++stats_.divergences;
+    ++stats_.pose_jumps;
+    reset(t_imu, why);
     return false;
   }
   return true;

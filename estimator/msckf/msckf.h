@@ -9,9 +9,11 @@
 //   of the candidates with voxel-aware management (updater_map_points.h) ->
 //   keyframe: marginalise the oldest clone if the window is full; otherwise drop the new clone.
 // Never throws on data: bad samples / observations / frames are dropped and counted in stats().
-// An IMU gap longer than propagator.max_gap, or a covariance / state that is no longer finite and
-// positive, resets the filter (counted, with the reason in stats().last_fault): it waits for the
-// initialisers again instead of integrating across the gap or running on a broken covariance.
+// An IMU gap longer than propagator.max_gap, a covariance / state that is no longer finite and
+// positive, a pose jump beyond physical motion or no features for longer than
+// faults.max_featureless_time (fault_monitor.h) resets the filter (counted, with the reason in
+// stats().last_fault): it waits for the initialisers again instead of integrating across the gap,
+// running on a broken covariance or dead-reckoning on the IMU alone.
 #include <cstdint>
 #include <deque>
 #include <memory>
@@ -20,6 +22,7 @@
 #include <vector>
 
 #include "estimator/core/rig.h"
+#include "estimator/msckf/fault_monitor.h"
 #include "estimator/msckf/feature_database.h"
 #include "estimator/msckf/initializer.h"
 #include "estimator/msckf/keyframe_policy.h"
@@ -37,6 +40,7 @@ struct MsckfOptions {
   KeyframeOptions keyframe;
   InitializerOptions initializer;
   MapPointOptions map_points;    ///< the voxel map and the update with map points (off: none)
+  FaultOptions faults;           ///< featureless time and motion bounds (fault_monitor.h)
   int max_clones = 11;  ///< sliding-window size (keyframes + the current frame)
   // Prior standard deviations of the calibration states (used when estimated).
   double sigma_ext_rot = 0.02;       ///< rad
@@ -64,9 +68,15 @@ struct MsckfStats {
   /// Faults that reset the filter (it then initialises again from the following frames, as at the
   /// start; nothing is repaired in silence):
   uint64_t imu_gaps = 0;     ///< the IMU has a gap longer than propagator.max_gap before a frame
-  uint64_t divergences = 0;  ///< P or the state became non-finite or P lost positivity
-  uint64_t resets = 0;       ///< imu_gaps + divergences
+  /// P or the state became non-finite, P lost positivity, or a pose jump (below)
+  uint64_t divergences = 0;
+  uint64_t pose_jumps = 0;   ///< divergences that were a pose jump beyond faults.max_speed / rate
+  uint64_t featureless = 0;  ///< no features for longer than faults.max_featureless_time
+  uint64_t resets = 0;       ///< imu_gaps + divergences + featureless
   std::string last_fault;    ///< "t <IMU time>: <what>" of the last reset, empty if none
+  /// "t <IMU time>: <what>" of every reset, the first kMaxFaultLog of them.
+  std::vector<std::string> fault_log;
+  static constexpr std::size_t kMaxFaultLog = 100;
   UpdateStats last_update;
   UpdateStats last_map_update;        ///< the update with map points of the last frame
 };
@@ -128,6 +138,7 @@ class Msckf {
   std::deque<InitFrame> init_frames_;  ///< frames before initialisation (bounded, see tryInit)
   std::string last_init_failure_;
   DynamicInitReport dynamic_report_;
+  FaultMonitor monitor_;
   FeatureDatabase db_;
   State state_;
   std::optional<MapPointSystem> maps_;  // optional, not a pointer: a copy of the filter copies it

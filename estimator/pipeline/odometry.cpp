@@ -115,7 +115,11 @@ void Odometry::runFrontend(const core::EventArray& left, const core::EventArray&
     timing_.tracking_ms.push_back(1e3 * dt / static_cast<double>(frames.size()));
   }
   pending_events_s_ = 0.0;
-  for (const frontend::TrackedFrame& f : frames) feedTrackedFrame(f);
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    next_events_ms_ = timing_.events_ms[timing_.events_ms.size() - frames.size() + i];
+    next_tracking_ms_ = timing_.tracking_ms[timing_.tracking_ms.size() - frames.size() + i];
+    feedTrackedFrame(frames[i]);
+  }
 }
 
 void Odometry::feedEvents(const core::EventArray& left, const core::EventArray& right,
@@ -198,7 +202,9 @@ void Odometry::enqueue(double t_cam, std::vector<msckf::FeatureObservation> obs)
   ++stats_.frames;
   noteTime(t_cam + rig_.timeshift_cam_imu);
   if (observer_) observer_(t_cam, obs);
-  queue_.push_back({t_cam, std::move(obs)});
+  timing_.frames.push_back({t_cam + rig_.timeshift_cam_imu, next_events_ms_, next_tracking_ms_});
+  next_events_ms_ = next_tracking_ms_ = 0.0;
+  queue_.push_back({t_cam, std::move(obs), timing_.frames.size() - 1});
   drain(false);
 }
 
@@ -236,6 +242,9 @@ void Odometry::toFilter(PendingFrame& f) {
   timing_.filter_total_s += dt - dv;
   timing_.voxel_ms.push_back(1e3 * dv);
   timing_.voxel_total_s += dv;
+  ModuleTiming::Frame& row = timing_.frames[f.row];
+  row.filter_ms = 1e3 * (dt - dv);
+  row.voxel_ms = 1e3 * dv;
   if (!stats_.initialized && msckf_->initialized()) {
     stats_.initialized = true;
     stats_.t_init = msckf_->state().imu.t;
@@ -251,6 +260,7 @@ void Odometry::toFilter(PendingFrame& f) {
   if (t > last_out_t_ && due) {
     traj_.push_back({t, msckf_->pose()});
     last_out_t_ = t;
+    row.pose = true;
   }
 }
 

@@ -42,6 +42,15 @@ namespace esvio::pipeline {
 /// voxel map (voxel_ms: selection with its seed triangulation, management, re-bucketing; 0 with
 /// map points off). filter_ms excludes voxel_ms.
 struct ModuleTiming {
+  /// One frame's row of the timing table (esvio_run's timing.csv): every frame in the order it
+  /// was produced by the front-end (or fed as features), whether or not the filter used it.
+  struct Frame {
+    double t = 0.0;  ///< IMU time of the frame
+    double events_ms = 0.0, tracking_ms = 0.0;  ///< 0 for fed feature frames
+    double filter_ms = 0.0, voxel_ms = 0.0;     ///< 0 when the frame never reached the filter
+    bool pose = false;  ///< the frame gave a pose of trajectory()
+  };
+  std::vector<Frame> frames;
   std::vector<double> events_ms;    ///< one per front-end frame
   std::vector<double> tracking_ms;  ///< one per front-end frame
   std::vector<double> filter_ms;    ///< one per frame handed to the filter
@@ -112,6 +121,7 @@ class Odometry {
   struct PendingFrame {
     double t_cam;
     std::vector<msckf::FeatureObservation> obs;
+    std::size_t row;  ///< its row of timing_.frames
   };
   using Clock = std::chrono::steady_clock;
 
@@ -139,6 +149,8 @@ class Odometry {
   double fe_t_first_ = 0.0;
   long fe_index_ = 1;
   double pending_events_s_ = 0.0;  // time-surface time since the last frame
+  // Front-end times of the frame about to be enqueued (its row of timing_.frames).
+  double next_events_ms_ = 0.0, next_tracking_ms_ = 0.0;
   double last_out_t_ = -1e300;
 
   core::Trajectory traj_;

@@ -251,6 +251,12 @@ std::vector<Binding> bindings(PipelineOptions* o, RunnerOptions* r) {
   b.push_back(bind(dp + "sigma_gyro_floor", &dy.sigma_gyro_floor));
   b.push_back(bind(dp + "ba_iterations", &dy.ba_iterations));
   addMapPointBindings(&m.map_points, &b);
+  msckf::FaultOptions& fo = m.faults;
+  b.push_back(bind("msckf.faults.max_featureless_time", &fo.max_featureless_time));
+  b.push_back(bind("msckf.faults.max_speed", &fo.max_speed));
+  b.push_back(bind("msckf.faults.max_angular_rate", &fo.max_angular_rate));
+  b.push_back(bind("msckf.faults.position_slack", &fo.position_slack));
+  b.push_back(bind("msckf.faults.rotation_slack", &fo.rotation_slack));
 
   if (r) {
     b.push_back(bind("runner.event_window", &r->event_window));

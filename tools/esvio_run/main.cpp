@@ -1,11 +1,14 @@
 // esvio_run: runs the odometry (event front-end -> MSCKF) on a dataset directory and writes the
 // estimated trajectory as TUM (t tx ty tz qx qy qz qw, T_ItoG, IMU clock), which evo and
-// esvio_eval read.
+// esvio_eval read, or a whole output folder.
 //
-//   esvio_run --dataset DIR --out traj.tum [--features events|gt] [--config options.yaml]
+//   esvio_run --dataset DIR --out traj.tum|OUTDIR [--features events|gt] [--config options.yaml]
 //             [--init auto|groundtruth] [--stats stats.json] [--max-duration S] [--quiet]
 //             [--map-points on|off] [--selection voxel|sequential] [--management voxel_aware|none]
 //
+// --out ending in .tum or .txt is the trajectory file alone (as before); anything else is an
+// output folder (created if missing, its parent must exist) that receives trajectory.txt,
+// timing.csv, map.ply and summary.json (tools/esvio_run/run_outputs.h).
 // --features gt runs the filter on the simulator's gt_features.csv instead of the front-end.
 // --init groundtruth (test-only) starts the filter at the ground-truth state of the first frame
 // (estimator/pipeline/ground_truth_init.h); auto leaves initialisation to the Msckf.
@@ -13,6 +16,12 @@
 // stdout. Bad input (missing files, malformed lines, unknown config keys, out-of-order times)
 // exits 1 with one line on stderr and writes nothing; the outputs are written atomically (temp +
 // rename) only after a complete run.
+//
+// Exit status (run_outputs.h, Outcome): 0 complete; 3 complete with faults (input-fault warnings,
+// or filter resets at IMU gaps, divergences, pose jumps or featureless stretches after which it
+// initialised again); 1 failed: an error (nothing written), or the run ended on a fault (the
+// filter was reset and never initialised again: the outputs are written, the trajectory stops at
+// the fault); 2 a malformed command line.
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
@@ -24,6 +33,7 @@
 #include <optional>
 #include <string>
 
+#include "estimator/eval/evaluator.h"
 #include "estimator/io/input_error.h"
 #include "estimator/io/text_parse.h"
 #include "estimator/io/trajectory_io.h"
@@ -32,6 +42,7 @@
 #include "estimator/pipeline/pipeline_config.h"
 #include "tools/common/cli.h"
 #include "tools/common/progress_line.h"
+#include "tools/esvio_run/run_outputs.h"
 
 using namespace esvio;
 namespace fs = std::filesystem;
@@ -58,28 +69,6 @@ void showProgress(tools::ProgressLine& line, const pipeline::Odometry& odo, doub
   }
 }
 
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double pos = q * static_cast<double>(v.size() - 1);
-  const std::size_t i = static_cast<std::size_t>(pos);
-  const double f = pos - static_cast<double>(i);
-  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
-}
-
-double mean(const std::vector<double>& v) {
-  double s = 0.0;
-  for (double x : v) s += x;
-  return v.empty() ? 0.0 : s / static_cast<double>(v.size());
-}
-
-nlohmann::json timingJson(const std::vector<double>& ms, double total_s) {
-  return {{"mean_ms", mean(ms)}, {"median_ms", pipeline::median(ms)},
-          {"p90_ms", percentile(ms, 0.9)}, {"p99_ms", percentile(ms, 0.99)},
-          {"max_ms", ms.empty() ? 0.0 : *std::max_element(ms.begin(), ms.end())},
-          {"total_s", total_s}, {"n", ms.size()}};
-}
-
 // The folder the output goes to must exist: checked before the run, not after an hour of it.
 void checkOutputPath(const std::string& opt, const std::string& path) {
   const fs::path p(path);
@@ -87,6 +76,25 @@ void checkOutputPath(const std::string& opt, const std::string& path) {
   if (!fs::is_directory(dir))
     throw std::invalid_argument(opt + ": folder '" + dir.string() + "' does not exist");
   if (fs::is_directory(p)) throw std::invalid_argument(opt + ": '" + path + "' is a folder");
+}
+
+// --out FILE.tum / FILE.txt is the trajectory alone; anything else is an output folder.
+bool isTrajectoryFile(const std::string& path) {
+  const std::string ext = fs::path(path).extension().string();
+  return ext == ".tum" || ext == ".txt";
+}
+
+// An output folder: its parent must exist and it must not be a file. It is created only when the
+// run has something to write.
+void checkOutputDir(const std::string& path) {
+  const fs::path p = fs::path(path).lexically_normal();
+  const fs::path parent = p.has_parent_path() ? p.parent_path() : fs::path(".");
+  if (!fs::is_directory(parent))
+    throw std::invalid_argument("--out: folder '" + parent.string() + "' does not exist");
+  if (fs::exists(p) && !fs::is_directory(p))
+    throw std::invalid_argument("--out: '" + path +
+                                "' exists and is not a folder (a trajectory file must end in .tum "
+                                "or .txt)");
 }
 
 }  // namespace
@@ -100,7 +108,11 @@ int main(int argc, char** argv) {
   bool quiet = false;
   app.add_option("--dataset", dataset, "dataset directory (esvio_sim output or converted recording)")
       ->required();
-  app.add_option("--out", out, "estimated trajectory, TUM (T_ItoG, IMU clock)")->required();
+  app.add_option("--out", out,
+                 "FILE.tum or FILE.txt: the estimated trajectory alone (TUM, T_ItoG, IMU clock); "
+                 "anything else: an output folder with trajectory.txt, timing.csv, map.ply and "
+                 "summary.json")
+      ->required();
   app.add_option("--features", features_name,
                  "events (front-end on events_*.h5) | gt (gt_features.csv of a simulation); "
                  "default: the config's, else events");
@@ -118,8 +130,17 @@ int main(int argc, char** argv) {
                  "voxel | sequential: map-point selection (msckf.map_points.selection.mode)");
   app.add_option("--management", management_name,
                  "voxel_aware | none: map-point management (msckf.map_points.management.enabled)");
+  app.footer(
+      "Exit status: 0 complete; 3 complete with faults (input-fault warnings, or filter resets "
+      "after IMU gaps, divergences, pose jumps or featureless stretches, recovered); 1 failed (an "
+      "error: nothing written; or the run ended on a fault: outputs written, the trajectory stops "
+      "at the fault); 2 bad command line.");
   return tools::runCli(app, argc, argv, {.tool = "esvio_run"}, [&] {
-    checkOutputPath("--out", out);
+    const bool out_dir = !isTrajectoryFile(out);
+    if (out_dir)
+      checkOutputDir(out);
+    else
+      checkOutputPath("--out", out);
     if (!stats_path.empty()) checkOutputPath("--stats", stats_path);
 
     const core::RigCalibration rig = pipeline::readDatasetRig(dataset);
@@ -155,11 +176,33 @@ int main(int argc, char** argv) {
                                   where + ": runner." + e);
 
     pipeline::DatasetRunner runner(dataset, rig, opt, ropt);
+    // The ground truth of summary.json's ATE, read before the run so that a bad file is said
+    // up front; it only costs the ATE, never the run.
+    core::Trajectory gt;
+    std::string gt_note;
+    if (out_dir) {
+      const std::string gt_path = runner.paths().groundtruth;
+      if (!fs::is_regular_file(gt_path)) {
+        gt_note = gt_path + ": no such file";
+      } else {
+        try {
+          gt = io::readTrajectory(gt_path, io::TrajectoryFormat::kTum);
+          if (gt.empty()) gt_note = gt_path + ": no poses";
+        } catch (const io::InputError& e) {
+          gt_note = e.what();
+          std::fprintf(stderr, "esvio_run: warning: %s (no ATE in summary.json)\n", e.what());
+        }
+      }
+    }
     // Faults in the input that still leave something to run on: said before the run, counted
     // in --stats.
     for (const std::string& w : runner.inputFaults().warnings)
       std::fprintf(stderr, "esvio_run: warning: %s\n", w.c_str());
     pipeline::Odometry odo(rig, opt);
+    tools::run::FeatureCounts feature_counts;
+    odo.setFrameObserver([&](double, const std::vector<msckf::FeatureObservation>& obs) {
+      feature_counts.add(obs);
+    });
     tools::ProgressLine progress;
     runner.run(odo, [&](double done, double total) {
       if (!quiet) showProgress(progress, odo, done, total);
@@ -192,13 +235,17 @@ int main(int argc, char** argv) {
                      ")"
                : std::string(" (the ground truth does not cover the frames?)")));
     }
-    io::writeTumTrajectory(out, traj);
+    const tools::run::Status status =
+        tools::run::runStatus(runner.inputFaults(), odo.filter().stats(), odo.filter().initialized());
+    const std::string traj_path = out_dir ? (fs::path(out) / "trajectory.txt").string() : out;
+    if (out_dir) fs::create_directories(out);
+    io::writeTumTrajectory(traj_path, traj);
 
     const double data_s = st.have_data ? st.t_last - st.t_first : 0.0;
     const double rtf = wall > 0 ? data_s / wall : 0.0;
     const pipeline::ModuleTiming& tm = odo.timing();
     const bool events = opt.features == pipeline::FeatureSource::kEvents;
-    std::printf("esvio_run: %s -> %s (%s features, init %s)\n", dataset.c_str(), out.c_str(),
+    std::printf("esvio_run: %s -> %s (%s features, init %s)\n", dataset.c_str(), traj_path.c_str(),
                 pipeline::toString(opt.features), pipeline::toString(opt.init));
     std::printf("  frames %llu (to filter %llu, filtered %llu, before init %llu), poses %zu\n",
                 static_cast<unsigned long long>(st.frames),
@@ -220,8 +267,8 @@ int main(int argc, char** argv) {
     // The paper's Table III: per-module time per frame.
     std::printf("  timing per frame [ms]      mean   median      p99\n");
     auto row = [](const char* name, const std::vector<double>& v) {
-      std::printf("  %-24s %7.3f  %7.3f  %7.3f\n", name, mean(v), pipeline::median(v),
-                  percentile(v, 0.99));
+      std::printf("  %-24s %7.3f  %7.3f  %7.3f\n", name, tools::run::mean(v),
+                  pipeline::median(v), tools::run::percentile(v, 0.99));
     };
     if (events) {
       row("(a) event processing", tm.events_ms);
@@ -229,6 +276,12 @@ int main(int argc, char** argv) {
     }
     row("(c) MSCKF odometry", tm.filter_ms);
     row("(d) voxel map", tm.voxel_ms);
+    {
+      std::vector<double> total;
+      for (const pipeline::ModuleTiming::Frame& f : tm.frames)
+        total.push_back(f.events_ms + f.tracking_ms + f.filter_ms + f.voxel_ms);
+      row("total", total);
+    }
     const msckf::MapPointSystem* maps = odo.filter().mapPoints();
     if (maps) {
       const msckf::MapPointStats& ms = maps->stats();
@@ -242,13 +295,18 @@ int main(int argc, char** argv) {
                   msckf::toString(mp.selection.mode),
                   mp.management.enabled ? "voxel_aware" : "none");
     }
-    if (fs_.resets > 0)
+    // One line per run on the resets: the last reason here, every one in summary.json / --stats.
+    if (fs_.resets > 0 && status.outcome != tools::run::Outcome::kFailed) {
+      const std::string featureless =
+          fs_.featureless > 0 ? ", no features " + std::to_string(fs_.featureless) : "";
       std::fprintf(stderr,
                    "esvio_run: warning: the filter reset %llu time(s) (IMU gaps %llu, divergences "
-                   "%llu) and initialised again; last: %s\n",
+                   "%llu%s) and initialised again; last: %s\n",
                    static_cast<unsigned long long>(fs_.resets),
                    static_cast<unsigned long long>(fs_.imu_gaps),
-                   static_cast<unsigned long long>(fs_.divergences), fs_.last_fault.c_str());
+                   static_cast<unsigned long long>(fs_.divergences), featureless.c_str(),
+                   fs_.last_fault.c_str());
+    }
     std::printf("  %.2f s of data in %.2f s wall (%.2f s reading files): %.2fx real time\n",
                 data_s, wall, runner.readSeconds(), rtf);
 
@@ -276,10 +334,10 @@ int main(int argc, char** argv) {
       j["wall_s"] = wall;
       j["read_s"] = runner.readSeconds();
       j["real_time_factor"] = rtf;
-      j["timing"] = {{"events", timingJson(tm.events_ms, tm.events_total_s)},
-                     {"tracking", timingJson(tm.tracking_ms, tm.tracking_total_s)},
-                     {"filter", timingJson(tm.filter_ms, tm.filter_total_s)},
-                     {"voxel_map", timingJson(tm.voxel_ms, tm.voxel_total_s)}};
+      j["timing"] = {{"events", tools::run::timingJson(tm.events_ms, tm.events_total_s)},
+                     {"tracking", tools::run::timingJson(tm.tracking_ms, tm.tracking_total_s)},
+                     {"filter", tools::run::timingJson(tm.filter_ms, tm.filter_total_s)},
+                     {"voxel_map", tools::run::timingJson(tm.voxel_ms, tm.voxel_total_s)}};
       if (maps) {
         const msckf::MapPointStats& ms = maps->stats();
         const voxelmap::ManagementStats& g = ms.management;
@@ -317,8 +375,11 @@ int main(int argc, char** argv) {
                     {"features_rejected_triangulation", fs_.features_rejected_triangulation},
                     {"imu_gaps", fs_.imu_gaps},
                     {"divergences", fs_.divergences},
+                    {"pose_jumps", fs_.pose_jumps},
+                    {"featureless", fs_.featureless},
                     {"resets", fs_.resets},
-                    {"last_fault", fs_.last_fault}};
+                    {"last_fault", fs_.last_fault},
+                    {"fault_log", fs_.fault_log}};
       const pipeline::InputFaults& in = runner.inputFaults();
       j["input_faults"] = {{"imu_samples", in.imu_samples},
                            {"imu_median_interval_s", in.imu_median_interval_s},
@@ -333,8 +394,39 @@ int main(int argc, char** argv) {
       nlohmann::json cfg = nlohmann::json::object();
       for (const auto& [k, v] : pipeline::configValues(opt, ropt)) cfg[k] = v;
       j["options"] = cfg;
+      j["status"] = tools::run::toString(status.outcome);
       io::writeTextFileAtomically(stats_path, j.dump(2) + "\n");
     }
-    return 0;
+    if (out_dir) {
+      const fs::path d(out);
+      io::writeTextFileAtomically((d / "timing.csv").string(), tools::run::timingCsv(tm));
+      io::writeTextFileAtomically((d / "map.ply").string(),
+                                  tools::run::mapPly(maps ? &maps->map() : nullptr));
+      tools::run::SummaryInputs si;
+      si.dataset = dataset;
+      si.options = &opt;
+      si.odometry = &odo;
+      si.runner = &runner;
+      si.features = &feature_counts;
+      si.groundtruth = &gt;
+      si.groundtruth_note = gt_note;
+      si.status = status;
+      si.wall_s = wall;
+      const nlohmann::json summary = tools::run::summaryJson(si);
+      io::writeTextFileAtomically((d / "summary.json").string(), summary.dump(2) + "\n");
+      const nlohmann::json& ate = summary["ate"];
+      if (ate.is_object())
+        for (const char* a : {"se3", "posyaw"})
+          if (ate[a].contains("rmse_m"))
+            std::printf("  ATE %-6s %.4f m (%.3f %% of %.2f m, %zu poses)\n", a,
+                        ate[a]["rmse_m"].get<double>(), ate[a]["percent_of_path"].get<double>(),
+                        ate[a]["gt_path_length_m"].get<double>(),
+                        ate[a]["matched"].get<std::size_t>());
+      std::printf("  wrote %s/{trajectory.txt,timing.csv,map.ply,summary.json}\n", out.c_str());
+    }
+    if (status.outcome == tools::run::Outcome::kFailed)
+      std::fprintf(stderr, "esvio_run: error: %s (the trajectory so far is in %s)\n",
+                   status.reason.c_str(), traj_path.c_str());
+    return static_cast<int>(status.outcome);
   });
 }

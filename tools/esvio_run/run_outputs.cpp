@@ -1,0 +1,253 @@
+#include "tools/esvio_run/run_outputs.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <set>
+#include <stdexcept>
+
+#include "estimator/eval/evaluator.h"
+
+namespace esvio::tools::run {
+
+double mean(const std::vector<double>& v) {
+  double s = 0.0;
+  for (double x : v) s += x;
+  return v.empty() ? 0.0 : s / static_cast<double>(v.size());
+}
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const std::size_t i = static_cast<std::size_t>(pos);
+  const double f = pos - static_cast<double>(i);
+  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
+}
+
+nlohmann::json timingJson(const std::vector<double>& ms, double total_s) {
+  return {{"mean_ms", mean(ms)},
+          {"median_ms", pipeline::median(ms)},
+          {"p90_ms", percentile(ms, 0.9)},
+          {"p99_ms", percentile(ms, 0.99)},
+          {"max_ms", ms.empty() ? 0.0 : *std::max_element(ms.begin(), ms.end())},
+          {"total_s", total_s},
+          {"n", ms.size()}};
+}
+
+std::string timingCsv(const pipeline::ModuleTiming& tm) {
+  std::string out =
+      "t,a_event_processing_ms,b_tracking_ms,c_msckf_odometry_ms,d_voxel_map_ms,total_ms,pose\n";
+  char line[192];
+  for (const pipeline::ModuleTiming::Frame& f : tm.frames) {
+    const double total = f.events_ms + f.tracking_ms + f.filter_ms + f.voxel_ms;
+    std::snprintf(line, sizeof line, "%.9f,%.4f,%.4f,%.4f,%.4f,%.4f,%d\n", f.t, f.events_ms,
+                  f.tracking_ms, f.filter_ms, f.voxel_ms, total, f.pose ? 1 : 0);
+    out += line;
+  }
+  return out;
+}
+
+std::string mapPly(const voxelmap::VoxelMap* map) {
+  const std::size_t n = map ? map->size() : 0;
+  char line[256];
+  std::string out = "ply\nformat ascii 1.0\n";
+  out += "comment Voxel-ESVIO map points at the end of the run (esvio_run), global frame G, m\n";
+  if (map) {
+    std::snprintf(line, sizeof line, "comment voxel_size %.9g\n", map->voxelSize());
+    out += line;
+  } else {
+    out += "comment map points off (msckf.map_points.enabled false): no map\n";
+  }
+  std::snprintf(line, sizeof line, "element vertex %zu\n", n);
+  out += line;
+  out +=
+      "property double x\nproperty double y\nproperty double z\n"
+      "property int ix\nproperty int iy\nproperty int iz\n"
+      "property int observations\nend_header\n";
+  if (!map) return out;
+  map->forEachPoint([&](const voxelmap::MapPoint& p) {
+    // %.17g: the positions read back bit for bit.
+    std::snprintf(line, sizeof line, "%.17g %.17g %.17g %d %d %d %d\n", p.p_FinG.x(), p.p_FinG.y(),
+                  p.p_FinG.z(), p.voxel.x, p.voxel.y, p.voxel.z, p.observations);
+    out += line;
+  });
+  return out;
+}
+
+const char* toString(Outcome o) {
+  switch (o) {
+    case Outcome::kComplete:
+      return "complete";
+    case Outcome::kFailed:
+      return "failed";
+    case Outcome::kCompleteWithFaults:
+      return "complete_with_faults";
+  }
+  return "?";
+}
+
+Status runStatus(const pipeline::InputFaults& input, const msckf::MsckfStats& f,
+                 bool initialized_at_end) {
+  char counts[160];
+  std::snprintf(
+      counts, sizeof counts,
+      "%llu reset(s): IMU gaps %llu, divergences %llu (pose jumps %llu), no features "
+      "%llu",
+      static_cast<unsigned long long>(f.resets), static_cast<unsigned long long>(f.imu_gaps),
+      static_cast<unsigned long long>(f.divergences), static_cast<unsigned long long>(f.pose_jumps),
+      static_cast<unsigned long long>(f.featureless));
+  if (f.resets > 0 && !initialized_at_end)
+    return {Outcome::kFailed, std::string("the run ended on a fault (") + counts +
+                                  "; the filter did not initialise again before the data "
+                                  "ended); last: " +
+                                  f.last_fault};
+  if (f.resets > 0 || input.any()) {
+    std::string why;
+    if (input.any()) why = std::to_string(input.warnings.size()) + " input-fault warning(s)";
+    if (f.resets > 0)
+      why += (why.empty() ? "" : ", ") + std::string(counts) + "; last: " + f.last_fault;
+    return {Outcome::kCompleteWithFaults, why};
+  }
+  return {};
+}
+
+nlohmann::json ateJson(const core::Trajectory& gt, const core::Trajectory& est) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const eval::AlignMethod m : {eval::AlignMethod::kSe3, eval::AlignMethod::kPosYaw}) {
+    const std::string name = eval::toString(m);
+    eval::EvalOptions opt;  // esvio_eval's defaults
+    opt.align = m;
+    opt.auto_segments = true;
+    try {
+      const eval::EvalResult r = eval::evaluate(gt, est, opt);
+      const double path = r.gt_path_length_m;
+      j[name] = {{"rmse_m", r.ate.trans.rmse},
+                 {"mean_m", r.ate.trans.mean},
+                 {"median_m", r.ate.trans.median},
+                 {"max_m", r.ate.trans.max},
+                 {"rot_rmse_deg", r.ate.rot.rmse},
+                 {"percent_of_path", path > 0 ? 100.0 * r.ate.trans.rmse / path : 0.0},
+                 {"gt_path_length_m", path},
+                 {"matched", r.association.size()}};
+    } catch (const std::exception& e) {  // EvalError: no overlap, too few matches, degenerate
+      j[name] = {{"error", e.what()}};
+    }
+  }
+  return j;
+}
+
+void FeatureCounts::add(const std::vector<msckf::FeatureObservation>& obs) {
+  std::set<uint64_t> l, r;
+  for (const msckf::FeatureObservation& o : obs) (o.cam == 0 ? l : r).insert(o.id);
+  std::size_t both = 0;
+  for (uint64_t id : l) both += r.count(id);
+  left.push_back(static_cast<double>(l.size()));
+  stereo.push_back(static_cast<double>(both));
+}
+
+namespace {
+
+nlohmann::json countJson(const std::vector<double>& v) {
+  return {{"mean", mean(v)},
+          {"median", pipeline::median(v)},
+          {"min", v.empty() ? 0.0 : *std::min_element(v.begin(), v.end())},
+          {"max", v.empty() ? 0.0 : *std::max_element(v.begin(), v.end())}};
+}
+
+}  // namespace
+
+nlohmann::json summaryJson(const SummaryInputs& in) {
+  const pipeline::Odometry& odo = *in.odometry;
+  const pipeline::PipelineOptions& opt = *in.options;
+  const pipeline::OdometryStats& st = odo.stats();
+  const msckf::MsckfStats& fs = odo.filter().stats();
+  const pipeline::ModuleTiming& tm = odo.timing();
+  const core::Trajectory& traj = odo.trajectory();
+  const double data_s = st.have_data ? st.t_last - st.t_first : 0.0;
+
+  nlohmann::json j;
+  j["tool"] = "esvio_run";
+  j["dataset"] = in.dataset;
+  j["status"] = toString(in.status.outcome);
+  j["exit_code"] = static_cast<int>(in.status.outcome);
+  j["status_reason"] = in.status.reason;
+  j["features_source"] = pipeline::toString(opt.features);
+  j["data_duration_s"] = data_s;
+  j["frames"] = {{"total", st.frames},
+                 {"to_filter", st.frames_to_filter},
+                 {"filtered", st.frames_filtered},
+                 {"before_init", st.frames_before_init},
+                 {"poses", traj.size()}};
+  const double ev = static_cast<double>(st.events[0] + st.events[1]);
+  j["events"] = {{"left", st.events[0]},
+                 {"right", st.events[1]},
+                 {"per_second", data_s > 0 ? ev / data_s : 0.0},
+                 {"per_second_per_camera", data_s > 0 ? ev / data_s / 2.0 : 0.0}};
+  j["imu_samples"] = st.imu_samples;
+  j["features"] = {{"left_per_frame", countJson(in.features->left)},
+                   {"stereo_per_frame", countJson(in.features->stereo)},
+                   {"observations", st.observations},
+                   {"used", fs.features_used},
+                   {"rejected_chi2", fs.features_rejected_chi2},
+                   {"rejected_triangulation", fs.features_rejected_triangulation},
+                   {"updates", fs.updates},
+                   {"keyframes", fs.keyframes}};
+  const msckf::MapPointSystem* maps = odo.filter().mapPoints();
+  nlohmann::json map = {{"enabled", maps != nullptr},
+                        {"size", maps ? maps->map().size() : 0},
+                        {"voxels", maps ? maps->map().numVoxels() : 0}};
+  if (maps) {
+    const msckf::MapPointStats& ms = maps->stats();
+    map["registered"] = ms.registered;
+    map["points_used"] = ms.points_used;
+    map["points_rejected_chi2"] = ms.points_rejected_chi2;
+    map["voxel_size_m"] = maps->map().voxelSize();
+    map["selection"] = msckf::toString(opt.msckf.map_points.selection.mode);
+    map["management"] = opt.msckf.map_points.management.enabled ? "voxel_aware" : "none";
+  }
+  j["map"] = map;
+  j["initialisation"] = {{"mode", pipeline::toString(opt.init)},
+                         {"initialized", st.initialized},
+                         {"method", opt.init == pipeline::InitMode::kGroundTruth
+                                        ? std::string("groundtruth")
+                                        : std::string(msckf::toString(fs.init_method))},
+                         {"t_init", st.t_init},
+                         {"delay_s", st.initialized ? st.t_init - st.t_first : 0.0},
+                         {"initialized_at_end", odo.filter().initialized()}};
+  const pipeline::InputFaults& input = in.runner->inputFaults();
+  j["faults"] = {{"input_warnings", input.warnings},
+                 {"imu_gaps", fs.imu_gaps},
+                 {"divergences", fs.divergences},
+                 {"pose_jumps", fs.pose_jumps},
+                 {"featureless", fs.featureless},
+                 {"resets", fs.resets},
+                 {"log", fs.fault_log},
+                 {"imu_rejected", fs.imu_rejected},
+                 {"frames_dropped", fs.frames_dropped},
+                 {"obs_dropped_invalid", fs.obs_dropped_invalid}};
+  if (in.groundtruth && !in.groundtruth->empty() && !traj.empty()) {
+    j["ate"] = ateJson(*in.groundtruth, traj);
+  } else {
+    j["ate"] = nullptr;
+    j["ate_note"] = in.groundtruth_note.empty() ? "no ground truth" : in.groundtruth_note;
+  }
+  std::vector<double> total_ms;
+  double total_s = 0.0;
+  for (const pipeline::ModuleTiming::Frame& f : tm.frames) {
+    total_ms.push_back(f.events_ms + f.tracking_ms + f.filter_ms + f.voxel_ms);
+    total_s += 1e-3 * total_ms.back();
+  }
+  // The only wall-clock values of the file.
+  j["timing"] = {{"a_event_processing", timingJson(tm.events_ms, tm.events_total_s)},
+                 {"b_tracking", timingJson(tm.tracking_ms, tm.tracking_total_s)},
+                 {"c_msckf_odometry", timingJson(tm.filter_ms, tm.filter_total_s)},
+                 {"d_voxel_map", timingJson(tm.voxel_ms, tm.voxel_total_s)},
+                 {"total_per_frame", timingJson(total_ms, total_s)},
+                 {"wall_s", in.wall_s},
+                 {"read_s", in.runner->readSeconds()},
+                 {"real_time_factor", in.wall_s > 0 ? data_s / in.wall_s : 0.0}};
+  return j;
+}
+
+}  // namespace esvio::tools::run

@@ -1,0 +1,89 @@
+#pragma once
+// What esvio_run writes besides the trajectory, and how a run ends (its exit status).
+//
+// The output folder (esvio_run --out DIR):
+//   trajectory.txt  TUM, T_ItoG in the IMU clock, one pose per processed frame
+//   timing.csv      one row per frame: the paper's Table III columns (a)-(d) and their total [ms]
+//   map.ply         ASCII PLY of the final voxel-map points (empty but valid with map points off)
+//   summary.json    ATE against groundtruth.txt (se3, posyaw), timing statistics, events per
+//                   second, features, map size, initialisation, faults, status
+// Everything but timing.csv and summary.json's "timing" object is a function of the inputs and
+// options only (no wall-clock field, no date, no host): the same run gives the same bytes.
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+#include "estimator/core/pose.h"
+#include "estimator/msckf/msckf.h"
+#include "estimator/pipeline/dataset_runner.h"
+#include "estimator/pipeline/odometry.h"
+#include "estimator/voxelmap/voxel_map.h"
+
+namespace esvio::tools::run {
+
+double mean(const std::vector<double>& v);
+/// Linear interpolation between the order statistics (numpy's default), 0 for an empty vector.
+double percentile(std::vector<double> v, double q);
+/// mean / median / p90 / p99 / max of per-frame times [ms], their sum [s] and count.
+nlohmann::json timingJson(const std::vector<double>& ms, double total_s);
+
+/// timing.csv: a header, then one row per frame (ModuleTiming::frames):
+///   t,a_event_processing_ms,b_tracking_ms,c_msckf_odometry_ms,d_voxel_map_ms,total_ms,pose
+/// t is the frame's IMU time (camera time + timeshift_cam_imu); pose is 1 when the frame gave a
+/// trajectory pose (so the rows with pose 1 are the lines of trajectory.txt, in order).
+std::string timingCsv(const pipeline::ModuleTiming& tm);
+
+/// map.ply: ASCII PLY, one vertex per map point in slot order (deterministic), properties
+/// x y z (double, global frame, m), ix iy iz (int, voxel key), observations (int, of its
+/// track). map == nullptr (map points off) gives the header with "element vertex 0".
+std::string mapPly(const voxelmap::VoxelMap* map);
+
+/// How a run ended; the value is esvio_run's exit status.
+enum class Outcome {
+  kComplete = 0,            ///< no fault anywhere
+  kFailed = 1,              ///< an error (nothing written), or the run ended on a fault
+  kCompleteWithFaults = 3,  ///< input-fault warnings or filter resets, but it recovered
+};
+const char* toString(Outcome o);  // "complete" | "failed" | "complete_with_faults"
+
+struct Status {
+  Outcome outcome = Outcome::kComplete;
+  std::string reason;  ///< one line for anything but kComplete
+};
+
+/// kFailed when the filter was reset (IMU gap, divergence, pose jump, no features) and had not
+/// initialised again by the end of the data: the trajectory stops at the fault. Else
+/// kCompleteWithFaults when there were input-fault warnings or resets. Else kComplete.
+Status runStatus(const pipeline::InputFaults& input, const msckf::MsckfStats& filter,
+                 bool initialized_at_end);
+
+/// ATE of est against gt with estimator/eval's defaults (esvio_eval's, evo's association),
+/// aligned se3 and posyaw: {"se3": {...}, "posyaw": {...}}; an alignment that cannot be
+/// evaluated is {"error": "..."}.
+nlohmann::json ateJson(const core::Trajectory& gt, const core::Trajectory& est);
+
+/// Per-frame feature counts seen by the filter (Odometry::setFrameObserver).
+struct FeatureCounts {
+  std::vector<double> left;    ///< observations in the left camera per frame
+  std::vector<double> stereo;  ///< features seen in both cameras per frame
+  void add(const std::vector<msckf::FeatureObservation>& obs);
+};
+
+struct SummaryInputs {
+  std::string dataset;
+  const pipeline::PipelineOptions* options = nullptr;
+  const pipeline::Odometry* odometry = nullptr;
+  const pipeline::DatasetRunner* runner = nullptr;
+  const FeatureCounts* features = nullptr;
+  /// Ground truth (empty: no ATE) and why there is none.
+  const core::Trajectory* groundtruth = nullptr;
+  std::string groundtruth_note;
+  Status status;
+  double wall_s = 0.0;
+};
+
+/// summary.json (see the top of this file); only its "timing" object holds wall-clock values.
+nlohmann::json summaryJson(const SummaryInputs& in);
+
+}  // namespace esvio::tools::run
