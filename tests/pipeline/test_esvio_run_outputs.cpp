@@ -352,11 +352,12 @@ TEST(EsvioRunOutputs, NoFeaturesAndPoseJumpsAreCountedFaults) {
 }
 
 // The events path in the folder: (a) and (b) are measured per frame, events per second and the
-// feature counts are in the summary; auto init on a 2 s room.
+// feature counts are in the summary; auto init on a 1.5 s room (the output folder given with a
+// trailing slash).
 TEST(EsvioRunOutputs, EventsRunFillsTheFrontEndColumnsAndRates) {
   const auto dir = test::scratchDir();
   tp::SimSpec spec;
-  spec.duration = 2.0;
+  spec.duration = 1.5;
   spec.gt_rate = 0.0;
   const fs::path ds = tp::simulateRoom(dir, spec);
   ASSERT_FALSE(ds.empty());
@@ -364,14 +365,16 @@ TEST(EsvioRunOutputs, EventsRunFillsTheFrontEndColumnsAndRates) {
       dir, "init.yaml", "msckf: {initializer: {dynamic: {window: 1.0, min_span: 0.8}}}\n");
   const fs::path out = dir / "run";
   const tp::ToolResult r = tp::runTool("esvio_run",
-                                       {"--dataset", ds.string(), "--out", out.string(), "--init",
-                                        "auto", "--config", cfg, "--quiet"},
+                                       {"--dataset", ds.string(), "--out", out.string() + "/",
+                                        "--init", "auto", "--config", cfg, "--quiet"},
                                        dir, kTimeout);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json s = readJson(out / "summary.json");
   const std::vector<std::string> rows = lines(tp::readAll(out / "timing.csv"));
   EXPECT_EQ(rows.size(), s["frames"]["total"].get<std::size_t>() + 1);
-  EXPECT_EQ(s["frames"]["total"], 59);  // 30 Hz frames after the first event, as (b)
+  // 30 Hz frames from one period after the first event t0 to the last event: t0 + k / 30 for
+  // k = 1..44.
+  EXPECT_EQ(s["frames"]["total"], 44);
   double a_sum = 0.0, b_sum = 0.0;
   for (std::size_t i = 1; i < rows.size(); ++i) {
     double t, a, b;

@@ -87,7 +87,8 @@ bool isTrajectoryFile(const std::string& path) {
 // An output folder: its parent must exist and it must not be a file. It is created only when the
 // run has something to write.
 void checkOutputDir(const std::string& path) {
-  const fs::path p = fs::path(path).lexically_normal();
+  fs::path p = fs::path(path).lexically_normal();
+  if (!p.has_filename()) p = p.parent_path();  // "run/" is the folder run
   const fs::path parent = p.has_parent_path() ? p.parent_path() : fs::path(".");
   if (!fs::is_directory(parent))
     throw std::invalid_argument("--out: folder '" + parent.string() + "' does not exist");
