@@ -33,7 +33,6 @@
 #include <optional>
 #include <string>
 
-#include "estimator/eval/evaluator.h"
 #include "estimator/io/input_error.h"
 #include "estimator/io/text_parse.h"
 #include "estimator/io/trajectory_io.h"
@@ -138,10 +137,12 @@ int main(int argc, char** argv) {
       "at the fault); 2 bad command line.");
   return tools::runCli(app, argc, argv, {.tool = "esvio_run"}, [&] {
     const bool out_dir = !isTrajectoryFile(out);
-    if (out_dir)
+    if (out_dir) {
       checkOutputDir(out);
-    else
+      while (out.size() > 1 && out.back() == '/') out.pop_back();  // "run/" names the folder run
+    } else {
       checkOutputPath("--out", out);
+    }
     if (!stats_path.empty()) checkOutputPath("--stats", stats_path);
 
     const core::RigCalibration rig = pipeline::readDatasetRig(dataset);
@@ -236,8 +237,8 @@ int main(int argc, char** argv) {
                      ")"
                : std::string(" (the ground truth does not cover the frames?)")));
     }
-    const tools::run::Status status =
-        tools::run::runStatus(runner.inputFaults(), odo.filter().stats(), odo.filter().initialized());
+    const tools::run::Status status = tools::run::runStatus(
+        runner.inputFaults(), odo.filter().stats(), odo.filter().initialized());
     const std::string traj_path = out_dir ? (fs::path(out) / "trajectory.txt").string() : out;
     if (out_dir) fs::create_directories(out);
     io::writeTumTrajectory(traj_path, traj);
