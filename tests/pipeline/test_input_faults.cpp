@@ -114,7 +114,8 @@ TEST(InputFaults, CameraWithoutEventsIsAWarningNotACrash) {
                   {"--dataset", ds.string(), "--out", (dir / "t.tum").string(), "--quiet", "--init",
                    "groundtruth", "--stats", (dir / "s.json").string()},
                   dir, kTimeout);
-  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // 3: complete with faults (a blind camera is an input fault, warned and counted).
+  ASSERT_EQ(r.exit_code, 3) << r.err;
   EXPECT_EQ(r.err, "esvio_run: warning: " + f.warnings[0] + "\n");
   const nlohmann::json j = nlohmann::json::parse(tp::readAll(dir / "s.json"));
   EXPECT_EQ(j.at("input_faults").at("camera_without_events"), nlohmann::json({false, true}));
@@ -136,8 +137,8 @@ TEST(InputFaults, CameraWithoutEventsIsAWarningNotACrash) {
   EXPECT_EQ(half.camera_missing_s[0], 0.0);
 }
 
-// The IMU stops 1 s before the feature tracks end, and has a 0.5 s gap: exit 0 as before, but
-// now two warning lines and the counters in --stats (and the filter's reset at the gap a third).
+// The IMU stops 1 s before the feature tracks end, and has a 0.5 s gap: exit 3 (complete with
+// faults), two warning lines and the counters in --stats (and the filter's reset at the gap a third).
 TEST(InputFaults, ImuThatStopsEarlyOrHasAGapIsWarnedAndCounted) {
   const auto dir = test::scratchDir();
   std::string frames = "t,id,cam,u,v,u_true,v_true\n";
@@ -158,7 +159,7 @@ TEST(InputFaults, ImuThatStopsEarlyOrHasAGapIsWarnedAndCounted) {
                   {"--dataset", ds.string(), "--out", (dir / "t.tum").string(), "--quiet",
                    "--features", "gt", "--init", "groundtruth", "--stats", stats.string()},
                   dir, kTimeout);
-  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_EQ(r.exit_code, 3) << r.err;
   const std::string path = (ds / "imu.csv").string();
   EXPECT_EQ(r.err, "esvio_run: warning: " + path +
                        ": 1 gap(s) longer than 0.05 s (10x the median interval), the longest "
