@@ -35,6 +35,8 @@ asan_skip_tests+=("Scenes/BundledScene.RendersEveryViewWithFewBlankPixelsAndMany
 asan_skip_tests+=("Scenes/BundledScene.SimulatesToADatasetTheReadersLoad/*")
 asan_skip_tests+=(BundledScene.StreetDrivingOnGroundTruthTracksWithin005Percent)
 asan_skip_tests+=(MapPoints.HandheldAblationMapPointsReduceAte MapPoints.NeesOverTenSeeds)
+asan_skip_tests+=(RunFaults.CameraBlackedOutForOneSecondDegradesAndRecovers)
+asan_skip_tests+=(RunFaults.EventBurstsAreCappedPerFrameAndCountedExactly)
 asan_skip_regex() { local r="${1//./\\.}"; [[ $r == */\* ]] && r="${r%\*}.*"; printf '%s' "$r"; }
 asan_skip="^($(for t in "${asan_skip_tests[@]}"; do printf '%s|' "$(asan_skip_regex "$t")"; done))"
 asan_skip="${asan_skip%|)})\$"

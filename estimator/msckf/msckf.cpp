@@ -18,6 +18,8 @@ std::string MsckfOptions::validate() const {
   if (!(e = initializer.validate()).empty()) return "initializer." + e;
   if (!(e = map_points.validate()).empty()) return "map_points." + e;
   if (max_clones < 2) return "max_clones: must be >= 2";
+  if (!(std::isfinite(max_imu_only) && max_imu_only > 0.0 && max_imu_only <= 60.0))
+    return "max_imu_only: must be in (0, 60] s";
   auto pos = [](double v) { return std::isfinite(v) && v > 0.0; };
   if (!pos(sigma_ext_rot)) return "sigma_ext_rot: must be > 0";
   if (!pos(sigma_ext_pos)) return "sigma_ext_pos: must be > 0";
@@ -60,6 +62,7 @@ void Msckf::initialize(const ImuState& imu, const Mat15& P0) {
   state_ = State(opt_.state, rig_, imu, P0, opt_.sigma_ext_rot, opt_.sigma_ext_pos,
                  opt_.sigma_focal_center, opt_.sigma_distortion, opt_.sigma_time_offset);
   initialized_ = true;
+  last_visual_t_ = imu.t;
   init_frames_.clear();
   last_init_failure_.clear();
   stats_.init_method = InitMethod::kExternal;
@@ -195,6 +198,28 @@ bool Msckf::feedFrame(double t_cam, const std::vector<FeatureObservation>& obs) 
     ++stats_.frames_dropped;
     return false;
   }
+  // Degraded input: no camera gives a usable observation. The filter propagates through such
+  // frames (IMU only), but only for max_imu_only seconds: beyond that the drift is too large to
+  // linearise the returning tracks about, so it resets and initialises again like at the start.
+  const bool any_valid = std::any_of(obs.begin(), obs.end(), [&](const FeatureObservation& o) {
+    return (o.cam == 0 || o.cam == 1) && o.uv.allFinite() && std::abs(o.t - t_cam) <= 1e-9;
+  });
+  if (any_valid) {
+    last_visual_t_ = t_imu;
+  } else {
+    const double blind = t_imu - last_visual_t_;
+    stats_.imu_only_max_s = std::max(stats_.imu_only_max_s, blind);
+    if (blind > opt_.max_imu_only) {
+      ++stats_.frames_dropped;
+      ++stats_.imu_only_resets;
+      char msg[128];
+      std::snprintf(msg, sizeof msg,
+                    "no feature observation for %.3f s (bound max_imu_only %.3f s)", blind,
+                    opt_.max_imu_only);
+      reset(t_imu, msg);
+      return false;
+    }
+  }
   Vec3 w_hat;
   if (!propagator_.propagateTo(state_, t_imu, &w_hat)) {
     ++stats_.frames_dropped;
@@ -210,6 +235,7 @@ bool Msckf::feedFrame(double t_cam, const std::vector<FeatureObservation>& obs) 
   }
   last_frame_t_ = t_cam;
   ++stats_.frames_processed;
+  if (!any_valid) ++stats_.frames_imu_only;
   state_.augmentClone(t_cam, w_hat);
 
   std::map<uint64_t, core::Vec2> left_uv;

@@ -9,9 +9,10 @@
 //   of the candidates with voxel-aware management (updater_map_points.h) ->
 //   keyframe: marginalise the oldest clone if the window is full; otherwise drop the new clone.
 // Never throws on data: bad samples / observations / frames are dropped and counted in stats().
-// An IMU gap longer than propagator.max_gap, or a covariance / state that is no longer finite and
-// positive, resets the filter (counted, with the reason in stats().last_fault): it waits for the
-// initialisers again instead of integrating across the gap or running on a broken covariance.
+// An IMU gap longer than propagator.max_gap, frames without any observation for longer than
+// max_imu_only, or a covariance / state that is no longer finite and positive, resets the filter
+// (counted, with the reason in stats().last_fault): it waits for the initialisers again instead of
+// integrating across the gap or running on a broken covariance.
 #include <cstdint>
 #include <deque>
 #include <memory>
@@ -38,6 +39,12 @@ struct MsckfOptions {
   InitializerOptions initializer;
   MapPointOptions map_points;    ///< the voxel map and the update with map points (off: none)
   int max_clones = 11;  ///< sliding-window size (keyframes + the current frame)
+  /// Longest stretch of frames without a valid feature observation (cameras dark or blind,
+  /// tracker lost) the filter runs on the IMU alone before it resets and waits for the
+  /// initialisers [s]. Hand-held IMU-only drift grows with t^2 to t^3 (bias and attitude
+  /// errors): over 1 s it stays at the centimetre level, past a few seconds it is metres and the
+  /// returning tracks would be linearised about a wrong state.
+  double max_imu_only = 2.0;
   // Prior standard deviations of the calibration states (used when estimated).
   double sigma_ext_rot = 0.02;       ///< rad
   double sigma_ext_pos = 0.02;       ///< m
@@ -65,7 +72,13 @@ struct MsckfStats {
   /// start; nothing is repaired in silence):
   uint64_t imu_gaps = 0;     ///< the IMU has a gap longer than propagator.max_gap before a frame
   uint64_t divergences = 0;  ///< P or the state became non-finite or P lost positivity
-  uint64_t resets = 0;       ///< imu_gaps + divergences
+  /// Frames (after initialisation) without a single valid observation: the filter only
+  /// propagated the IMU through them.
+  uint64_t frames_imu_only = 0;
+  double imu_only_max_s = 0.0;  ///< longest IMU-only stretch (frame times, IMU clock) [s]
+  /// The IMU-only stretch exceeded max_imu_only: the filter reset.
+  uint64_t imu_only_resets = 0;
+  uint64_t resets = 0;  ///< imu_gaps + divergences + imu_only_resets
   std::string last_fault;    ///< "t <IMU time>: <what>" of the last reset, empty if none
   UpdateStats last_update;
   UpdateStats last_map_update;        ///< the update with map points of the last frame
@@ -106,6 +119,9 @@ class Msckf {
   /// Why the last initialisation attempt failed ("static: ...; dynamic: ..."), empty after
   /// success.
   const std::string& lastInitFailure() const { return last_init_failure_; }
+  /// Largest interval between the buffered IMU samples around IMU time t (0 when the buffer
+  /// does not reach t): above propagator.max_gap a state at t would sit inside an IMU gap.
+  double imuGapAt(double t_imu) const { return propagator_.largestGap(t_imu, t_imu); }
   /// IMU samples held for propagation / initialisation (bounded while waiting for init).
   std::size_t imuBufferSize() const { return propagator_.buffer().size(); }
   /// What the dynamic initialiser measured in its last run (frames, residuals, |g|, motion).
@@ -133,6 +149,7 @@ class Msckf {
   std::optional<MapPointSystem> maps_;  // optional, not a pointer: a copy of the filter copies it
   bool initialized_ = false;
   double last_frame_t_ = -1e300;
+  double last_visual_t_ = 0.0;  ///< IMU time of the last frame with a valid observation
   MsckfStats stats_;
 };
 

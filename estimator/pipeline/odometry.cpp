@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdarg>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -36,24 +38,6 @@ const PipelineOptions& checked(const PipelineOptions& o) {
   return o;
 }
 
-// Events [b, e) of a, copied only when that is not all of a.
-class Slice {
- public:
-  Slice(const core::EventArray& a, std::size_t b, std::size_t e) : ref_(&a) {
-    if (b == 0 && e == a.size()) return;
-    copy_.t.assign(a.t.begin() + b, a.t.begin() + e);
-    copy_.x.assign(a.x.begin() + b, a.x.begin() + e);
-    copy_.y.assign(a.y.begin() + b, a.y.begin() + e);
-    copy_.p.assign(a.p.begin() + b, a.p.begin() + e);
-    ref_ = &copy_;
-  }
-  const core::EventArray& get() const { return *ref_; }
-
- private:
-  const core::EventArray* ref_;
-  core::EventArray copy_;
-};
-
 double seconds(std::chrono::steady_clock::duration d) {
   return std::chrono::duration<double>(d).count();
 }
@@ -65,6 +49,11 @@ Odometry::Odometry(const core::RigCalibration& rig, const PipelineOptions& optio
   if (opt_.features == FeatureSource::kEvents)
     frontend_ = std::make_unique<frontend::EventFrontend>(rig_, opt_.frontend);
   msckf_ = std::make_unique<msckf::Msckf>(opt_.msckf, rig_);
+  for (int i = 0; i < 2; ++i)
+    if (opt_.max_events_per_pixel > 0.0)
+      stats_.event_cap[i] =
+          static_cast<uint64_t>(std::ceil(opt_.max_events_per_pixel * rig_.cam[i].model.width() *
+                                          static_cast<double>(rig_.cam[i].model.height())));
 }
 
 Odometry::~Odometry() = default;
@@ -83,12 +72,22 @@ void Odometry::noteTime(double t_imu) {
 }
 
 void Odometry::feedImu(const core::ImuSample& m) {
-  if (!(m.t > last_imu_t_))
-    throw std::invalid_argument("IMU sample at t " + std::to_string(m.t) +
-                                " is not after the previous one (" + std::to_string(last_imu_t_) +
-                                ")");
+  // A driver may repeat a sample, deliver one late or a NaN: each is dropped and counted (the
+  // filter would reject it anyway; here the stream's clock is kept sane as well).
+  const bool finite = std::isfinite(m.t) && m.w.allFinite() && m.a.allFinite();
+  if (!finite || !(m.t > last_imu_t_)) {
+    const uint64_t before = stats_.imu_non_finite + stats_.imu_duplicates + stats_.imu_out_of_order;
+    if (!finite)
+      ++stats_.imu_non_finite;
+    else if (m.t == last_imu_t_)
+      ++stats_.imu_duplicates;
+    else
+      ++stats_.imu_out_of_order;
+    if (before == 0) stats_.imu_first_fault_t = std::isfinite(m.t) ? m.t : last_imu_t_;
+    return;
+  }
   last_imu_t_ = m.t;
-  msckf_->feedImu(m);  // non-finite samples are rejected and counted by the filter
+  msckf_->feedImu(m);
   ++stats_.imu_samples;
   noteTime(m.t);
   drain(false);
@@ -160,24 +159,84 @@ void Odometry::feedEvents(const core::EventArray& left, const core::EventArray& 
       fe_index_ = 1;
     }
   }
+  // The events wait in buf_ until their frame time (the cap and the dark check need a whole
+  // interval); see the top of odometry.h for why the frames do not change.
   static const core::EventArray kNone;
+  buf_[0].append(left);
+  buf_[1].append(right);
   std::size_t b[2] = {0, 0};
+  core::EventArray frame_ev[2];
   while (fe_started_) {
     const double tf = fe_t_first_ + static_cast<double>(fe_index_) * period;
     if (tf > t_end) break;
     std::size_t e[2];
     for (int i = 0; i < 2; ++i)
-      e[i] = std::upper_bound(ev[i]->t.begin() + b[i], ev[i]->t.end(), tf) - ev[i]->t.begin();
-    const Slice l(left, b[0], e[0]), r(right, b[1], e[1]);
-    runFrontend(l.get(), r.get(), std::nextafter(tf, -std::numeric_limits<double>::infinity()),
-                false);
+      e[i] = std::upper_bound(buf_[i].t.begin() + b[i], buf_[i].t.end(), tf) - buf_[i].t.begin();
+    frameEvents(tf, b, e, frame_ev);
+    runFrontend(frame_ev[0], frame_ev[1],
+                std::nextafter(tf, -std::numeric_limits<double>::infinity()), false);
     runFrontend(kNone, kNone, tf, true);
     b[0] = e[0];
     b[1] = e[1];
     ++fe_index_;
   }
-  const Slice l(left, b[0], left.size()), r(right, b[1], right.size());
-  runFrontend(l.get(), r.get(), t_end, false);
+  for (int i = 0; i < 2; ++i) {
+    core::EventArray& a = buf_[i];
+    a.t.erase(a.t.begin(), a.t.begin() + b[i]);
+    a.x.erase(a.x.begin(), a.x.begin() + b[i]);
+    a.y.erase(a.y.begin(), a.y.begin() + b[i]);
+    a.p.erase(a.p.begin(), a.p.begin() + b[i]);
+  }
+}
+
+void Odometry::frameEvents(double tf, const std::size_t b[2], const std::size_t e[2],
+                           core::EventArray out[2]) {
+  const double t_imu = tf + rig_.timeshift_cam_imu;
+  const double period = 1.0 / opt_.frontend.frame_rate;
+  std::size_t n[2];
+  for (int i = 0; i < 2; ++i) n[i] = e[i] - b[i];
+  for (int i = 0; i < 2; ++i) {
+    OdometryStats& s = stats_;
+    s.events_max_per_frame[i] = std::max<uint64_t>(s.events_max_per_frame[i], n[i]);
+    // Dark: next to nothing while the other camera sees plenty (a covered lens, a dropped
+    // cable). Both cameras quiet is a still or dark scene, not a camera fault.
+    const std::size_t other = n[1 - i];
+    const double pixels = static_cast<double>(rig_.cam[1 - i].model.width()) *
+                          static_cast<double>(rig_.cam[1 - i].model.height());
+    const bool dark =
+        opt_.dark_camera_ratio > 0.0 && static_cast<double>(other) >= 0.01 * pixels &&
+        static_cast<double>(n[i]) < opt_.dark_camera_ratio * static_cast<double>(other);
+    if (dark) {
+      if (s.dark_frames[i] == 0) s.dark_first_t[i] = t_imu;
+      ++s.dark_frames[i];
+      if (!dark_[i]) {
+        ++s.dark_stretches[i];
+        dark_since_[i] = tf - period;
+      }
+      s.dark_longest_s[i] = std::max(s.dark_longest_s[i], tf - dark_since_[i]);
+    }
+    dark_[i] = dark;
+
+    const core::EventArray& a = buf_[i];
+    const uint64_t cap = s.event_cap[i];
+    out[i].clear();
+    if (cap == 0 || n[i] <= cap) {
+      out[i].t.assign(a.t.begin() + b[i], a.t.begin() + e[i]);
+      out[i].x.assign(a.x.begin() + b[i], a.x.begin() + e[i]);
+      out[i].y.assign(a.y.begin() + b[i], a.y.begin() + e[i]);
+      out[i].p.assign(a.p.begin() + b[i], a.p.begin() + e[i]);
+      continue;
+    }
+    // Evenly spaced by index: event k of the interval is kept when floor((k + 1) cap / n) steps
+    // up, i.e. the last of every n / cap: exactly cap events, the latest one among them, spread
+    // over the interval as the input was (a burst keeps its share, not more), no random numbers.
+    if (s.frames_capped[i] == 0) s.capped_first_t[i] = t_imu;
+    ++s.frames_capped[i];
+    s.events_dropped[i] += n[i] - cap;
+    out[i].reserve(cap);
+    for (uint64_t k = 0; k < n[i]; ++k)
+      if ((k + 1) * cap / n[i] != k * cap / n[i]) out[i].push_back(a[b[i] + k]);
+  }
 }
 
 void Odometry::feedTrackedFrame(const frontend::TrackedFrame& frame) {
@@ -210,7 +269,16 @@ void Odometry::drain(bool all) {
   }
 }
 
-void Odometry::finish() { drain(true); }
+void Odometry::finish() {
+  // The events after the last frame time (no frame of theirs can come any more) go into the
+  // surfaces, as they would have without the wait.
+  if (frontend_ && (!buf_[0].empty() || !buf_[1].empty())) {
+    runFrontend(buf_[0], buf_[1], last_t_end_, false);
+    buf_[0].clear();
+    buf_[1].clear();
+  }
+  drain(true);
+}
 
 void Odometry::toFilter(PendingFrame& f) {
   const double t_imu = f.t_cam + rig_.timeshift_cam_imu;
@@ -219,7 +287,10 @@ void Odometry::toFilter(PendingFrame& f) {
       throw std::logic_error("Odometry: init 'groundtruth' needs setGroundTruthInitializer()");
     msckf::ImuState x;
     msckf::Mat15 P0;
-    if (!gt_init_->stateAt(t_imu, &x, &P0)) {
+    // Inside an IMU gap there is nothing to propagate from: starting there would only reset
+    // again at once, once per frame of the gap.
+    if (msckf_->imuGapAt(t_imu) > opt_.msckf.propagator.max_gap ||
+        !gt_init_->stateAt(t_imu, &x, &P0)) {
       ++stats_.frames_before_init;
       return;
     }
@@ -227,6 +298,14 @@ void Odometry::toFilter(PendingFrame& f) {
   }
   ++stats_.frames_to_filter;
   stats_.observations += f.obs.size();
+  {
+    bool seen[2] = {false, false};
+    for (const msckf::FeatureObservation& o : f.obs)
+      if (o.cam == 0 || o.cam == 1) seen[o.cam] = true;
+    if (!seen[0] && !seen[1]) ++stats_.frames_no_features;
+    for (int i = 0; i < 2; ++i)
+      if (seen[i] && !seen[1 - i]) ++stats_.frames_one_camera[i];
+  }
   const Clock::time_point c0 = Clock::now();
   const bool ok = msckf_->feedFrame(f.t_cam, f.obs);
   const double dt = seconds(Clock::now() - c0);
@@ -252,6 +331,62 @@ void Odometry::toFilter(PendingFrame& f) {
     traj_.push_back({t, msckf_->pose()});
     last_out_t_ = t;
   }
+}
+
+namespace {
+
+std::string format(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
+std::string format(const char* fmt, ...) {
+  char buf[512];
+  va_list ap;
+  va_start(ap, fmt);
+  std::vsnprintf(buf, sizeof buf, fmt, ap);
+  va_end(ap);
+  return buf;
+}
+
+unsigned long long ull(uint64_t v) { return static_cast<unsigned long long>(v); }
+
+}  // namespace
+
+std::vector<std::string> Odometry::faultWarnings() const {
+  const OdometryStats& s = stats_;
+  const msckf::MsckfStats& f = msckf_->stats();
+  std::vector<std::string> w;
+  if (const uint64_t n = s.imu_duplicates + s.imu_out_of_order + s.imu_non_finite; n > 0)
+    w.push_back(
+        format("IMU stream: %llu sample(s) dropped (%llu repeating the previous time, %llu "
+               "before it, %llu not finite), the first at t = %.3f s",
+               ull(n), ull(s.imu_duplicates), ull(s.imu_out_of_order), ull(s.imu_non_finite),
+               s.imu_first_fault_t));
+  const char* name[2] = {"left", "right"};
+  for (int i = 0; i < 2; ++i) {
+    if (s.frames_capped[i] > 0)
+      w.push_back(
+          format("%s camera: more than %llu events (max_events_per_pixel %g) in %llu frame "
+                 "interval(s) from t = %.3f s, at most %llu: %llu events dropped, evenly "
+                 "spaced",
+                 name[i], ull(s.event_cap[i]), opt_.max_events_per_pixel, ull(s.frames_capped[i]),
+                 s.capped_first_t[i], ull(s.events_max_per_frame[i]), ull(s.events_dropped[i])));
+    if (s.dark_frames[i] > 0)
+      w.push_back(format(
+          "%s camera: dark (under %g x the %s camera's events) in %llu frame interval(s), %llu "
+          "stretch(es) from t = %.3f s, the longest %.2f s: %s",
+          name[i], opt_.dark_camera_ratio, name[1 - i], ull(s.dark_frames[i]),
+          ull(s.dark_stretches[i]), s.dark_first_t[i], s.dark_longest_s[i],
+          i == 1 ? "the left camera tracked alone there"
+                 : "no tracks there (the tracker follows the left camera), the filter ran on the "
+                   "IMU alone"));
+  }
+  // IMU-only stretches of a fraction of a second happen (a start before the surfaces fill, a
+  // frame of a still scene): the line is for real blind spells.
+  if (f.imu_only_max_s > 0.25 || f.imu_only_resets > 0)
+    w.push_back(format(
+        "%llu frame(s) without any feature observation after initialisation: the "
+        "filter ran on the IMU alone, at most %.2f s at a time (bound "
+        "msckf.max_imu_only %.2f s, %llu reset(s) for it)",
+        ull(f.frames_imu_only), f.imu_only_max_s, opt_.msckf.max_imu_only, ull(f.imu_only_resets)));
+  return w;
 }
 
 }  // namespace esvio::pipeline

@@ -7,7 +7,9 @@
 // (Kalibr).
 //
 // Ordering: each stream (IMU, events, feature frames) must be fed in time order (a decreasing
-// time is std::invalid_argument); the streams need not be interleaved exactly. A frame waits in
+// event or frame time is std::invalid_argument; IMU samples that repeat a time, go back in time
+// or are not finite are dropped and counted, as a sensor driver delivers them); the streams need
+// not be interleaved exactly. A frame waits in
 // a queue until the IMU has reached its IMU time + imu_margin and is then handed to the filter,
 // so the caller may feed events ahead of the IMU or the other way round. finish() hands over
 // what is still queued.
@@ -19,6 +21,19 @@
 // (t_first + k / rate, the front-end's rule), so each batch is cut at the frame times and the two
 // stages are timed apart; in kEventCount a call that produced frames is counted as tracking
 // (it includes the insertion of its events).
+//
+// Run-time sensor faults (FrameMode::kFixedRate; counted in OdometryStats, worded by
+// faultWarnings(), one line per kind for the whole run): the events of each frame interval wait
+// until the frame time, then
+//   - a camera with more than max_events_per_pixel x its pixel count events in the interval (a
+//     burst, a flicker, a broken sensor) is subsampled to that many, evenly spaced by index (no
+//     random numbers: the same input keeps the same events), the interval's latest event kept;
+//   - a camera with fewer than dark_camera_ratio x the other camera's events (and the other one
+//     busy) is dark for that interval. The tracker follows the left camera, so a dark right
+//     camera leaves left-only tracks (mono), a dark left one no tracks at all: the filter then
+//     runs on the IMU alone for at most msckf.max_imu_only seconds before it resets.
+// The wait changes nothing else: a time-surface pixel keeps its latest event time, so the
+// surfaces at each frame time are those of feeding every event at once.
 #include <chrono>
 #include <deque>
 #include <functional>
@@ -62,6 +77,23 @@ struct OdometryStats {
   double t_first = 0.0;              ///< IMU time of the first datum fed (any stream)
   double t_last = 0.0;               ///< IMU time of the last datum fed
   bool have_data = false;
+
+  // Run-time sensor faults (see the top of this file); [0] left, [1] right camera.
+  uint64_t imu_duplicates = 0;     ///< samples at the previous sample's time: dropped
+  uint64_t imu_out_of_order = 0;   ///< samples before the previous one: dropped
+  uint64_t imu_non_finite = 0;     ///< NaN / inf time, rate or acceleration: dropped
+  double imu_first_fault_t = 0.0;  ///< time of the first dropped sample (the previous one's if NaN)
+  uint64_t events_dropped[2] = {0, 0};        ///< removed by the per-frame cap
+  uint64_t frames_capped[2] = {0, 0};         ///< frame intervals over the cap
+  uint64_t events_max_per_frame[2] = {0, 0};  ///< most events in one frame interval (before cap)
+  uint64_t event_cap[2] = {0, 0};             ///< the cap per frame interval (0: none)
+  double capped_first_t[2] = {0.0, 0.0};      ///< IMU time of the first capped frame
+  uint64_t dark_frames[2] = {0, 0};           ///< frame intervals in which the camera was dark
+  uint64_t dark_stretches[2] = {0, 0};        ///< runs of consecutive dark intervals
+  double dark_longest_s[2] = {0.0, 0.0};      ///< longest run [s]
+  double dark_first_t[2] = {0.0, 0.0};        ///< IMU time of the first dark frame
+  uint64_t frames_one_camera[2] = {0, 0};     ///< frames to the filter seen by that camera only
+  uint64_t frames_no_features = 0;            ///< frames to the filter without any observation
 };
 
 /// TrackedFrame -> the filter's observations: one per camera a feature is seen in (the right one
@@ -105,6 +137,9 @@ class Odometry {
   const frontend::EventFrontend* frontend() const { return frontend_.get(); }
   const ModuleTiming& timing() const { return timing_; }
   const OdometryStats& stats() const { return stats_; }
+  /// One line per kind of run-time fault seen so far ("what: counts"; empty when none), for the
+  /// tool to print once at the end: the rate limit of the warnings is one line per kind per run.
+  std::vector<std::string> faultWarnings() const;
   const PipelineOptions& options() const { return opt_; }
   const core::RigCalibration& rig() const { return rig_; }
 
@@ -121,6 +156,9 @@ class Odometry {
   void enqueue(double t_cam, std::vector<msckf::FeatureObservation> obs);
   void drain(bool all);
   void toFilter(PendingFrame& f);
+  /// The cap and the dark-camera check of one frame interval: buf_[i][b[i], e[i]) -> out[i].
+  void frameEvents(double tf, const std::size_t b[2], const std::size_t e[2],
+                   core::EventArray out[2]);
 
   core::RigCalibration rig_;
   PipelineOptions opt_;
@@ -139,6 +177,9 @@ class Odometry {
   double fe_t_first_ = 0.0;
   long fe_index_ = 1;
   double pending_events_s_ = 0.0;  // time-surface time since the last frame
+  core::EventArray buf_[2];        // events not yet handed to the front-end (kFixedRate)
+  bool dark_[2] = {false, false};  // the camera was dark in the last frame interval
+  double dark_since_[2] = {0.0, 0.0};
   double last_out_t_ = -1e300;
 
   core::Trajectory traj_;

@@ -133,6 +133,8 @@ std::vector<Binding> bindings(PipelineOptions* o, RunnerOptions* r) {
   b.push_back(bindEnum("init", &o->init, "auto or groundtruth", &parseInitMode, &printInit));
   b.push_back(bind("output_rate", &o->output_rate));
   b.push_back(bind("imu_margin", &o->imu_margin));
+  b.push_back(bind("max_events_per_pixel", &o->max_events_per_pixel));
+  b.push_back(bind("dark_camera_ratio", &o->dark_camera_ratio));
 
   GroundTruthInitOptions& g = o->groundtruth_init;
   b.push_back(bind("groundtruth_init.sigma_theta", &g.sigma_theta));
@@ -176,6 +178,7 @@ std::vector<Binding> bindings(PipelineOptions* o, RunnerOptions* r) {
 
   msckf::MsckfOptions& m = o->msckf;
   b.push_back(bind("msckf.max_clones", &m.max_clones));
+  b.push_back(bind("msckf.max_imu_only", &m.max_imu_only));
   b.push_back(bind("msckf.sigma_ext_rot", &m.sigma_ext_rot));
   b.push_back(bind("msckf.sigma_ext_pos", &m.sigma_ext_pos));
   b.push_back(bind("msckf.sigma_focal_center", &m.sigma_focal_center));

@@ -59,6 +59,12 @@ std::string PipelineOptions::validate() const {
   // A frame waits for IMU up to this far ahead: beyond a second it waits for data that a
   // propagation would extrapolate over anyway.
   if (!(imu_margin >= 0.0 && imu_margin <= 1.0)) return "imu_margin: must be in [0, 1] s";
+  // Below 0.01 events per pixel a frame has too few events to render a time surface from.
+  if (!(max_events_per_pixel == 0.0 ||
+        (max_events_per_pixel >= 0.01 && max_events_per_pixel <= 1000.0)))
+    return "max_events_per_pixel: must be 0 (no cap) or in [0.01, 1000]";
+  if (!(dark_camera_ratio >= 0.0 && dark_camera_ratio < 1.0))
+    return "dark_camera_ratio: must be in [0, 1)";
   return "";
 }
 

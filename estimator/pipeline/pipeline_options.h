@@ -60,6 +60,16 @@ struct PipelineOptions {
   /// has been fed, so propagation interpolates instead of extrapolating [s]; finish() hands over
   /// the frames still waiting (the Msckf extrapolates up to propagator.max_extrapolation).
   double imu_margin = 0.005;
+  /// Event cap per camera and frame interval, as events per pixel of that camera (kFixedRate;
+  /// 0 = no cap). Above it the interval's events are subsampled evenly (odometry.h). 10: the
+  /// busiest frames of the simulated hand-held room on the 160 x 120 rig reach 5.5 per pixel
+  /// (they must pass untouched), while a time surface keeps only the latest event of a pixel,
+  /// so past a few per pixel more events add work, not information (10 per pixel at 640 x 480
+  /// and 30 Hz is 92 M events/s, beyond the busiest DSEC drives).
+  double max_events_per_pixel = 10.0;
+  /// A camera is dark in a frame interval when it has fewer than this fraction of the other
+  /// camera's events while the other has at least one event per 100 pixels (0 = no check).
+  double dark_camera_ratio = 0.05;
 
   /// Empty when valid, else "field: reason" with nested names ("msckf.updater.pixel_sigma: ...").
   std::string validate() const;

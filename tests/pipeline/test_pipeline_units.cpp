@@ -329,7 +329,7 @@ TEST(PipelineUnits, CuttingBatchesAtFrameTimesChangesNoFrame) {
   EXPECT_THROW(odo.feedEvents(core::EventArray(), core::EventArray(), 1.0), std::invalid_argument);
 }
 
-TEST(PipelineUnits, OutOfOrderFeedsAreRejected) {
+TEST(PipelineUnits, OutOfOrderFeedsAreRejectedOrDropped) {
   PipelineOptions opt = PipelineOptions::defaultsFor(sim::fixture::smallRig());
   opt.features = FeatureSource::kGtFeatures;
   Odometry odo(sim::fixture::smallRig(), opt);
@@ -337,7 +337,14 @@ TEST(PipelineUnits, OutOfOrderFeedsAreRejected) {
   m.t = 1.0;
   m.a = core::Vec3(0, 0, 9.81);
   odo.feedImu(m);
-  EXPECT_THROW(odo.feedImu(m), std::invalid_argument);
+  // IMU samples that repeat or go back in time are a sensor fault, not a caller's mistake:
+  // dropped and counted (tests/pipeline/test_run_faults.cpp); frames and events still throw.
+  odo.feedImu(m);
+  m.t = 0.5;
+  odo.feedImu(m);
+  EXPECT_EQ(odo.stats().imu_duplicates, 1u);
+  EXPECT_EQ(odo.stats().imu_out_of_order, 1u);
+  EXPECT_EQ(odo.stats().imu_samples, 1u);
   odo.feedFeatureFrame(0.5, {});
   EXPECT_THROW(odo.feedFeatureFrame(0.5, {}), std::invalid_argument);
   EXPECT_THROW(odo.feedEvents(core::EventArray(), core::EventArray(), 1.0), std::logic_error);

@@ -242,6 +242,9 @@ int main(int argc, char** argv) {
                   msckf::toString(mp.selection.mode),
                   mp.management.enabled ? "voxel_aware" : "none");
     }
+    // Run-time sensor faults: one line per kind for the whole run (counted in --stats).
+    for (const std::string& w : odo.faultWarnings())
+      std::fprintf(stderr, "esvio_run: warning: %s\n", w.c_str());
     if (fs_.resets > 0)
       std::fprintf(stderr,
                    "esvio_run: warning: the filter reset %llu time(s) (IMU gaps %llu, divergences "
@@ -317,6 +320,9 @@ int main(int argc, char** argv) {
                     {"features_rejected_triangulation", fs_.features_rejected_triangulation},
                     {"imu_gaps", fs_.imu_gaps},
                     {"divergences", fs_.divergences},
+                    {"frames_imu_only", fs_.frames_imu_only},
+                    {"imu_only_max_s", fs_.imu_only_max_s},
+                    {"imu_only_resets", fs_.imu_only_resets},
                     {"resets", fs_.resets},
                     {"last_fault", fs_.last_fault}};
       const pipeline::InputFaults& in = runner.inputFaults();
@@ -330,6 +336,20 @@ int main(int argc, char** argv) {
                            {"camera_without_events", in.camera_without_events},
                            {"camera_missing_s", in.camera_missing_s},
                            {"warnings", in.warnings}};
+      auto pair = [](const auto& v) { return nlohmann::json({v[0], v[1]}); };
+      j["run_faults"] = {{"imu_duplicates", st.imu_duplicates},
+                         {"imu_out_of_order", st.imu_out_of_order},
+                         {"imu_non_finite", st.imu_non_finite},
+                         {"event_cap", pair(st.event_cap)},
+                         {"frames_capped", pair(st.frames_capped)},
+                         {"events_dropped", pair(st.events_dropped)},
+                         {"events_max_per_frame", pair(st.events_max_per_frame)},
+                         {"dark_frames", pair(st.dark_frames)},
+                         {"dark_stretches", pair(st.dark_stretches)},
+                         {"dark_longest_s", pair(st.dark_longest_s)},
+                         {"frames_one_camera", pair(st.frames_one_camera)},
+                         {"frames_no_features", st.frames_no_features},
+                         {"warnings", odo.faultWarnings()}};
       nlohmann::json cfg = nlohmann::json::object();
       for (const auto& [k, v] : pipeline::configValues(opt, ropt)) cfg[k] = v;
       j["options"] = cfg;
