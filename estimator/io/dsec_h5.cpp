@@ -326,6 +326,19 @@ Hid openForReading(const std::string& path) {
   return file;
 }
 
+/// Opens an HDF5 file image (a copy of it) read-only with the core driver.
+Hid openImageForReading(const std::string& name, const void* image, std::size_t size) {
+  Hid fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+  if (!fapl.valid() || H5Pset_fapl_core(fapl.get(), 1 << 16, /*backing_store=*/0) < 0 ||
+      H5Pset_file_image(fapl.get(), const_cast<void*>(image), size) < 0)
+    throw InputError(name, "", "cannot set up the in-memory HDF5 file: " + hdf5Error());
+  Hid file(H5Fopen(name.c_str(), H5F_ACC_RDONLY, fapl.get()), H5Fclose);
+  if (!file.valid())
+    throw InputError(name, "", "cannot open the HDF5 file image (truncated or corrupted?): " +
+                                   hdf5Error());
+  return file;
+}
+
 bool linkExists(hid_t file, const std::string& name) {
   // H5Lexists fails (negative) if an intermediate group is missing: check each level.
   std::size_t pos = 0;
@@ -682,6 +695,10 @@ struct DsecEventReader::Impl {
 };
 
 DsecEventReader::DsecEventReader(const std::string& path, int width, int height)
+    : DsecEventReader(path, nullptr, 0, width, height) {}
+
+DsecEventReader::DsecEventReader(const std::string& path, const void* image, std::size_t size,
+                                 int width, int height)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.path = path;
@@ -691,7 +708,9 @@ DsecEventReader::DsecEventReader(const std::string& path, int width, int height)
     throw std::invalid_argument(path + ": sensor size must be positive, got " +
                                 std::to_string(width) + "x" + std::to_string(height));
   QuietHdf5 quiet;
-  m.file = openForReading(path);
+  // No image: the file at path (an empty image is no HDF5 file either: the same error).
+  if (image && size == 0) throw InputError(path, "", "not an HDF5 file (empty image)");
+  m.file = image ? openImageForReading(path, image, size) : openForReading(path);
   const hid_t f = m.file.get();
 
   m.p = openIntDataset(f, path, "/events/p");

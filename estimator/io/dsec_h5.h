@@ -112,6 +112,11 @@ class DsecEventReader {
   /// against t at its ends and at evenly spaced entries; root attributes width/height, if
   /// present, equal to the given sensor size. Throws InputError naming file and dataset.
   DsecEventReader(const std::string& path, int width, int height);
+  /// The same on an HDF5 file image in memory (copied; HDF5's core driver, nothing touches the
+  /// disk), `name` standing for the file in errors: for the fuzzer, and for files that arrive
+  /// by other means than a path.
+  DsecEventReader(const std::string& name, const void* image, std::size_t size, int width,
+                  int height);
   ~DsecEventReader();
   DsecEventReader(DsecEventReader&&) noexcept;
   DsecEventReader& operator=(DsecEventReader&&) noexcept;

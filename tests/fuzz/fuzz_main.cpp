@@ -8,9 +8,12 @@
 #include "tests/fuzz/fuzz_targets.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-#ifdef ESVIO_FUZZ_PIPELINE
+#if defined(ESVIO_FUZZ_PIPELINE)
   static const esvio::fuzz::Target& t =
       esvio::fuzz::target(esvio::fuzz::pipelineTargets(), ESVIO_FUZZ_TARGET);
+#elif defined(ESVIO_FUZZ_SIM)
+  static const esvio::fuzz::Target& t =
+      esvio::fuzz::target(esvio::fuzz::simTargets(), ESVIO_FUZZ_TARGET);
 #else
   static const esvio::fuzz::Target& t =
       esvio::fuzz::target(esvio::fuzz::ioTargets(), ESVIO_FUZZ_TARGET);

@@ -97,7 +97,8 @@ const std::vector<Target>& ioTargets() {
                                         {"rpg_events", &rpgEvents},
                                         {"calibration", &calibration},
                                         {"ros_calibration", &rosCalibration},
-                                        {"meta_yaml", &metaYaml}};
+                                        {"meta_yaml", &metaYaml},
+                                        {"dsec_h5", &dsecH5}};
   return t;
 }
 

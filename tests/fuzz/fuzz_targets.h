@@ -19,11 +19,15 @@ struct Target {
 };
 
 /// The io readers' targets (fuzz_targets.cpp, needs only the io library): tum, esim_csv,
-/// imu_csv, rpg_events, calibration, ros_calibration, meta_yaml.
+/// imu_csv, rpg_events, calibration, ros_calibration, meta_yaml, dsec_h5 (fuzz_targets_h5.cpp).
 const std::vector<Target>& ioTargets();
+/// The DSEC events reader on an HDF5 file image built in memory from the input's description.
+void dsecH5(const std::filesystem::path& dir, const uint8_t* data, std::size_t size);
+/// The simulator's scene YAML (fuzz_targets_sim.cpp): scene_yaml.
+const std::vector<Target>& simTargets();
 /// The pipeline readers' (fuzz_targets_pipeline.cpp): pipeline_config, gt_features.
 const std::vector<Target>& pipelineTargets();
-/// Both lists (fuzz_targets_pipeline.cpp).
+/// Every list (fuzz_targets_pipeline.cpp).
 const std::vector<Target>& targets();
 /// The target of that name in the list; aborts for an unknown one.
 const Target& target(const std::vector<Target>& list, const std::string& name);

@@ -39,6 +39,7 @@ const std::vector<Target>& targets() {
   static const std::vector<Target> all = [] {
     std::vector<Target> v = ioTargets();
     v.insert(v.end(), pipelineTargets().begin(), pipelineTargets().end());
+    v.insert(v.end(), simTargets().begin(), simTargets().end());
     return v;
   }();
   return all;

@@ -33,3 +33,17 @@ TEST(FuzzCorpus, EveryInputEndsNormallyOrWithAnInputError) {
   }
   std::printf("[fuzz corpus] %zu inputs over %zu targets\n", total, esvio::fuzz::targets().size());
 }
+
+// The described-file seeds of dsec_h5 must reach the reading, not stop at the first check: the
+// two plausible ones open and read without an error.
+TEST(FuzzCorpus, DsecH5PlausibleSeedsReadWithoutError) {
+  const fs::path corpus = esvio::test::sourceDir() / "tests" / "fuzz" / "corpus" / "dsec_h5";
+  for (const char* name : {"valid.bin", "chunked_deflate.bin"}) {
+    std::ifstream in(corpus / name, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    EXPECT_NO_THROW(esvio::fuzz::dsecH5(esvio::test::scratchDir(),
+                                        reinterpret_cast<const uint8_t*>(bytes.data()),
+                                        bytes.size()))
+        << name;
+  }
+}

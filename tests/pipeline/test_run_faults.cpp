@@ -87,7 +87,8 @@ std::vector<core::ImuSample> readImu(const fs::path& ds) {
 // The gt tracks of the dataset with the IMU stream given (faults injected at the stream level,
 // which imu.csv cannot hold: its reader refuses them), fed as DatasetRunner feeds them: IMU up
 // to 50 ms past each frame, then the frame.
-Result runGtWithImu(const fs::path& ds, const std::vector<core::ImuSample>& imu) {
+Result runGtWithImu(const fs::path& ds, const std::vector<core::ImuSample>& imu,
+                    const std::function<bool(double t_imu)>& blind = {}) {
   const core::RigCalibration rig = pipeline::readDatasetRig(ds.string());
   const pipeline::PipelineOptions opt = options(rig, false);
   pipeline::Odometry odo(rig, opt);
@@ -99,6 +100,7 @@ Result runGtWithImu(const fs::path& ds, const std::vector<core::ImuSample>& imu)
   for (pipeline::GtFeatureFrame f; frames.next(&f);) {
     // !(t > limit): a NaN time goes in with its neighbours.
     while (k < imu.size() && !(imu[k].t > f.t_imu + 0.05)) odo.feedImu(imu[k++]);
+    if (blind && blind(f.t_imu)) f.obs.clear();  // a frame without any feature
     odo.feedFeatureFrame(f.t_imu - rig.timeshift_cam_imu, std::move(f.obs));
   }
   while (k < imu.size()) odo.feedImu(imu[k++]);
@@ -516,4 +518,31 @@ TEST(RunFaults, EventBurstsAreCappedPerFrameAndCountedExactly) {
   EXPECT_GE(compared, 35u);
   EXPECT_EQ(odo.stats().events_dropped[0], r.st.events_dropped[0]);
   EXPECT_EQ(odo.stats().frames_capped[1], r.st.frames_capped[1]);
+}
+
+// No feature at all for 2.5 s (both cameras blind, the frames keep coming): the filter runs on
+// the IMU alone for msckf.max_imu_only (2 s), then resets once and starts again (from the ground
+// truth here); the last 0.5 s of blindness stay under the bound.
+TEST(RunFaults, BlindLongerThanMaxImuOnlyResetsOnce) {
+  const auto dir = test::scratchDir();
+  const fs::path ds = tp::simulateRoom(dir, gtSpec());
+  ASSERT_FALSE(ds.empty());
+  const std::vector<core::ImuSample> imu = readImu(ds);
+  const double b0 = imu.front().t + 1.0, b1 = b0 + 2.5;
+  const Result r = runGtWithImu(ds, imu, [&](double t) { return t >= b0 && t < b1; });
+  expectFinite(r.traj);
+  EXPECT_EQ(r.fs.imu_only_resets, 1u);
+  EXPECT_EQ(r.fs.resets, 1u);
+  EXPECT_EQ(r.fs.imu_gaps + r.fs.divergences, 0u);
+  EXPECT_NE(r.fs.last_fault.find("no feature observation for 2.0"), std::string::npos)
+      << r.fs.last_fault;
+  EXPECT_GT(r.fs.imu_only_max_s, 2.0);
+  EXPECT_LT(r.fs.imu_only_max_s, 2.0 + 0.04);  // within a frame (30 Hz) of the bound
+  ASSERT_EQ(r.warnings.size(), 1u);
+  EXPECT_NE(r.warnings[0].find("1 reset(s) for it"), std::string::npos) << r.warnings[0];
+  const double after = ate(ds, r.traj, b1 + 0.1);
+  std::printf("[blind 2.5 s] seed %llu: %s; IMU-only frames %llu; ATE after %.4f m\n",
+              static_cast<unsigned long long>(seed()), r.fs.last_fault.c_str(),
+              static_cast<unsigned long long>(r.fs.frames_imu_only), after);
+  EXPECT_LT(after, kGapAteBound);
 }
