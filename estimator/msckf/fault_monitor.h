@@ -22,8 +22,9 @@ namespace esvio::msckf {
 
 struct FaultOptions {
   /// Longest time without a frame that carries a valid observation, after initialisation [s];
-  /// 0 = never a fault.
-  double max_featureless_time = 1.0;
+  /// 0 = never a fault. 2 s: a blackout of a second (a covered lens, a dark corridor) is ridden
+  /// out on the IMU; longer is drift, not odometry.
+  double max_featureless_time = 2.0;
   /// Fastest plausible motion of the rig. Defaults allow any hand-held, vehicle or drone motion
   /// (50 m/s = 180 km/h; 35 rad/s = 2000 deg/s, the largest common gyro range).
   double max_speed = 50.0;         ///< m/s

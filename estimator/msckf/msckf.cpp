@@ -63,6 +63,7 @@ void Msckf::initialize(const ImuState& imu, const Mat15& P0) {
                  opt_.sigma_focal_center, opt_.sigma_distortion, opt_.sigma_time_offset);
   initialized_ = true;
   monitor_.start(imu);
+  last_visual_t_ = imu.t;
   init_frames_.clear();
   last_init_failure_.clear();
   stats_.init_method = InitMethod::kExternal;
@@ -200,6 +201,13 @@ bool Msckf::feedFrame(double t_cam, const std::vector<FeatureObservation>& obs) 
     ++stats_.frames_dropped;
     return false;
   }
+  // Degraded input: no camera gives a usable observation. The filter propagates through such
+  // frames (IMU only, counted), for at most faults.max_featureless_time (the monitor below).
+  const bool any_valid = std::any_of(obs.begin(), obs.end(), [&](const FeatureObservation& o) {
+    return (o.cam == 0 || o.cam == 1) && o.uv.allFinite() && std::abs(o.t - t_cam) <= 1e-9;
+  });
+  if (any_valid) last_visual_t_ = t_imu;
+  else stats_.imu_only_max_s = std::max(stats_.imu_only_max_s, t_imu - last_visual_t_);
   Vec3 w_hat;
   if (!propagator_.propagateTo(state_, t_imu, &w_hat)) {
     ++stats_.frames_dropped;
@@ -226,6 +234,7 @@ bool Msckf::feedFrame(double t_cam, const std::vector<FeatureObservation>& obs) 
   }
   last_frame_t_ = t_cam;
   ++stats_.frames_processed;
+  if (!any_valid) ++stats_.frames_imu_only;
   state_.augmentClone(t_cam, w_hat);
 
   std::map<uint64_t, core::Vec2> left_uv;

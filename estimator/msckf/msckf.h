@@ -72,6 +72,10 @@ struct MsckfStats {
   uint64_t divergences = 0;
   uint64_t pose_jumps = 0;   ///< divergences that were a pose jump beyond faults.max_speed / rate
   uint64_t featureless = 0;  ///< no features for longer than faults.max_featureless_time
+  /// Frames (after initialisation) without a single valid observation: the filter only
+  /// propagated the IMU through them (up to faults.max_featureless_time, then it resets).
+  uint64_t frames_imu_only = 0;
+  double imu_only_max_s = 0.0;  ///< longest IMU-only stretch (frame times, IMU clock) [s]
   uint64_t resets = 0;       ///< imu_gaps + divergences + featureless
   std::string last_fault;    ///< "t <IMU time>: <what>" of the last reset, empty if none
   /// "t <IMU time>: <what>" of every reset, the first kMaxFaultLog of them.
@@ -116,6 +120,9 @@ class Msckf {
   /// Why the last initialisation attempt failed ("static: ...; dynamic: ..."), empty after
   /// success.
   const std::string& lastInitFailure() const { return last_init_failure_; }
+  /// Largest interval between the buffered IMU samples around IMU time t (0 when the buffer
+  /// does not reach t): above propagator.max_gap a state at t would sit inside an IMU gap.
+  double imuGapAt(double t_imu) const { return propagator_.largestGap(t_imu, t_imu); }
   /// IMU samples held for propagation / initialisation (bounded while waiting for init).
   std::size_t imuBufferSize() const { return propagator_.buffer().size(); }
   /// What the dynamic initialiser measured in its last run (frames, residuals, |g|, motion).
@@ -144,6 +151,7 @@ class Msckf {
   std::optional<MapPointSystem> maps_;  // optional, not a pointer: a copy of the filter copies it
   bool initialized_ = false;
   double last_frame_t_ = -1e300;
+  double last_visual_t_ = 0.0;  ///< IMU time of the last frame with a valid observation
   MsckfStats stats_;
 };
 

@@ -317,7 +317,11 @@ TEST(EsvioRunOutputs, NoFeaturesAndPoseJumpsAreCountedFaults) {
     std::ofstream(blind / "gt_features.csv") << kept;
   }
   const fs::path out_blind = dir / "blind_out";
-  const tp::ToolResult rb = runGt(dir, blind, out_blind, {"--init", "groundtruth"});
+  // The bound at 1 s (the default, 2 s, would ride the 1.2 s out on the IMU).
+  const std::string blind_cfg =
+      test::writeFile(dir, "featureless.yaml", "msckf:\n  faults:\n    max_featureless_time: 1.0\n");
+  const tp::ToolResult rb =
+      runGt(dir, blind, out_blind, {"--init", "groundtruth", "--config", blind_cfg});
   EXPECT_EQ(rb.exit_code, 3) << rb.err;
   EXPECT_EQ(tp::countLines(rb.err), 1) << rb.err;
   EXPECT_NE(rb.err.find("no features 1) and initialised again; last: "), std::string::npos)

@@ -237,8 +237,9 @@ int main(int argc, char** argv) {
                      ")"
                : std::string(" (the ground truth does not cover the frames?)")));
     }
-    const tools::run::Status status = tools::run::runStatus(
-        runner.inputFaults(), odo.filter().stats(), odo.filter().initialized());
+    const tools::run::Status status =
+        tools::run::runStatus(runner.inputFaults(), odo.filter().stats(),
+                              odo.filter().initialized(), odo.faultWarnings());
     const std::string traj_path = out_dir ? (fs::path(out) / "trajectory.txt").string() : out;
     if (out_dir) fs::create_directories(out);
     io::writeTumTrajectory(traj_path, traj);
@@ -297,6 +298,9 @@ int main(int argc, char** argv) {
                   msckf::toString(mp.selection.mode),
                   mp.management.enabled ? "voxel_aware" : "none");
     }
+    // Run-time sensor faults: one line per kind for the whole run (counted in --stats).
+    for (const std::string& w : odo.faultWarnings())
+      std::fprintf(stderr, "esvio_run: warning: %s\n", w.c_str());
     // One line per run on the resets: the last reason here, every one in summary.json / --stats.
     if (fs_.resets > 0 && status.outcome != tools::run::Outcome::kFailed) {
       const std::string featureless =
@@ -379,6 +383,8 @@ int main(int argc, char** argv) {
                     {"divergences", fs_.divergences},
                     {"pose_jumps", fs_.pose_jumps},
                     {"featureless", fs_.featureless},
+                    {"frames_imu_only", fs_.frames_imu_only},
+                    {"imu_only_max_s", fs_.imu_only_max_s},
                     {"resets", fs_.resets},
                     {"last_fault", fs_.last_fault},
                     {"fault_log", fs_.fault_log}};
@@ -393,6 +399,20 @@ int main(int argc, char** argv) {
                            {"camera_without_events", in.camera_without_events},
                            {"camera_missing_s", in.camera_missing_s},
                            {"warnings", in.warnings}};
+      auto pair = [](const auto& v) { return nlohmann::json({v[0], v[1]}); };
+      j["run_faults"] = {{"imu_duplicates", st.imu_duplicates},
+                         {"imu_out_of_order", st.imu_out_of_order},
+                         {"imu_non_finite", st.imu_non_finite},
+                         {"event_cap", pair(st.event_cap)},
+                         {"frames_capped", pair(st.frames_capped)},
+                         {"events_dropped", pair(st.events_dropped)},
+                         {"events_max_per_frame", pair(st.events_max_per_frame)},
+                         {"dark_frames", pair(st.dark_frames)},
+                         {"dark_stretches", pair(st.dark_stretches)},
+                         {"dark_longest_s", pair(st.dark_longest_s)},
+                         {"frames_one_camera", pair(st.frames_one_camera)},
+                         {"frames_no_features", st.frames_no_features},
+                         {"warnings", odo.faultWarnings()}};
       nlohmann::json cfg = nlohmann::json::object();
       for (const auto& [k, v] : pipeline::configValues(opt, ropt)) cfg[k] = v;
       j["options"] = cfg;

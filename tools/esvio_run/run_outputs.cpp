@@ -88,7 +88,7 @@ const char* toString(Outcome o) {
 }
 
 Status runStatus(const pipeline::InputFaults& input, const msckf::MsckfStats& f,
-                 bool initialized_at_end) {
+                 bool initialized_at_end, const std::vector<std::string>& run_faults) {
   char counts[160];
   std::snprintf(
       counts, sizeof counts,
@@ -102,9 +102,12 @@ Status runStatus(const pipeline::InputFaults& input, const msckf::MsckfStats& f,
                                   "; the filter did not initialise again before the data "
                                   "ended); last: " +
                                   f.last_fault};
-  if (f.resets > 0 || input.any()) {
+  if (f.resets > 0 || input.any() || !run_faults.empty()) {
     std::string why;
     if (input.any()) why = std::to_string(input.warnings.size()) + " input-fault warning(s)";
+    if (!run_faults.empty())
+      why += (why.empty() ? "" : ", ") + std::to_string(run_faults.size()) +
+             " run-time sensor fault warning(s)";
     if (f.resets > 0)
       why += (why.empty() ? "" : ", ") + std::string(counts) + "; last: " + f.last_fault;
     return {Outcome::kCompleteWithFaults, why};

@@ -54,9 +54,11 @@ struct Status {
 
 /// kFailed when the filter was reset (IMU gap, divergence, pose jump, no features) and had not
 /// initialised again by the end of the data: the trajectory stops at the fault. Else
-/// kCompleteWithFaults when there were input-fault warnings or resets. Else kComplete.
+/// kCompleteWithFaults when there were input-fault warnings, run-time sensor faults
+/// (Odometry::faultWarnings: dropped IMU samples, capped or dark frames, IMU-only stretches) or
+/// resets. Else kComplete.
 Status runStatus(const pipeline::InputFaults& input, const msckf::MsckfStats& filter,
-                 bool initialized_at_end);
+                 bool initialized_at_end, const std::vector<std::string>& run_faults = {});
 
 /// ATE of est against gt with estimator/eval's defaults (esvio_eval's, evo's association),
 /// aligned se3 and posyaw: {"se3": {...}, "posyaw": {...}}; an alignment that cannot be
