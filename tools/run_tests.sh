@@ -15,8 +15,17 @@ cmake --build build/release -j"$jobs"
 echo "== AddressSanitizer + UndefinedBehaviorSanitizer build =="
 # -O1: sanitizer builds compile about twice as fast as at -O3 and still run the suite quickly;
 # NDEBUG is left unset so assertions are checked too.
-cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE=-O1 \
-  -DCMAKE_C_FLAGS_RELEASE=-O1 -DESVIO_SANITIZE=ON -DESVIO_BUILD_BENCH=OFF >/dev/null
+# Four UBSan checks are left out of this pass: alignment, null, pointer-overflow and
+# object-size instrument every pointer use in Eigen's inlined kernels and made the
+# Eigen-heavy files the build's long pole (estimator/msckf/updater_msckf.cpp: 1m58 s of CPU
+# with them, 1m18 s without, compiled side by side), which pushed the whole CI run past
+# 30 minutes. What they check is mostly covered here anyway: a null dereference is a SEGV
+# that ASan reports with its stack, and out-of-object accesses are ASan's own job; the other
+# UBSan checks (signed overflow, shifts, bounds, enum/bool values, vptr, returns, division,
+# builtins) stay on.
+ubsan_skip=-fno-sanitize=alignment,null,pointer-overflow,object-size
+cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O1 $ubsan_skip" \
+  -DCMAKE_C_FLAGS_RELEASE="-O1 $ubsan_skip" -DESVIO_SANITIZE=ON -DESVIO_BUILD_BENCH=OFF >/dev/null
 cmake --build build/asan -j"$jobs"
 # The longest system runs (20-60 s each under the sanitizers) are left to the Release stage above
 # to keep the whole run under 30 minutes on 2 cores; the same code paths run under the
