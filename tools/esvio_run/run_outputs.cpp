@@ -228,7 +228,16 @@ nlohmann::json summaryJson(const SummaryInputs& in) {
                  {"log", fs.fault_log},
                  {"imu_rejected", fs.imu_rejected},
                  {"frames_dropped", fs.frames_dropped},
-                 {"obs_dropped_invalid", fs.obs_dropped_invalid}};
+                 {"obs_dropped_invalid", fs.obs_dropped_invalid},
+                 {"frames_imu_only", fs.frames_imu_only},
+                 {"imu_only_max_s", fs.imu_only_max_s},
+                 // Sensor faults handled during the run (Odometry): the same numbers as
+                 // --stats' run_faults, summed over the cameras.
+                 {"run_warnings", odo.faultWarnings()},
+                 {"imu_dropped", st.imu_duplicates + st.imu_out_of_order + st.imu_non_finite},
+                 {"frames_capped", st.frames_capped[0] + st.frames_capped[1]},
+                 {"events_dropped", st.events_dropped[0] + st.events_dropped[1]},
+                 {"dark_frames", st.dark_frames[0] + st.dark_frames[1]}};
   if (in.groundtruth && !in.groundtruth->empty() && !traj.empty()) {
     j["ate"] = ateJson(*in.groundtruth, traj);
   } else {
