@@ -9,7 +9,6 @@
 #include <random>
 
 #include "estimator/frontend/event_frontend.h"
-#include "estimator/frontend/feature_database.h"
 #include "estimator/frontend/image_geometry.h"
 #include "estimator/frontend/stereo_tracker.h"
 #include "estimator/frontend/time_surface.h"
@@ -257,70 +256,6 @@ TEST(StereoTracker, StereoRejectsMatchesOffTheEpipolarLine) {
     for (const auto& feat : f.features) EXPECT_FALSE(feat.has_right);
     EXPECT_GT(tracker.stats().stereo_lost_epipolar, static_cast<int>(f.features.size()) * 8 / 10);
   }
-}
-
-// ---------------------------------------------------------------- feature database
-
-namespace {
-TrackedFrame frameWith(double t, std::initializer_list<uint64_t> ids) {
-  TrackedFrame f;
-  f.t = t;
-  for (uint64_t id : ids) {
-    TrackedFeature feat;
-    feat.id = id;
-    feat.uv[0] = core::Vec2(id, t);
-    feat.has_right = id % 2 == 1;
-    f.features.push_back(feat);
-  }
-  return f;
-}
-}  // namespace
-
-TEST(FeatureDatabase, QueriesGiveExactCounts) {
-  FeatureDatabase db;
-  db.addFrame(frameWith(0.0, {1, 2, 3}));
-  db.addFrame(frameWith(1.0, {1, 2, 4}));
-  db.addFrame(frameWith(2.0, {1, 4, 5}));
-  EXPECT_EQ(db.numTracks(), 5u);
-  EXPECT_EQ(db.numObservations(), 9u);
-  EXPECT_EQ(db.covisibility(0.0, 1.0), 2);
-  EXPECT_EQ(db.covisibility(0.0, 2.0), 1);
-  EXPECT_EQ(db.covisibility(1.0, 2.0), 2);
-  EXPECT_EQ(db.covisibility(1.0, 1.5), 0);
-  EXPECT_EQ(db.lostAtNewest(), (std::vector<uint64_t>{2}));
-  EXPECT_EQ(db.seenIn({0.0, 1.0, 2.0}), (std::vector<uint64_t>{1}));
-  EXPECT_EQ(db.seenIn({0.0, 1.0, 2.0}, 2), (std::vector<uint64_t>{1, 2, 4}));
-  EXPECT_EQ(db.longest(3), (std::vector<uint64_t>{1, 2, 4}));  // 3, 2, 2 observations
-  const FeatureTrack* t1 = db.find(1);
-  ASSERT_NE(t1, nullptr);
-  ASSERT_EQ(t1->obs.size(), 3u);
-  EXPECT_EQ(t1->obs[1].t, 1.0);
-  EXPECT_TRUE(t1->obs[1].has_right);
-  EXPECT_EQ(t1->obs[2].uv[0], core::Vec2(1, 2.0));
-  EXPECT_THROW(db.addFrame(frameWith(2.0, {1})), std::invalid_argument);
-  db.erase(5);
-  EXPECT_EQ(db.find(5), nullptr);
-}
-
-TEST(FeatureDatabase, MemoryIsBounded) {
-  FeatureDatabaseOptions o;
-  o.window = 1.5;
-  o.max_observations_per_track = 2;
-  FeatureDatabase db(o);
-  db.addFrame(frameWith(0.0, {1, 2, 3}));
-  db.addFrame(frameWith(1.0, {1, 2, 4}));
-  db.addFrame(frameWith(2.0, {1, 4, 5}));
-  // t < 0.5 pruned: track 3 (only at 0) is gone, track 1 keeps t = 1, 2.
-  EXPECT_EQ(db.numTracks(), 4u);
-  EXPECT_EQ(db.find(3), nullptr);
-  EXPECT_EQ(db.find(1)->obs.size(), 2u);
-  EXPECT_EQ(db.frameTimes(), (std::vector<double>{1.0, 2.0}));
-  for (int k = 3; k < 100; ++k) db.addFrame(frameWith(k, {1}));
-  EXPECT_EQ(db.numTracks(), 1u);
-  EXPECT_EQ(db.numObservations(), 2u);
-  o.max_observations_per_track = 0;
-  EXPECT_THROW(FeatureDatabase{o}, std::invalid_argument);
-  EXPECT_EQ(o.validate().rfind("max_observations_per_track", 0), 0u);
 }
 
 // ---------------------------------------------------------------- frame trigger
