@@ -46,6 +46,9 @@ asan_skip_tests+=(BundledScene.StreetDrivingOnGroundTruthTracksWithin005Percent)
 asan_skip_tests+=(MapPoints.HandheldAblationMapPointsReduceAte MapPoints.NeesOverTenSeeds)
 asan_skip_tests+=(RunFaults.CameraBlackedOutForOneSecondDegradesAndRecovers)
 asan_skip_tests+=(RunFaults.EventBurstsAreCappedPerFrameAndCountedExactly)
+# More seeds / a second motion of what MsckfSystem.HandheldAteWithPixelAndImuNoise runs (39 s and
+# 21 s under the sanitizers).
+asan_skip_tests+=(MsckfSystem.DrivingAteWithPixelAndImuNoise MsckfSystem.NeesOfPositionAndOrientationOverSeeds)
 asan_skip_regex() { local r="${1//./\\.}"; [[ $r == */\* ]] && r="${r%\*}.*"; printf '%s' "$r"; }
 asan_skip="^($(for t in "${asan_skip_tests[@]}"; do printf '%s|' "$(asan_skip_regex "$t")"; done))"
 asan_skip="${asan_skip%|)})\$"

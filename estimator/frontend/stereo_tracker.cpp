@@ -87,6 +87,11 @@ std::string StereoTrackerOptions::validate() const {
     return "klt_iterations: must be in 1..1000" + got + std::to_string(klt_iterations);
   if (!positive(klt_epsilon)) return "klt_epsilon: must be positive";
   if (!positive(fb_threshold)) return "fb_threshold: must be positive";
+  if (!(std::isfinite(anchor_error_ratio) && anchor_error_ratio >= 0.0))
+    return "anchor_error_ratio: must be >= 0 (0 = no residual gate)";
+  if (!(std::isfinite(anchor_refine_radius) && anchor_refine_radius >= 0.0 &&
+        anchor_refine_radius <= 100.0))
+    return "anchor_refine_radius: must be in [0, 100] px (0 = off)";
   if (!(std::isfinite(klt_error_ratio) && (klt_error_ratio == 0.0 || klt_error_ratio >= 1.0)))
     return "klt_error_ratio: must be 0 (off) or >= 1";
   if (!(std::isfinite(stereo_error_ratio) && (stereo_error_ratio == 0.0 || stereo_error_ratio >= 1.0)))
@@ -138,6 +143,7 @@ void StereoTracker::reset() {
   prev_pyr_.clear();
   last_median_depth_ = 0.0;
   has_rotation_prior_ = false;
+  anchors_.clear();
 }
 
 bool StereoTracker::inside(const cv::Point2f& p) const {
@@ -191,6 +197,7 @@ void StereoTracker::beginFrame(double t, const cv::Mat& left, const cv::Mat& rig
       cv::GaussianBlur(work_[i], work_[i], cv::Size(opt_.smoothing_kernel, opt_.smoothing_kernel), 0);
   }
   t_ = t;
+  ++frame_;
   stats_ = TrackerStats{};
   buildPyramid(work_[0], &cur_pyr_);
 }
@@ -249,6 +256,8 @@ void StereoTracker::trackTemporal() {
     kept.push_back(tr);
     kept_prev.push_back(p0[k]);
   }
+  if (opt_.anchor_refine_radius > 0.0)
+    refineOnAnchors(&kept, errorLimit(fb.err, fb.status, opt_.anchor_error_ratio));
   // RANSAC on the two-view epipolar geometry, on normalised undistorted points (so F is an
   // essential matrix and the threshold is the pixel threshold over the focal length).
   if (opt_.temporal_ransac && kept.size() >= 8) {
@@ -369,6 +378,8 @@ void StereoTracker::detectNew() {
     tr.id = next_id_++;
     tr.uv = c;
     tr.age = 1;
+    tr.birth_frame = frame_;
+    tr.birth_uv = c;
     tracks_.push_back(tr);
   }
   stats_.detected = static_cast<int>(corners.size());
@@ -444,6 +455,41 @@ void StereoTracker::matchStereo() {
   }
 }
 
+void StereoTracker::refineOnAnchors(std::vector<Track>* tracks, float err_limit) {
+  // Group by birth frame: one base-level KLT call per anchor image.
+  std::map<long, std::vector<size_t>> by_birth;
+  for (size_t k = 0; k < tracks->size(); ++k) by_birth[(*tracks)[k].birth_frame].push_back(k);
+  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, opt_.klt_iterations,
+                              opt_.klt_epsilon);
+  const double r2 = opt_.anchor_refine_radius * opt_.anchor_refine_radius;
+  std::vector<cv::Point2f> p0, p1;
+  std::vector<uint8_t> status;
+  std::vector<float> err;
+  for (const auto& [birth, idx] : by_birth) {
+    const auto a = anchors_.find(birth);
+    if (a == anchors_.end()) continue;
+    p0.clear();
+    p1.clear();
+    for (size_t k : idx) {
+      p0.push_back((*tracks)[k].birth_uv);
+      p1.push_back((*tracks)[k].uv);
+    }
+    cv::calcOpticalFlowPyrLK(a->second, work_[0], p0, p1, status, err, win_, 0, crit,
+                             cv::OPTFLOW_USE_INITIAL_FLOW);
+    for (size_t m = 0; m < idx.size(); ++m) {
+      Track& tr = (*tracks)[idx[m]];
+      const cv::Point2f d = p1[m] - tr.uv;
+      // The anchor must match within anchor_error_ratio x the frame's median frame-to-frame
+      // residual: an anchor image that was itself corrupted (a feature detected in an event
+      // burst) matches badly and is not followed.
+      if (status[m] && d.dot(d) <= r2 && err[m] <= err_limit && inside(p1[m])) {
+        tr.uv = p1[m];
+        ++stats_.anchor_refined;
+      }
+    }
+  }
+}
+
 TrackedFrame StereoTracker::endFrame() {
   TrackedFrame f;
   f.t = t_;
@@ -465,6 +511,14 @@ TrackedFrame StereoTracker::endFrame() {
     f.features.push_back(o);
   }
   std::swap(prev_pyr_, cur_pyr_);
+  if (opt_.anchor_refine_radius > 0.0) {
+    // Keep the image of every frame that still has a live track born in it.
+    std::map<long, bool> live;
+    for (const Track& tr : tracks_) live[tr.birth_frame] = true;
+    for (auto it = anchors_.begin(); it != anchors_.end();)
+      it = live.count(it->first) ? std::next(it) : anchors_.erase(it);
+    if (live.count(frame_)) anchors_[frame_] = work_[0].clone();
+  }
   return f;
 }
 

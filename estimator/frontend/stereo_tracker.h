@@ -17,6 +17,7 @@
 // track() runs the stages in order; they are public for benchmarks.
 #include <opencv2/core.hpp>
 #include <array>
+#include <map>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -57,6 +58,23 @@ struct StereoTrackerOptions {
   /// feature slid along an edge or onto another structure), which make the error tail.
   double klt_error_ratio = 2.0;
 
+  /// Drift correction against the feature's first appearance [px, 0 = off]: after the
+  /// frame-to-frame KLT, each track is aligned once more (base level only) from the image it was
+  /// detected in, starting at its tracked position; when that alignment converges within this
+  /// radius of the tracked position it replaces it. Frame-to-frame KLT accumulates the small
+  /// bias of every step (a time-surface patch changes shape with the motion), while the first
+  /// appearance is a fixed reference; when it no longer matches (the alignment moves further,
+  /// fails, or its residual exceeds anchor_error_ratio x the frame's median frame-to-frame
+  /// residual) the frame-to-frame position is kept, so no track is lost by the check.
+  /// Off by default: it lowers the drift and, without the residual gate, lowered the events ATE
+  /// by 21-51 % on three datasets, but it then follows anchors born inside an event burst (ATE
+  /// after a burst 0.0047 -> 0.0233 m); with the gate the gain is mixed
+  /// (estimator/frontend/README.md).
+  double anchor_refine_radius = 0.0;
+  /// Residual gate of the anchor alignment (0 = none), as a multiple of the frame's median
+  /// frame-to-frame KLT residual.
+  double anchor_error_ratio = 2.0;
+
   bool temporal_ransac = true;
   double ransac_threshold = 1.0;  ///< px (distance to the epipolar line)
   double ransac_confidence = 0.99;
@@ -89,6 +107,7 @@ struct TrackerStats {
   int tracked = 0;          ///< features carried over from the previous frame
   /// The temporal KLT started from a rotation prediction (setRotationPrior) this frame.
   bool rotation_prior = false;
+  int anchor_refined = 0;   ///< tracks moved onto their first appearance (anchor_refine_radius)
   int lost_klt = 0;
   int lost_fb = 0;
   int lost_error = 0;       ///< KLT residual above klt_error_ratio x median
@@ -144,7 +163,10 @@ class StereoTracker {
     bool has_right = false;
     cv::Point2f uv_right;  ///< working right image
     double depth = 0.0;    ///< left depth when has_right
+    long birth_frame = 0;  ///< frame index of the detection (anchor_refine_radius)
+    cv::Point2f birth_uv;  ///< position at detection
   };
+  void refineOnAnchors(std::vector<Track>* tracks, float err_limit);
   void buildPyramid(const cv::Mat& work, std::vector<cv::Mat>* pyr) const;
   bool inside(const cv::Point2f& p) const;
   /// Where a feature at uv (working left image) goes under rotation_prior_; uv when it cannot.
@@ -165,6 +187,8 @@ class StereoTracker {
   uint64_t next_id_ = 0;
   double last_median_depth_ = 0.0;
   TrackerStats stats_;
+  long frame_ = 0;  ///< index of the current frame
+  std::map<long, cv::Mat> anchors_;  ///< working left image of each frame with live tracks born in it
   bool has_rotation_prior_ = false;
   core::Mat3 rotation_prior_ = core::Mat3::Identity();
 };

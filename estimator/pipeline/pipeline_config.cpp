@@ -167,6 +167,8 @@ std::vector<Binding> bindings(PipelineOptions* o, RunnerOptions* r) {
   b.push_back(bind(tk + "klt_iterations", &t.klt_iterations));
   b.push_back(bind(tk + "klt_epsilon", &t.klt_epsilon));
   b.push_back(bind(tk + "fb_threshold", &t.fb_threshold));
+  b.push_back(bind(tk + "anchor_refine_radius", &t.anchor_refine_radius));
+  b.push_back(bind(tk + "anchor_error_ratio", &t.anchor_error_ratio));
   b.push_back(bind(tk + "temporal_ransac", &t.temporal_ransac));
   b.push_back(bind(tk + "ransac_threshold", &t.ransac_threshold));
   b.push_back(bind(tk + "ransac_confidence", &t.ransac_confidence));

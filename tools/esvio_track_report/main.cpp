@@ -53,6 +53,8 @@ const std::map<std::string, double frontend::StereoTrackerOptions::*>& doubleOpt
       {"min_distance", &O::min_distance},
       {"quality_level", &O::quality_level},
       {"fb_threshold", &O::fb_threshold},
+      {"anchor_refine_radius", &O::anchor_refine_radius},
+      {"anchor_error_ratio", &O::anchor_error_ratio},
       {"klt_error_ratio", &O::klt_error_ratio},
       {"ransac_threshold", &O::ransac_threshold},
       {"stereo_fb_threshold", &O::stereo_fb_threshold},
@@ -270,6 +272,7 @@ int main(int argc, char** argv) {
           const frontend::TrackerStats& s = fe.tracker().stats();
           lost.tracked += s.tracked;
           lost.lost_klt += s.lost_klt;
+          lost.anchor_refined += s.anchor_refined;
           lost.lost_fb += s.lost_fb;
           lost.lost_error += s.lost_error;
           lost.lost_ransac += s.lost_ransac;
@@ -338,6 +341,7 @@ int main(int argc, char** argv) {
         fmt(q.track_length.p50, 0) + " / " + fmt(q.track_length.p90, 0) + " / " +
             fmt(q.track_length.max, 0));
     row("tracks", std::to_string(q.tracks));
+    row("anchor refinements (tracks x frames)", std::to_string(lost.anchor_refined));
     row("frames with gyro prediction / without",
         std::to_string(fe.framesWithGyroPrior()) + " / " +
             std::to_string(fe.framesWithoutGyroPrior()));
