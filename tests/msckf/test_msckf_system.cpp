@@ -2,8 +2,11 @@
 // msckf_runner.h). Each test prints its measured numbers; the bounds are the module's targets.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
+#include "estimator/msckf/chi_square.h"
 #include "tests/msckf/msckf_runner.h"
 
 using namespace esvio;
@@ -228,4 +231,42 @@ TEST(Msckf, DeterministicForTheSameInput) {
   EXPECT_EQ(a.final_state.imu.p_IinG, b.final_state.imu.p_IinG);
   EXPECT_EQ(a.final_state.imu.q_ItoG.coeffs(), b.final_state.imu.q_ItoG.coeffs());
   EXPECT_EQ(a.final_state.P, b.final_state.P);
+}
+
+// Issue #16's consistency study (a report, not part of the suite: 80 runs of 20 s, ~3 min in
+// Release). NEES of orientation and position over 20 Monte-Carlo runs (seeds 1-20: each its own
+// hand-held world and noise), for the four combinations of FEJ and online calibration
+// (extrinsics, intrinsics, time offset). With calibration the rig starts at the truth, inside
+// its prior, so the calibration states are consistent by construction at the start. Printed
+// beside the 95 % band of the 20-run mean of a dof-3 NEES, chi2(0.025 / 0.975, 60) / 20, which
+// treats each run's time-averaged NEES as one dof-3 sample (time averaging makes the band
+// conservative). Run: test_msckf --gtest_also_run_disabled_tests
+//   --gtest_filter='MsckfSystem.DISABLED_NeesTwentyRunsWithAndWithoutFejAndCalibration'
+TEST(MsckfSystem, DISABLED_NeesTwentyRunsWithAndWithoutFejAndCalibration) {
+  const int runs = 20;
+  const double lo = msckf::chiSquareQuantile(0.025, 3 * runs) / runs;
+  const double hi = msckf::chiSquareQuantile(0.975, 3 * runs) / runs;
+  std::printf("| FEJ | online calibration | orientation NEES | position NEES | 95 %% band |\n");
+  std::printf("|---|---|---|---|---|\n");
+  for (int calib = 0; calib < 2; ++calib)
+    for (int fej = 0; fej < 2; ++fej) {
+      double nr = 0, np = 0;
+      for (int seed = 1; seed <= runs; ++seed) {
+        WorldOptions wo = handheld(20.0, 100 + seed);
+        wo.max_tracks = 80;
+        const World w = makeWorld(wo);
+        msckf::MsckfOptions mo;
+        mo.state.fej = fej == 1;
+        mo.state.calib_extrinsics = mo.state.calib_intrinsics = mo.state.calib_time_offset =
+            calib == 1;
+        RunOptions ro;
+        ro.seed = seed;
+        const RunResult r = runMsckf(w, mo, ro);
+        nr += r.nees_rot / runs;
+        np += r.nees_pos / runs;
+      }
+      std::printf("| %s | %s | %.2f | %.2f | [%.2f, %.2f] |\n", fej ? "on" : "off",
+                  calib ? "on" : "off", nr, np, lo, hi);
+      EXPECT_TRUE(std::isfinite(nr) && std::isfinite(np));
+    }
 }
