@@ -42,6 +42,7 @@
 #include "estimator/voxelmap/point_manager.h"
 #include "estimator/voxelmap/point_selector.h"
 #include "estimator/voxelmap/voxel_map.h"
+#include "tests/voxelmap/pinhole_camera.h"
 
 using namespace esvio::voxelmap;
 
@@ -252,22 +253,7 @@ void buildWorld(Map& map, int n, std::vector<uint64_t>* ids) {
   }
 }
 
-// The pinhole 640x480 camera, fx = fy = 320, at p looking along the horizontal direction yaw.
-Frustum::Camera pinhole(const Vec3& p_CinG, double yaw) {
-  Frustum::Camera c;
-  Eigen::Matrix3d R_CtoG;
-  R_CtoG.col(0) = Vec3(std::sin(yaw), -std::cos(yaw), 0.0);
-  R_CtoG.col(1) = Vec3(0.0, 0.0, -1.0);
-  R_CtoG.col(2) = Vec3(std::cos(yaw), std::sin(yaw), 0.0);
-  c.R_GtoC = R_CtoG.transpose();
-  c.p_GinC = -c.R_GtoC * p_CinG;
-  c.fx = c.fy = 320;
-  c.cx = 320;
-  c.cy = 240;
-  c.width = 640;
-  c.height = 480;
-  return c;
-}
+using test_support::pinhole;  // tests/voxelmap/pinhole_camera.h
 
 // The current frame: in room 0, 1.5 m from its +x wall, looking at it; stereo baseline 10 cm.
 Frustum frameFrustum() {

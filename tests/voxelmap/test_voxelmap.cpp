@@ -19,6 +19,7 @@
 #include "estimator/voxelmap/point_selector.h"
 #include "estimator/voxelmap/voxel_key.h"
 #include "estimator/voxelmap/voxel_map.h"
+#include "tests/voxelmap/pinhole_camera.h"
 
 using namespace esvio::voxelmap;
 
@@ -761,23 +762,7 @@ TEST(PointManager, RandomBatchesAgainstABruteForceReference) {
 // Frustum and PointSelector
 // ------------------------------------------------------------------------------------------------
 
-// A 640x480 pinhole camera, fx = fy = 320, at p_CinG with its optical axis horizontal at `yaw`
-// (x right, y down, z forward).
-Frustum::Camera pinhole(const Vec3& p_CinG, double yaw) {
-  Frustum::Camera c;
-  Eigen::Matrix3d R_CtoG;
-  R_CtoG.col(0) = Vec3(std::sin(yaw), -std::cos(yaw), 0.0);
-  R_CtoG.col(1) = Vec3(0.0, 0.0, -1.0);
-  R_CtoG.col(2) = Vec3(std::cos(yaw), std::sin(yaw), 0.0);
-  c.R_GtoC = R_CtoG.transpose();
-  c.p_GinC = -c.R_GtoC * p_CinG;
-  c.fx = c.fy = 320;
-  c.cx = 320;
-  c.cy = 240;
-  c.width = 640;
-  c.height = 480;
-  return c;
-}
+using test_support::pinhole;  // tests/voxelmap/pinhole_camera.h
 
 Frustum stereo(const Vec3& p_CinG, double yaw, double baseline = 0.1) {
   Frustum f;
