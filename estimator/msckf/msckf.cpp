@@ -203,9 +203,10 @@ bool Msckf::feedFrame(double t_cam, const std::vector<FeatureObservation>& obs) 
   }
   // Degraded input: no camera gives a usable observation. The filter propagates through such
   // frames (IMU only, counted), for at most faults.max_featureless_time (the monitor below).
-  const bool any_valid = std::any_of(obs.begin(), obs.end(), [&](const FeatureObservation& o) {
-    return (o.cam == 0 || o.cam == 1) && o.uv.allFinite() && std::abs(o.t - t_cam) <= 1e-9;
-  });
+  std::size_t n_valid = 0;
+  for (const FeatureObservation& o : obs)
+    n_valid += (o.cam == 0 || o.cam == 1) && o.uv.allFinite() && std::abs(o.t - t_cam) <= 1e-9;
+  const bool any_valid = n_valid > 0;
   if (any_valid) last_visual_t_ = t_imu;
   else stats_.imu_only_max_s = std::max(stats_.imu_only_max_s, t_imu - last_visual_t_);
   Vec3 w_hat;
@@ -221,16 +222,11 @@ bool Msckf::feedFrame(double t_cam, const std::vector<FeatureObservation>& obs) 
     }
     return false;
   }
-  {
-    // Dead reckoning on the IMU alone past the bound is no odometry: counted, reset.
-    std::size_t n_valid = 0;
-    for (const FeatureObservation& o : obs)
-      n_valid += (o.cam == 0 || o.cam == 1) && o.uv.allFinite() && std::abs(o.t - t_cam) <= 1e-9;
-    if (const std::string why = monitor_.checkFeatures(t_imu, n_valid); !why.empty()) {
-      ++stats_.featureless;
-      reset(t_imu, why);
-      return false;
-    }
+  // Dead reckoning on the IMU alone past the bound is no odometry: counted, reset.
+  if (const std::string why = monitor_.checkFeatures(t_imu, n_valid); !why.empty()) {
+    ++stats_.featureless;
+    reset(t_imu, why);
+    return false;
   }
   last_frame_t_ = t_cam;
   ++stats_.frames_processed;
