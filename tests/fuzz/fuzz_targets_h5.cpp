@@ -114,7 +114,10 @@ void writeDataset(hid_t file, const char* name, uint8_t plausible_type, Bytes& i
   }
   Id dcpl{H5Pcreate(H5P_DATASET_CREATE), H5Pclose};
   if ((flags & 0x02) && rank == 1 && !v.empty()) {
-    hsize_t chunk[1] = {std::max<hsize_t>(1, std::min<hsize_t>(dims[0], 1 + in.u8()))};
+    // At least 32 elements per chunk (or the whole dataset): HDF5 compresses every chunk with a
+    // fresh zlib stream (a 256 KiB state, zeroed), and single-element chunks made building the
+    // file cost ~100 ms per input; 32 still gives files of many chunks for the reader.
+    hsize_t chunk[1] = {std::max<hsize_t>(1, std::min<hsize_t>(dims[0], 32 + in.u8()))};
     H5Pset_chunk(dcpl.id, 1, chunk);
     if (flags & 0x01) H5Pset_deflate(dcpl.id, 1);
   }
