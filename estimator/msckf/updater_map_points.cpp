@@ -142,6 +142,12 @@ void MapPointSystem::removePoint(State& s, uint64_t id) {
   map_.remove(id);
 }
 
+const StereoUv* MapPointSystem::currentObs(uint64_t id) const {
+  auto it = std::lower_bound(current_.begin(), current_.end(), id,
+                             [](const auto& e, uint64_t v) { return e.first < v; });
+  return it != current_.end() && it->first == id ? &it->second : nullptr;
+}
+
 void MapPointSystem::rebucket(const State& s) {
   for (const auto& [id, mp] : s.map_points) map_.move(id, mp.p_FinG);
 }
@@ -151,22 +157,40 @@ void MapPointSystem::beginFrame(State& s, double t_cam, const std::vector<Featur
   const Clock::time_point c0 = Clock::now();
   double filter_s = 0.0;
   t_cam_ = t_cam;
+  // This frame's observations by id: a sorted vector reused from frame to frame (a std::map
+  // here allocated a node per feature, ~250 per frame, on the voxel module's clock).
   current_.clear();
   for (const FeatureObservation& o : obs) {
-    StereoUv& so = current_[o.id];
+    StereoUv so;
     so.uv[o.cam] = o.uv;
     so.has[o.cam] = true;
+    current_.emplace_back(o.id, so);
   }
+  std::stable_sort(current_.begin(), current_.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::size_t w = 0;
+  for (std::size_t r = 0; r < current_.size(); ++r) {
+    if (w > 0 && current_[w - 1].first == current_[r].first) {
+      for (int c = 0; c < 2; ++c)
+        if (current_[r].second.has[c]) {
+          current_[w - 1].second.uv[c] = current_[r].second.uv[c];
+          current_[w - 1].second.has[c] = true;
+        }
+      continue;
+    }
+    current_[w++] = current_[r];
+  }
+  current_.resize(w);
   observed->clear();
   std::vector<uint64_t> lost;
   for (const auto& [id, mp] : s.map_points) {
-    auto it = current_.find(id);
-    if (it == current_.end()) {
+    const StereoUv* it = currentObs(id);
+    if (!it) {
       lost.push_back(id);
       continue;
     }
     observed->push_back(id);
-    if (voxelmap::MapPoint* m = map_.find(id)) m->observations += it->second.count();
+    if (voxelmap::MapPoint* m = map_.find(id)) m->observations += it->count();
   }
   for (uint64_t id : lost) {
     const Clock::time_point m0 = Clock::now();
@@ -233,7 +257,7 @@ UpdateStats MapPointSystem::selectAndUpdate(State& s, double t_cam) {
   fr.near = upd_opt_.triangulator.min_depth;
   fr.far = upd_opt_.triangulator.max_depth;
   auto usable = [&](const voxelmap::MapPoint& m) {
-    return s.map_points.count(m.id) > 0 && current_.count(m.id) > 0;
+    return s.map_points.count(m.id) > 0 && currentObs(m.id) != nullptr;
   };
   selector_.select(map_, seeds_, fr, usable, &selected_, &stats_.last_selection);
   double voxel_s = since(c0);
@@ -245,7 +269,7 @@ UpdateStats MapPointSystem::selectAndUpdate(State& s, double t_cam) {
     const MapPoint& mp = s.map_points.at(id);
     FeatureTrack f;
     f.id = id;
-    f.obs[t_cam] = current_.at(id);
+    f.obs[t_cam] = *currentObs(id);
     FeatureSystem sys;
     ++us.candidates;
     if (!linearizer_.linearize(s, f, mp.p_FinG, &sys)) {

@@ -135,8 +135,10 @@ class MapPointSystem {
   voxelmap::PointManager manager_;
   MapPointStats stats_;
   double voxel_s_ = 0.0;
-  // This frame's observations (every feature), by id.
-  std::map<uint64_t, StereoUv> current_;
+  /// This frame's observation of feature id, or nullptr.
+  const StereoUv* currentObs(uint64_t id) const;
+  // This frame's observations (every feature), sorted by id.
+  std::vector<std::pair<uint64_t, StereoUv>> current_;
   double t_cam_ = 0.0;
   std::vector<voxelmap::Vec3> seeds_;
   std::vector<uint64_t> selected_;
