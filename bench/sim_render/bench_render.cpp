@@ -3,9 +3,11 @@
 //   bench_render --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
+#include <ctime>
 #include <map>
 #include <memory>
 
+#include "simulator/render/clutter_scene.h"
 #include "simulator/render/renderer.h"
 
 namespace {
@@ -81,3 +83,35 @@ void BM_RenderDavis240RadTan(benchmark::State& state) {
 BENCHMARK(BM_RenderDavis240RadTan)->DenseRange(0, 2)->Unit(benchmark::kMillisecond)->MinTime(0.5);
 
 }  // namespace
+
+// A room cluttered with 300 spheres of 256 triangles (77 k triangles in 301 parts: the shape of a
+// furnished room built from many small meshes), one render at supersampling 2 from the room's
+// centre, VGA pinhole (arg 0 = 0) or the DAVIS240 radtan camera (arg 0 = 1), with frustum culling
+// (arg 1 = 1) and without (arg 1 = 0, the baseline).
+void BM_RenderClutter(benchmark::State& state) {
+  static const Scene clutter = makeClutterScene(ClutterOptions{});
+  RendererOptions opt;
+  opt.frustum_culling = state.range(1) != 0;
+  Renderer r(context(), clutter, opt);
+  const Pose T = clutter.views.front().T_CtoW;
+  const CameraModel& cam = state.range(0) == 0 ? kVga : kDavis;
+  r.render(T, cam);
+  // CPU time of the whole process per render: llvmpipe rasterises on worker threads, which the
+  // main thread's CPU time misses and a loaded machine's wall time blurs.
+  timespec c0{}, c1{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c0);
+  for (auto _ : state) benchmark::DoNotOptimize(r.render(T, cam));
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c1);
+  state.counters["process_cpu_ms"] =
+      1e3 * ((c1.tv_sec - c0.tv_sec) + 1e-9 * (c1.tv_nsec - c0.tv_nsec)) /
+      static_cast<double>(state.iterations());
+  state.counters["parts_drawn"] = r.lastStats().parts_drawn;
+  state.counters["triangles_drawn"] = static_cast<double>(r.lastStats().triangles_drawn);
+  state.SetLabel(std::string(state.range(0) == 0 ? "VGA" : "DAVIS240") +
+                 (opt.frustum_culling ? " clutter 77k tris, culling" : " clutter 77k tris, no culling"));
+}
+BENCHMARK(BM_RenderClutter)
+    ->ArgsProduct({{0, 1}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(0.5)
+    ->UseRealTime();

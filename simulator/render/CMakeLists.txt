@@ -9,6 +9,6 @@ find_package(assimp REQUIRED CONFIG)
 
 esvio_library(NAME sim_render
   SOURCES gl_context.cpp model_loader.cpp scene.cpp renderer.cpp procedural_texture.cpp
-          obj_writer.cpp
+          obj_writer.cpp clutter_scene.cpp
   DEPS VoxelESVIO::core ${OpenCV_LIBS}
   PRIVATE_DEPS VoxelESVIO::io PkgConfig::OSMESA assimp::assimp yaml-cpp)

@@ -144,6 +144,8 @@ struct Renderer::Gpu {
     size_t object = 0;
     GLuint texture = 0;
     Eigen::Vector3f kd = Eigen::Vector3f::Ones();
+    Eigen::Vector3d centre_M = Eigen::Vector3d::Zero();  ///< bounding sphere, model frame
+    double radius_M = 0.0;
   };
   GLuint program = 0;
   GLint u_M_to_C = -1, u_N_to_C = -1, u_proj = -1, u_tex = -1, u_has_tex = -1, u_kd = -1,
@@ -290,6 +292,18 @@ Renderer::Renderer(std::shared_ptr<GlContext> context, const Scene& scene,
       Gpu::Part part;
       part.object = oi;
       part.count = static_cast<GLsizei>(p.indices.size());
+      if (!p.positions.empty()) {
+        // Sphere around the box centre: not the smallest, but cheap and conservative.
+        Eigen::Vector3f lo = p.positions.front(), hi = lo;
+        for (const Eigen::Vector3f& x : p.positions) {
+          lo = lo.cwiseMin(x);
+          hi = hi.cwiseMax(x);
+        }
+        part.centre_M = (0.5 * (lo + hi)).cast<double>();
+        for (const Eigen::Vector3f& x : p.positions)
+          part.radius_M = std::max(part.radius_M, (x.cast<double>() - part.centre_M).norm());
+        part.radius_M = part.radius_M * (1.0 + 1e-6) + 1e-9;  // float rounding of the vertices
+      }
       const Material& mat = obj.model.materials.at(static_cast<size_t>(p.material));
       part.kd = mat.diffuse;
       // A texture without texture coordinates cannot be mapped: use the plain colour.
@@ -419,7 +433,19 @@ Renderer::Samples Renderer::renderSamples(const core::Pose& T_CtoW, int width, i
   glClearBufferfv(GL_DEPTH, 0, &clear_depth);
 
   glUseProgram(g.program);
-  const Eigen::Matrix4f P = projection(W, H, Fk, options_.near_m, g.reverse_z).cast<float>();
+  const Eigen::Matrix4d P_d = projection(W, H, Fk, options_.near_m, g.reverse_z);
+  const Eigen::Matrix4f P = P_d.cast<float>();
+  // The four side planes of the view pyramid in the camera frame (Gribb & Hartmann: clip-space
+  // -w <= x, y <= w is row3 +- row0, row3 +- row1 of P), normalised so that a . [c; 1] is a
+  // distance. Their intersection lies in front of the camera; near and far are left to GL (a
+  // part beyond them is drawn and clipped: conservative).
+  Eigen::Matrix<double, 4, 4> planes;
+  planes.row(0) = P_d.row(3) + P_d.row(0);
+  planes.row(1) = P_d.row(3) - P_d.row(0);
+  planes.row(2) = P_d.row(3) + P_d.row(1);
+  planes.row(3) = P_d.row(3) - P_d.row(1);
+  for (int i = 0; i < 4; ++i) planes.row(i) /= planes.row(i).head<3>().norm();
+  stats_ = RenderStats{};
   glUniformMatrix4fv(g.u_proj, 1, GL_FALSE, P.data());  // Eigen is column-major like GL
   const core::Pose T_WtoC = T_CtoW.inverse();
   const Eigen::Vector3f to_light_C = (T_WtoC.R() * -g.lighting.direction_inW).cast<float>();
@@ -429,10 +455,27 @@ Renderer::Samples Renderer::renderSamples(const core::Pose& T_CtoW, int width, i
   glUniform1i(g.u_tex, 0);
   glActiveTexture(GL_TEXTURE0);
   const Eigen::Matrix4d T_WtoC_m = T_WtoC.matrix();
-  size_t last_object = static_cast<size_t>(-1);
+  size_t last_object = static_cast<size_t>(-1), last_tested = static_cast<size_t>(-1);
+  Eigen::Matrix4d M_to_C = Eigen::Matrix4d::Identity();
+  double scale_C = 1.0;
   for (const Gpu::Part& p : g.parts) {
+    if (options_.frustum_culling) {
+      if (p.object != last_tested) {
+        M_to_C = T_WtoC_m * g.M_to_W[p.object];
+        scale_C = M_to_C.topLeftCorner<3, 3>().colwise().norm().maxCoeff();  // R diag(s): max s
+        last_tested = p.object;
+      }
+      const Eigen::Vector4d c_C = M_to_C * p.centre_M.homogeneous();
+      const double r = p.radius_M * scale_C;
+      if (((planes * c_C).array() < -r).any()) {
+        ++stats_.parts_culled;
+        continue;
+      }
+    }
+    ++stats_.parts_drawn;
+    stats_.triangles_drawn += static_cast<std::size_t>(p.count / 3);
     if (p.object != last_object) {
-      const Eigen::Matrix4d M_to_C = T_WtoC_m * g.M_to_W[p.object];
+      M_to_C = T_WtoC_m * g.M_to_W[p.object];
       const Eigen::Matrix3f N_to_C =
           M_to_C.topLeftCorner<3, 3>().inverse().transpose().cast<float>();
       const Eigen::Matrix4f M_to_C_f = M_to_C.cast<float>();

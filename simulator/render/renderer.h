@@ -42,8 +42,19 @@ struct RendererOptions {
   /// it costs ~10x per frame in grazing views (the street's road), and supersampling already
   /// anti-aliases; trilinear mipmapping is always on.
   double max_anisotropy = 1.0;
+  /// Skip the mesh parts whose bounding sphere lies outside the view pyramid. The image does not
+  /// change (a part outside the pyramid has no fragment in it; tested bit for bit); scenes of
+  /// many small meshes render faster (bench_render, BM_RenderManyMeshes).
+  bool frustum_culling = true;
   /// Empty when valid, else "field: reason".
   std::string validate() const;
+};
+
+/// What the last render drew (per rendered view: a radtan camera is one pinhole view).
+struct RenderStats {
+  int parts_drawn = 0;
+  int parts_culled = 0;
+  std::size_t triangles_drawn = 0;
 };
 
 struct RenderResult {
@@ -70,6 +81,7 @@ class Renderer {
                              const core::Vec4& intrinsics);
 
   const RendererOptions& options() const { return options_; }
+  const RenderStats& lastStats() const { return stats_; }
 
  private:
   struct Gpu;
@@ -81,6 +93,7 @@ class Renderer {
   std::shared_ptr<GlContext> context_;
   RendererOptions options_;
   std::unique_ptr<Gpu> gpu_;
+  RenderStats stats_;
   std::map<std::tuple<int, int, int, double, double, double, double, double, double, double, double>,
            std::unique_ptr<UndistortMap>>
       maps_;

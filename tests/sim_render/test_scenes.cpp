@@ -5,6 +5,7 @@
 #include <cstring>
 #include <opencv2/imgproc.hpp>
 
+#include "simulator/render/clutter_scene.h"
 #include "simulator/render/renderer.h"
 #include "tests/sim_render/render_fixtures.h"
 
@@ -88,6 +89,45 @@ TEST(RenderDeterminism, TwoRendersAreBitIdentical) {
   EXPECT_TRUE(identical(a.depth, b.depth));
   EXPECT_TRUE(identical(a.intensity, c.intensity));
   EXPECT_TRUE(identical(a.depth, c.depth));
+}
+
+}  // namespace
+}  // namespace esvio::render
+
+namespace esvio::render {
+namespace {
+
+// Frustum culling skips parts, never pixels: on a scene of 301 parts, every view renders bit for
+// bit what the renderer without culling renders (pinhole VGA and the radtan DAVIS240, whose
+// pinhole render is wider than its image), while most spheres are culled.
+TEST(RenderCulling, ClutterSceneIsBitIdenticalWithAndWithoutCulling) {
+  ClutterOptions co;
+  co.objects = 300;
+  co.rings = 4;
+  const Scene scene = makeClutterScene(co);
+  ASSERT_EQ(scene.objects.size(), 301u);
+  ASSERT_EQ(scene.triangleCount(), 12u + 300u * 64u);
+  RendererOptions on, off;
+  off.frustum_culling = false;
+  Renderer r_on(context(), scene, on), r_off(context(), scene, off);
+  const core::CameraModel cams[2] = {test::pinhole(640, 480, 320.0, 319.5, 239.5),
+                                     test::davis240()};
+  int views = 0;
+  for (const SceneView& v : scene.views)
+    for (const core::CameraModel& cam : cams) {
+      const RenderResult a = r_on.render(v.T_CtoW, cam);
+      const RenderStats st = r_on.lastStats();
+      const RenderResult b = r_off.render(v.T_CtoW, cam);
+      EXPECT_TRUE(identical(a.intensity, b.intensity)) << v.name;
+      EXPECT_TRUE(identical(a.depth, b.depth)) << v.name;
+      EXPECT_EQ(st.parts_drawn + st.parts_culled, 301) << v.name;
+      EXPECT_EQ(r_off.lastStats().parts_culled, 0);
+      // A 90-degree view (fx = w / 2) from the centre sees about a quarter of the spheres.
+      EXPECT_GT(st.parts_culled, 150) << v.name;
+      EXPECT_GT(st.parts_drawn, 40) << v.name;
+      ++views;
+    }
+  EXPECT_EQ(views, 8);
 }
 
 }  // namespace
