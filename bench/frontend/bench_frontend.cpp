@@ -146,6 +146,45 @@ void BM_EventProcessing(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(events) / 2, benchmark::Counter::kAvgIterations);
 }
 
+// The two halves of event processing apart: recording the events (linear in their number) and
+// rendering the 8-bit images (linear in the pixels), per stereo frame of the same stream.
+void BM_TimeSurfaceAddEvents(benchmark::State& state) {
+  const Stream& s = stream();
+  std::array<TimeSurface, 2> ts{TimeSurface(kW, kH), TimeSurface(kW, kH)};
+  size_t f = 0, events = 0;
+  for (auto _ : state) {
+    for (int c = 0; c < 2; ++c) {
+      const size_t begin = f == 0 ? 0 : s.frame_end[f - 1][c];
+      ts[c].addEvents(s.events[c], begin, s.frame_end[f][c]);
+      events += s.frame_end[f][c] - begin;
+    }
+    benchmark::DoNotOptimize(ts[0].lastTime(0, 0));
+    if (++f == s.frame_t.size()) {
+      state.PauseTiming();
+      f = 0;
+      ts[0].reset();
+      ts[1].reset();
+      state.ResumeTiming();
+    }
+  }
+  addRate(state);
+  // Time per event = time per iteration / this (both cameras).
+  state.counters["events_per_stereo_frame"] =
+      benchmark::Counter(static_cast<double>(events), benchmark::Counter::kAvgIterations);
+}
+
+void BM_TimeSurfaceRender(benchmark::State& state) {
+  const Stream& s = stream();
+  std::array<TimeSurface, 2> ts{TimeSurface(kW, kH), TimeSurface(kW, kH)};
+  const size_t f = s.frame_t.size() / 2;
+  for (int c = 0; c < 2; ++c) ts[c].addEvents(s.events[c], 0, s.frame_end[f][c]);
+  std::array<cv::Mat, 2> img;
+  for (auto _ : state) {
+    for (int c = 0; c < 2; ++c) ts[c].render(s.frame_t[f], &img[c]);
+    benchmark::DoNotOptimize(img[0].data);
+  }
+}
+
 /// Runs the tracker frame by frame; `stage` selects what is timed.
 enum Stage { kTemporal, kDetection, kStereo };
 
@@ -213,6 +252,8 @@ void BM_FullFrame(benchmark::State& state) {
 // Fixed iteration counts (a multiple of the 15 frames): the stages pause the timer around the
 // rest of the frame, and an adaptive count would run the untimed part far too often.
 BENCHMARK(BM_EventProcessing)->Unit(benchmark::kMillisecond)->Iterations(150)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_TimeSurfaceAddEvents)->Unit(benchmark::kMillisecond)->Iterations(150)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_TimeSurfaceRender)->Unit(benchmark::kMillisecond)->Iterations(150)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK(BM_TemporalTracking)->Unit(benchmark::kMillisecond)->Iterations(60)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK(BM_Detection)->Unit(benchmark::kMillisecond)->Iterations(60)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK(BM_StereoMatching)->Unit(benchmark::kMillisecond)->Iterations(60)->Repetitions(5)->ReportAggregatesOnly(true);
