@@ -10,17 +10,19 @@
 
 #include "estimator/io/calibration_io.h"
 #include "estimator/io/dsec_h5.h"
+#include "estimator/io/gt_features_csv.h"
 #include "estimator/io/imu_csv.h"
 #include "estimator/io/input_error.h"
 #include "estimator/io/text_parse.h"
 #include "estimator/io/trajectory_io.h"
-#include "estimator/pipeline/gt_features_csv.h"
 
 namespace esvio::pipeline {
 
 namespace fs = std::filesystem;
 
-std::string gtFeaturesPath(const std::string& dir) { return (fs::path(dir) / "gt_features.csv").string(); }
+std::string gtFeaturesPath(const std::string& dir) {
+  return (fs::path(dir) / "gt_features.csv").string();
+}
 
 namespace {
 
@@ -44,7 +46,7 @@ core::RigCalibration readDatasetRig(const std::string& dir) {
 struct DatasetRunner::Streams {
   std::optional<io::ImuCsvReader> imu;
   std::optional<io::DsecEventReader> events[2];
-  std::optional<GtFeatureCsvReader> features;
+  std::optional<io::GtFeatureCsvReader> features;
 };
 
 DatasetRunner::DatasetRunner(const std::string& dir, const core::RigCalibration& rig,
@@ -86,7 +88,8 @@ DatasetRunner::DatasetRunner(const std::string& dir, const core::RigCalibration&
     const std::string bias = (fs::path(dir) / "imu_bias.csv").string();
     std::vector<BiasSample> biases;
     if (fs::is_regular_file(bias)) biases = readImuBiasCsv(bias);
-    gt_init_ = std::make_shared<GroundTruthInitializer>(gt_, std::move(biases), opt_.groundtruth_init);
+    gt_init_ =
+        std::make_shared<GroundTruthInitializer>(gt_, std::move(biases), opt_.groundtruth_init);
   } else if (fs::is_regular_file(paths_.groundtruth)) {
     // Only a hint for progress(): a file we do not need must not fail the run.
     try {
@@ -265,8 +268,8 @@ void DatasetRunner::run(Odometry& odo, const Progress& progress) {
     t_stop = t_begin + ropt_.max_duration;
     t_data_end = std::isfinite(t_data_end) ? std::min(t_data_end, t_stop) : t_stop;
   }
-  const double total = std::isfinite(t_data_end) ? t_data_end - t_begin
-                                                 : std::numeric_limits<double>::quiet_NaN();
+  const double total =
+      std::isfinite(t_data_end) ? t_data_end - t_begin : std::numeric_limits<double>::quiet_NaN();
 
   using Clock = std::chrono::steady_clock;
   auto since = [](Clock::time_point c0) {
@@ -274,7 +277,7 @@ void DatasetRunner::run(Odometry& odo, const Progress& progress) {
   };
   bool imu_done = false, events_done = !events, features_done = events;
   core::ImuSample m;
-  GtFeatureFrame frame;
+  io::GtFeatureFrame frame;
   for (long k = 0;; ++k) {
     // From the index, so the window bounds do not drift; [ta, tb) camera clock.
     const double ta = t_begin + static_cast<double>(k) * ropt_.event_window;
@@ -312,7 +315,7 @@ void DatasetRunner::run(Odometry& odo, const Progress& progress) {
       read_s_ += since(c0);
       if (!have) features_done = true;
       if (!take) break;
-      odo.feedFeatureFrame(frame.t_imu - td, std::move(frame.obs));
+      odo.feedFeatureFrame(frame.t_imu - td, toObservations(frame, frame.t_imu - td));
     }
     if (progress) progress(tb - t_begin, total);
     if (imu_done && events_done && features_done) break;

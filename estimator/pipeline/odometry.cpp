@@ -20,6 +20,14 @@ std::vector<msckf::FeatureObservation> toObservations(const frontend::TrackedFra
   return obs;
 }
 
+std::vector<msckf::FeatureObservation> toObservations(const io::GtFeatureFrame& frame,
+                                                      double t_cam) {
+  std::vector<msckf::FeatureObservation> obs;
+  obs.reserve(frame.obs.size());
+  for (const io::GtFeatureObservation& o : frame.obs) obs.push_back({o.id, o.cam, o.uv, t_cam});
+  return obs;
+}
+
 double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
   const std::size_t n = v.size(), h = n / 2;

@@ -46,6 +46,7 @@
 #include "estimator/core/pose.h"
 #include "estimator/frontend/event_frontend.h"
 #include "estimator/frontend/tracked_frame.h"
+#include "estimator/io/gt_features_csv.h"
 #include "estimator/msckf/msckf.h"
 #include "estimator/pipeline/ground_truth_init.h"
 #include "estimator/pipeline/pipeline_options.h"
@@ -112,6 +113,10 @@ struct OdometryStats {
 /// TrackedFrame -> the filter's observations: one per camera a feature is seen in (the right one
 /// only when has_right), same id, raw pixels, t = frame.t.
 std::vector<msckf::FeatureObservation> toObservations(const frontend::TrackedFrame& frame);
+/// A gt_features.csv frame -> the filter's observations (noisy pixels, same order), t = t_cam
+/// (the file's IMU time minus the rig's timeshift_cam_imu, which the caller knows).
+std::vector<msckf::FeatureObservation> toObservations(const io::GtFeatureFrame& frame,
+                                                      double t_cam);
 
 /// Median of v (0 for an empty vector; the mean of the two middle values for an even size).
 double median(std::vector<double> v);

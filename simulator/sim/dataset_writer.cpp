@@ -102,6 +102,10 @@ void DatasetWriter::addFile(const std::string& name, const std::string& content)
   if (!out) throw std::runtime_error(path + ": write failed");
 }
 
+std::string DatasetWriter::partialPath(const std::string& name) const {
+  return (fs::path(partial_) / name).string();
+}
+
 void DatasetWriter::writePreview(const SimPacket& p) {
   for (int i = 0; i < 2; ++i) preview_events_[i].append(p.events[i]);
   if (p.t_end < next_preview_) {

@@ -36,6 +36,9 @@ class DatasetWriter {
   void write(const SimPacket& packet);
   /// An extra file of the dataset (e.g. gt_features.csv), written into the partial folder.
   void addFile(const std::string& name, const std::string& content);
+  /// Path of a file in the partial folder, for a format writer of estimator/io that writes it
+  /// itself (it lands in <dir> with the rest at finish()).
+  std::string partialPath(const std::string& name) const;
   /// Writes ground truth + meta, closes everything, renames into place.
   void finish(const Se3Spline& trajectory, double t_start, double t_end, const io::MetaMap& meta);
 

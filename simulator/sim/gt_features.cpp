@@ -52,7 +52,7 @@ std::vector<GtFeatureFrame> GtFeatureTracker::run(const Se3Spline& traj, double 
     const double t = t0 + k / opt_.rate;
     if (t > t1 + 1e-12) break;
     GtFeatureFrame frame;
-    frame.t = t;
+    frame.t_imu = t;
     std::array<core::Pose, 2> T_CtoW;
     std::array<cv::Mat, 2> depth;
     for (int c = 0; c < 2; ++c) {
@@ -62,8 +62,10 @@ std::vector<GtFeatureFrame> GtFeatureTracker::run(const Se3Spline& traj, double 
     // Existing tracks: a track ends the first time the left camera cannot see its point.
     std::vector<int> per_cell(opt_.grid_cols * opt_.grid_rows, 0);
     auto cellOf = [&](const core::Vec2& uv) {
-      const int cx = std::min(opt_.grid_cols - 1, static_cast<int>(uv.x() * opt_.grid_cols / left.width()));
-      const int cy = std::min(opt_.grid_rows - 1, static_cast<int>(uv.y() * opt_.grid_rows / left.height()));
+      const int cx =
+          std::min(opt_.grid_cols - 1, static_cast<int>(uv.x() * opt_.grid_cols / left.width()));
+      const int cy =
+          std::min(opt_.grid_rows - 1, static_cast<int>(uv.y() * opt_.grid_rows / left.height()));
       return cy * opt_.grid_cols + cx;
     };
     std::vector<uint64_t> still;

@@ -13,33 +13,27 @@
 #include <vector>
 
 #include "estimator/core/rig.h"
+#include "estimator/io/gt_features_csv.h"
 #include "simulator/motion/se3_spline.h"
 #include "simulator/render/renderer.h"
 
 namespace esvio::sim {
 
 struct GtFeatureOptions {
-  double rate = 20.0;             ///< frames per second
+  double rate = 20.0;                ///< frames per second
   int grid_cols = 8, grid_rows = 6;  ///< one new point per empty cell of the left image
-  int max_per_cell = 3;           ///< a cell with this many tracked features gets no new point
-  double pixel_noise = 0.0;       ///< px, Gaussian noise added to every observation
-  double depth_tolerance = 0.01;  ///< visible when |Z - Z_rendered| <= tol * Z + 5 mm
-  double border = 4.0;            ///< px kept free at the image edges
+  int max_per_cell = 3;              ///< a cell with this many tracked features gets no new point
+  double pixel_noise = 0.0;          ///< px, Gaussian noise added to every observation
+  double depth_tolerance = 0.01;     ///< visible when |Z - Z_rendered| <= tol * Z + 5 mm
+  double border = 4.0;               ///< px kept free at the image edges
   uint64_t seed = 1;
   std::string validate() const;
 };
 
-struct GtFeatureObservation {
-  uint64_t id = 0;
-  int cam = 0;                          ///< 0 left, 1 right
-  core::Vec2 uv = core::Vec2::Zero();   ///< observed pixel (with noise), raw distorted
-  core::Vec2 uv_true = core::Vec2::Zero();
-};
-
-struct GtFeatureFrame {
-  double t = 0.0;  ///< IMU clock (the trajectory's)
-  std::vector<GtFeatureObservation> obs;
-};
+/// The file's types (estimator/io/gt_features_csv.h, which also writes and reads them):
+/// observation (id, cam, noisy uv, uv_true) and frame (t_imu: the trajectory's clock, obs).
+using GtFeatureObservation = io::GtFeatureObservation;
+using GtFeatureFrame = io::GtFeatureFrame;
 
 class GtFeatureTracker {
  public:

@@ -9,6 +9,7 @@
 #include "estimator/core/events.h"
 #include "estimator/io/calibration_io.h"
 #include "estimator/io/dataset.h"
+#include "estimator/io/gt_features_csv.h"
 #include "estimator/io/imu_csv.h"
 #include "estimator/io/input_error.h"
 #include "estimator/io/rpg_events.h"
@@ -88,6 +89,14 @@ void metaYaml(const fs::path& dir, const uint8_t* d, std::size_t n) {
   io::readMetaYaml(writeInput(dir, "meta.yaml", d, n));
 }
 
+void gtFeatures(const fs::path& dir, const uint8_t* d, std::size_t n) {
+  io::GtFeatureCsvReader r(writeInput(dir, "gt_features.csv", d, n));
+  io::GtFeatureFrame f;
+  double t = 0.0;
+  while (r.peekTime(&t) && r.next(&f)) {
+  }
+}
+
 }  // namespace
 
 const std::vector<Target>& ioTargets() {
@@ -98,6 +107,7 @@ const std::vector<Target>& ioTargets() {
                                         {"calibration", &calibration},
                                         {"ros_calibration", &rosCalibration},
                                         {"meta_yaml", &metaYaml},
+                                        {"gt_features", &gtFeatures},
                                         {"dsec_h5", &dsecH5},
                                         {"prophesee_raw", &propheseeRaw},
                                         {"aedat4", &aedat4}};

@@ -19,7 +19,8 @@ struct Target {
 };
 
 /// The io readers' targets (fuzz_targets.cpp, needs only the io library): tum, esim_csv,
-/// imu_csv, rpg_events, calibration, ros_calibration, meta_yaml, dsec_h5 (fuzz_targets_h5.cpp),
+/// imu_csv, rpg_events, calibration, ros_calibration, meta_yaml, gt_features, dsec_h5
+/// (fuzz_targets_h5.cpp),
 /// prophesee_raw, aedat4 (fuzz_targets_event_files.cpp).
 const std::vector<Target>& ioTargets();
 /// The DSEC events reader on an HDF5 file image built in memory from the input's description.
@@ -30,7 +31,7 @@ void propheseeRaw(const std::filesystem::path& dir, const uint8_t* data, std::si
 void aedat4(const std::filesystem::path& dir, const uint8_t* data, std::size_t size);
 /// The simulator's scene YAML (fuzz_targets_sim.cpp): scene_yaml.
 const std::vector<Target>& simTargets();
-/// The pipeline readers' (fuzz_targets_pipeline.cpp): pipeline_config, gt_features.
+/// The pipeline readers' (fuzz_targets_pipeline.cpp): pipeline_config.
 const std::vector<Target>& pipelineTargets();
 /// Every list (fuzz_targets_pipeline.cpp).
 const std::vector<Target>& targets();

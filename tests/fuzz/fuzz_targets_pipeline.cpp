@@ -1,6 +1,5 @@
 #include "tests/fuzz/fuzz_targets.h"
 
-#include "estimator/pipeline/gt_features_csv.h"
 #include "estimator/pipeline/pipeline_config.h"
 #include "estimator/pipeline/pipeline_options.h"
 
@@ -19,19 +18,10 @@ void pipelineConfig(const fs::path&, const uint8_t* d, std::size_t n) {
   if (o.validate().empty() && r.validate().empty()) pipeline::configValues(o, r);
 }
 
-void gtFeatures(const fs::path& dir, const uint8_t* d, std::size_t n) {
-  pipeline::GtFeatureCsvReader r(writeInput(dir, "gt_features.csv", d, n));
-  pipeline::GtFeatureFrame f;
-  double t = 0.0;
-  while (r.peekTime(&t) && r.next(&f)) {
-  }
-}
-
 }  // namespace
 
 const std::vector<Target>& pipelineTargets() {
-  static const std::vector<Target> t = {{"pipeline_config", &pipelineConfig},
-                                        {"gt_features", &gtFeatures}};
+  static const std::vector<Target> t = {{"pipeline_config", &pipelineConfig}};
   return t;
 }
 

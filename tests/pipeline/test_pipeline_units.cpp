@@ -1,12 +1,13 @@
 // Unit tests of the pipeline pieces: observation conversion, config file mapping, the
-// gt_features.csv reader, the ground-truth initialiser and the front-end batch cutting.
+// ground-truth initialiser and the front-end batch cutting (the gt_features.csv reader's tests
+// are in tests/io/test_gt_features_csv.cpp).
 #include <gtest/gtest.h>
 
 #include <random>
 
+#include "estimator/io/gt_features_csv.h"
 #include "estimator/io/input_error.h"
 #include "estimator/pipeline/ground_truth_init.h"
-#include "estimator/pipeline/gt_features_csv.h"
 #include "estimator/pipeline/odometry.h"
 #include "estimator/pipeline/pipeline_config.h"
 #include "tests/pipeline/pipeline_fixture.h"
@@ -144,9 +145,9 @@ TEST(PipelineUnits, ConfigValuesReadBackToTheSameOptions) {
   std::size_t pos = 0;
   while ((pos = yaml.find("---\n", pos)) != std::string::npos) {
     const std::size_t next = yaml.find("---\n", pos + 4);
-    applyConfigText(yaml.substr(pos + 4, next == std::string::npos ? std::string::npos
-                                                                   : next - pos - 4),
-                    "round.yaml", &b, &rb);
+    applyConfigText(
+        yaml.substr(pos + 4, next == std::string::npos ? std::string::npos : next - pos - 4),
+        "round.yaml", &b, &rb);
     pos = pos + 4;
   }
   EXPECT_EQ(configValues(b, rb), configValues(a, ra));
@@ -173,55 +174,20 @@ TEST(PipelineUnits, OptionsValidateNamesTheNestedField) {
   EXPECT_THROW(Odometry(sim::fixture::smallRig(), o), std::invalid_argument);
 }
 
-TEST(PipelineUnits, GtFeatureReaderGroupsFramesAndNamesBadLines) {
-  const auto dir = test::scratchDir();
-  const std::string head = "t,id,cam,u,v,u_true,v_true\n";
-  const std::string good = head +
-                           "1.0,3,0,10.5,20,10,20\n1.0,3,1,5,20,5,20\n1.0,4,0,1,2,1,2\n"
-                           "1.05,3,0,11,20,11,20\n";
-  {
-    GtFeatureCsvReader r(test::writeFile(dir, "a.csv", good));
-    GtFeatureFrame f;
-    double t;
-    ASSERT_TRUE(r.peekTime(&t));
-    EXPECT_EQ(t, 1.0);
-    ASSERT_TRUE(r.next(&f));
-    EXPECT_EQ(f.t_imu, 1.0);
-    ASSERT_EQ(f.obs.size(), 3u);
-    EXPECT_EQ(f.obs[1].cam, 1);
-    EXPECT_EQ(f.obs[0].uv, core::Vec2(10.5, 20));
-    EXPECT_EQ(f.uv_true[0], core::Vec2(10, 20));
-    ASSERT_TRUE(r.next(&f));
-    EXPECT_EQ(f.t_imu, 1.05);
-    EXPECT_EQ(f.obs.size(), 1u);
-    EXPECT_FALSE(r.next(&f));
+TEST(PipelineUnits, GtFeatureFrameBecomesTheFilterObservationsAtCameraTime) {
+  io::GtFeatureFrame f;
+  f.t_imu = 2.5;
+  f.obs = {{7, 0, core::Vec2(10, 20), core::Vec2(10.5, 20.5)},
+           {7, 1, core::Vec2(4, 20), core::Vec2(4.5, 20.5)},
+           {9, 0, core::Vec2(1, 2), core::Vec2(1, 2)}};
+  const std::vector<msckf::FeatureObservation> obs = toObservations(f, 2.5 - 0.003);
+  ASSERT_EQ(obs.size(), 3u);
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    EXPECT_EQ(obs[i].id, f.obs[i].id) << i;
+    EXPECT_EQ(obs[i].cam, f.obs[i].cam) << i;
+    EXPECT_EQ(obs[i].uv, f.obs[i].uv) << i;  // the noisy pixel, not uv_true
+    EXPECT_EQ(obs[i].t, 2.5 - 0.003) << i;
   }
-  auto err = [&](const std::string& name, const std::string& text) {
-    const std::string path = test::writeFile(dir, name, text);
-    return errorOf([&] {
-      GtFeatureCsvReader r(path);
-      GtFeatureFrame f;
-      while (r.next(&f)) {
-      }
-    });
-  };
-  const std::string p = (dir / "").string();
-  EXPECT_EQ(err("h.csv", "t,id,cam,u,v\n"),
-            p + "h.csv:1: expected the header 't,id,cam,u,v,u_true,v_true'");
-  EXPECT_EQ(err("n.csv", head + "1.0,3,0,10,20,10,20\n1.0,4,0,abc,20,10,20\n"),
-            p + "n.csv:3: column 4 (u) is not a number: 'abc'");
-  EXPECT_EQ(err("c.csv", head + "1.0,3,2,10,20,10,20\n"),
-            p + "c.csv:2: column 3 (cam) must be 0 or 1, got 2");
-  EXPECT_EQ(err("o.csv", head + "1.1,3,0,10,20,10,20\n1.0,3,0,10,20,10,20\n"),
-            p + "o.csv:3: t 1 is before the previous line's 1.1 (lines must be in time order)");
-  EXPECT_EQ(err("d.csv", head + "1.0,3,0,10,20,10,20\n1.0,3,0,11,20,10,20\n"),
-            p + "d.csv:3: id 3 cam 0 appears twice at t 1");
-  EXPECT_NE(err("m.csv", head + "1.0,3,0,10,20,10\n").find("m.csv:2: column 7 (v_true) missing"),
-            std::string::npos);
-  // No end of line after the last line is fine; a line cut short is not.
-  EXPECT_EQ(err("t.csv", head + "1.0,3,0,10,20,10,20"), "");
-  EXPECT_EQ(err("u.csv", head + "1.0,3,0,10,20"),
-            p + "u.csv:2: column 6 (u_true) missing: expected 7 columns, found 5");
 }
 
 TEST(PipelineUnits, GroundTruthInitGivesPoseVelocityAndBiases) {
@@ -297,9 +263,8 @@ TEST(PipelineUnits, CuttingBatchesAtFrameTimesChangesNoFrame) {
   opt.frontend.frame_rate = 40.0;
   Odometry odo(rig, opt);
   std::vector<std::pair<double, std::vector<msckf::FeatureObservation>>> seen;
-  odo.setFrameObserver([&](double t, const std::vector<msckf::FeatureObservation>& o) {
-    seen.emplace_back(t, o);
-  });
+  odo.setFrameObserver(
+      [&](double t, const std::vector<msckf::FeatureObservation>& o) { seen.emplace_back(t, o); });
   frontend::EventFrontend fe(rig, opt.frontend);
   std::vector<frontend::TrackedFrame> ref;
   const double window = 0.013;  // not a multiple of the frame period

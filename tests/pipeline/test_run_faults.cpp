@@ -21,12 +21,12 @@
 
 #include "estimator/eval/evaluator.h"
 #include "estimator/io/dsec_h5.h"
+#include "estimator/io/gt_features_csv.h"
 #include "estimator/io/imu_csv.h"
 #include "estimator/io/input_error.h"
 #include "estimator/io/trajectory_io.h"
 #include "estimator/pipeline/dataset_runner.h"
 #include "estimator/pipeline/ground_truth_init.h"
-#include "estimator/pipeline/gt_features_csv.h"
 #include "tests/pipeline/pipeline_fixture.h"
 #include "tests/test_util.h"
 
@@ -95,13 +95,14 @@ Result runGtWithImu(const fs::path& ds, const std::vector<core::ImuSample>& imu,
   odo.setGroundTruthInitializer(std::make_shared<pipeline::GroundTruthInitializer>(
       io::readTrajectory((ds / "groundtruth.txt").string()),
       pipeline::readImuBiasCsv((ds / "imu_bias.csv").string()), opt.groundtruth_init));
-  pipeline::GtFeatureCsvReader frames(pipeline::gtFeaturesPath(ds.string()));
+  io::GtFeatureCsvReader frames(pipeline::gtFeaturesPath(ds.string()));
   std::size_t k = 0;
-  for (pipeline::GtFeatureFrame f; frames.next(&f);) {
+  for (io::GtFeatureFrame f; frames.next(&f);) {
     // !(t > limit): a NaN time goes in with its neighbours.
     while (k < imu.size() && !(imu[k].t > f.t_imu + 0.05)) odo.feedImu(imu[k++]);
     if (blind && blind(f.t_imu)) f.obs.clear();  // a frame without any feature
-    odo.feedFeatureFrame(f.t_imu - rig.timeshift_cam_imu, std::move(f.obs));
+    const double t_cam = f.t_imu - rig.timeshift_cam_imu;
+    odo.feedFeatureFrame(t_cam, pipeline::toObservations(f, t_cam));
   }
   while (k < imu.size()) odo.feedImu(imu[k++]);
   odo.finish();
@@ -521,8 +522,8 @@ TEST(RunFaults, EventBurstsAreCappedPerFrameAndCountedExactly) {
 }
 
 // No feature at all for 2.5 s (both cameras blind, the frames keep coming): the filter runs on
-// the IMU alone for msckf.faults.max_featureless_time (2 s), then resets once and starts again (from the ground
-// truth here); the last 0.5 s of blindness stay under the bound.
+// the IMU alone for msckf.faults.max_featureless_time (2 s), then resets once and starts again
+// (from the ground truth here); the last 0.5 s of blindness stay under the bound.
 TEST(RunFaults, BlindLongerThanTheFeaturelessBoundResetsOnce) {
   const auto dir = test::scratchDir();
   const fs::path ds = tp::simulateRoom(dir, gtSpec());
@@ -534,8 +535,7 @@ TEST(RunFaults, BlindLongerThanTheFeaturelessBoundResetsOnce) {
   EXPECT_EQ(r.fs.featureless, 1u);
   EXPECT_EQ(r.fs.resets, 1u);
   EXPECT_EQ(r.fs.imu_gaps + r.fs.divergences, 0u);
-  EXPECT_NE(r.fs.last_fault.find("no features for 2.0"), std::string::npos)
-      << r.fs.last_fault;
+  EXPECT_NE(r.fs.last_fault.find("no features for 2.0"), std::string::npos) << r.fs.last_fault;
   EXPECT_GT(r.fs.imu_only_max_s, 2.0);
   EXPECT_LT(r.fs.imu_only_max_s, 2.0 + 0.04);  // within a frame (30 Hz) of the bound
   ASSERT_EQ(r.warnings.size(), 1u);

@@ -23,8 +23,9 @@ render::Scene roomWithPanel(const std::filesystem::path& dir) {
 
 bool onRoomOrPanel(const core::Vec3& p) {
   const double tol = 2e-3;
-  const bool wall = std::abs(std::abs(p.x()) - 2.0) < tol || std::abs(std::abs(p.y()) - 2.0) < tol ||
-                    std::abs(p.z()) < tol || std::abs(p.z() - 3.0) < tol;
+  const bool wall = std::abs(std::abs(p.x()) - 2.0) < tol ||
+                    std::abs(std::abs(p.y()) - 2.0) < tol || std::abs(p.z()) < tol ||
+                    std::abs(p.z() - 3.0) < tol;
   const bool panel = std::abs(p.x() - 0.8) <= 0.025 + tol && std::abs(p.y()) <= 0.5 + tol &&
                      std::abs(p.z() - 1.4) <= 0.5 + tol;
   return wall || panel;
@@ -48,7 +49,7 @@ TEST(GtFeatures, PointsLieOnTheSurfacesAndObservationsAreExactAndUnoccluded) {
       // The observation is the exact projection of its point, and nothing stands in between:
       // the segment from the camera to the point does not cross the panel's mid-plane x = 0.8
       // inside the panel, unless the point is on the panel itself.
-      const core::Pose T_CtoW = traj.pose(f.t) * rig.cam[o.cam].T_CtoI;
+      const core::Pose T_CtoW = traj.pose(f.t_imu) * rig.cam[o.cam].T_CtoI;
       core::Vec2 uv;
       ASSERT_TRUE(rig.cam[o.cam].model.project(T_CtoW.inverse() * p_W, &uv));
       EXPECT_LT((uv - o.uv).norm(), 1e-9);
@@ -64,9 +65,9 @@ TEST(GtFeatures, PointsLieOnTheSurfacesAndObservationsAreExactAndUnoccluded) {
     }
   }
   for (const auto& [id, p] : tracker.points()) EXPECT_TRUE(onRoomOrPanel(p)) << p.transpose();
-  EXPECT_GT(n_left, 41u * 60u);          // a full 8 x 6 grid keeps >= 60 features per frame
-  EXPECT_GT(n_right, n_left / 2);        // most are seen by both cameras
-  EXPECT_GE(max_len, 10u);               // tracks last
+  EXPECT_GT(n_left, 41u * 60u);    // a full 8 x 6 grid keeps >= 60 features per frame
+  EXPECT_GT(n_right, n_left / 2);  // most are seen by both cameras
+  EXPECT_GE(max_len, 10u);         // tracks last
 }
 
 TEST(GtFeatures, PixelNoiseHasTheConfiguredSpreadAndSeedsReproduce) {

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "estimator/io/calibration_io.h"
+#include "estimator/io/gt_features_csv.h"
 #include "estimator/io/input_error.h"
 #include "simulator/events/event_label.h"
 #include "simulator/sim/dataset_writer.h"
@@ -34,7 +35,8 @@ std::optional<core::Pose> parsePlace(const std::string& s) {
   double v[4];
   char comma;
   for (int i = 0; i < 4; ++i) {
-    if (!(ss >> v[i])) throw std::invalid_argument("--place: expected x,y,z,yaw_deg, got '" + s + "'");
+    if (!(ss >> v[i]))
+      throw std::invalid_argument("--place: expected x,y,z,yaw_deg, got '" + s + "'");
     if (i < 3 && !(ss >> comma && comma == ','))
       throw std::invalid_argument("--place: expected x,y,z,yaw_deg, got '" + s + "'");
   }
@@ -95,9 +97,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--seed", seed, "seed of every random source")->capture_default_str();
   // A sweep keeps one motion while the noise, IMU and event seeds vary (esvio_sweep).
-  CLI::Option* trajectory_seed_opt = app.add_option(
-      "--trajectory-seed", trajectory_seed,
-      "seed of the handheld / driving generator only (default: --seed)");
+  CLI::Option* trajectory_seed_opt =
+      app.add_option("--trajectory-seed", trajectory_seed,
+                     "seed of the handheld / driving generator only (default: --seed)");
   app.add_option("--out", out_dir, "dataset directory to create")->required();
   app.add_flag("--overwrite", overwrite, "replace an existing dataset directory");
   app.add_option("--place", place_spec, "x,y,z,yaw_deg: extra placement of the trajectory");
@@ -111,11 +113,13 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--min-render-rate", min_render_rate, "renders per second at least")
       ->capture_default_str();
-  app.add_option("--interpolation", interpolation,
-                 "between renders: linear (ESIM, renders every 0.5 px) or warp (motion-compensated, "
-                 "renders every --warp-render-px; 3-4x fewer renders, see simulator/README.md)")
+  app.add_option(
+         "--interpolation", interpolation,
+         "between renders: linear (ESIM, renders every 0.5 px) or warp (motion-compensated, "
+         "renders every --warp-render-px; 3-4x fewer renders, see simulator/README.md)")
       ->capture_default_str();
-  app.add_option("--warp-render-px", warp_render_px, "with --interpolation warp: px between renders")
+  app.add_option("--warp-render-px", warp_render_px,
+                 "with --interpolation warp: px between renders")
       ->capture_default_str();
   app.add_option("--gt-features", gt_feature_rate,
                  "also write ground-truth feature tracks at this rate [Hz] (gt_features.csv)");
@@ -147,23 +151,28 @@ int main(int argc, char** argv) {
     if (interpolation == "warp")
       opt.interpolation = sim::Interpolation::kMotionCompensated;
     else if (interpolation != "linear")
-      throw std::invalid_argument("--interpolation: expected linear or warp, got '" + interpolation + "'");
+      throw std::invalid_argument("--interpolation: expected linear or warp, got '" +
+                                  interpolation + "'");
     opt.mc_render_pixel_motion = warp_render_px;
     sim::DatasetWriterOptions wo;
     wo.overwrite = overwrite;
     wo.preview_interval = preview;
-    if (compression == "none") wo.compression = io::H5Compression::kNone;
-    else if (compression == "gzip") wo.compression = io::H5Compression::kGzip;
-    else if (compression == "blosc") wo.compression = io::H5Compression::kBlosc;
-    else throw std::invalid_argument("--compression: expected none, gzip or blosc");
+    if (compression == "none")
+      wo.compression = io::H5Compression::kNone;
+    else if (compression == "gzip")
+      wo.compression = io::H5Compression::kGzip;
+    else if (compression == "blosc")
+      wo.compression = io::H5Compression::kBlosc;
+    else
+      throw std::invalid_argument("--compression: expected none, gzip or blosc");
     if (fs::exists(out_dir) && !overwrite)
       throw std::invalid_argument(out_dir + ": already exists (pass --overwrite to replace it)");
 
     const render::Scene scene = render::Scene::load(scene_file);
     const sim::MotionRegion region = sim::motionRegionOf(scene);
     if (trajectory_seed_opt->count() == 0) trajectory_seed = seed;
-    sim::Se3Spline traj = sim::makeTrajectory(traj_spec, region, opt.rig, duration,
-                                              trajectory_seed, parsePlace(place_spec));
+    sim::Se3Spline traj = sim::makeTrajectory(traj_spec, region, opt.rig, duration, trajectory_seed,
+                                              parsePlace(place_spec));
     opt.t_start = traj.t0();
     // Computed as the Simulation computes its end, so both modes write the same stamps.
     const double t_end = opt.t_start + opt.duration;
@@ -234,25 +243,17 @@ int main(int argc, char** argv) {
     }
     if (gt_feature_rate > 0.0) {
       // Tracks of 3D points on the meshes, seen by both cameras (occlusion-aware); see
-      // simulator/sim/gt_features.h. Columns: t, id, cam, u, v (noisy), u_true, v_true.
+      // simulator/sim/gt_features.h; the file format is estimator/io/gt_features_csv.h.
       sim::GtFeatureOptions fo;
       fo.rate = gt_feature_rate;
       fo.pixel_noise = gt_pixel_noise;
       fo.seed = seed;
       sim::GtFeatureTracker tracker(opt.rig, scene, fo);
       const auto frames = tracker.run(traj, opt.t_start, t_end);
-      std::string csv = "t,id,cam,u,v,u_true,v_true\n";
-      char line[256];
       size_t n_obs = 0;
-      for (const auto& f : frames)
-        for (const auto& o : f.obs) {
-          std::snprintf(line, sizeof(line), "%.9f,%llu,%d,%.6f,%.6f,%.6f,%.6f\n", f.t,
-                        static_cast<unsigned long long>(o.id), o.cam, o.uv.x(), o.uv.y(),
-                        o.uv_true.x(), o.uv_true.y());
-          csv += line;
-          ++n_obs;
-        }
-      writer.addFile("gt_features.csv", csv);
+      for (const auto& f : frames) n_obs += f.obs.size();
+      io::writeGtFeaturesCsv(writer.partialPath("gt_features.csv"), frames);
+      char line[256];
       std::string pts = "id,x,y,z\n";
       for (const auto& [id, p] : tracker.points()) {
         std::snprintf(line, sizeof(line), "%llu,%.9g,%.9g,%.9g\n",

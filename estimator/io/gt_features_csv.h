@@ -4,23 +4,31 @@
 //   t       IMU clock [s] (the trajectory's time: the simulator renders at T_ItoW(t))
 //   id      track id, shared by both cameras
 //   cam     0 left, 1 right
-//   u, v    observed raw (distorted) pixel, with the simulated pixel noise
-//   u_true, v_true  the same without noise (read, not used by the estimator)
-// Lines of one frame share t; frames come in increasing t. Streamed one frame at a time.
+//   u, v    observed raw (distorted) pixel [px], with the simulated pixel noise
+//   u_true, v_true  the same without noise [px] (read, not used by the estimator)
+// Lines of one frame share t; frames come in increasing t. The reader streams one frame at a
+// time; the writer writes every number in the shortest form that reads back to the identical
+// double (text_parse.h), so write -> read is bit-exact.
 #include <cstdint>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "estimator/core/camera.h"
 #include "estimator/io/text_parse.h"
-#include "estimator/msckf/feature_database.h"
 
-namespace esvio::pipeline {
+namespace esvio::io {
+
+struct GtFeatureObservation {
+  uint64_t id = 0;
+  int cam = 0;                              ///< 0 left, 1 right
+  core::Vec2 uv = core::Vec2::Zero();       ///< observed pixel (with noise), raw distorted
+  core::Vec2 uv_true = core::Vec2::Zero();  ///< the same without noise
+};
 
 struct GtFeatureFrame {
-  double t_imu = 0.0;                           ///< IMU clock, as in the file
-  std::vector<msckf::FeatureObservation> obs;   ///< obs[i].t = t_imu (callers convert)
-  std::vector<core::Vec2> uv_true;              ///< noise-free pixels, same order as obs
+  double t_imu = 0.0;  ///< IMU clock (the trajectory's), as in the file
+  std::vector<GtFeatureObservation> obs;
 };
 
 /// Throws io::InputError "path:LINE: what" for: a missing file or header, a wrong column count,
@@ -42,14 +50,21 @@ class GtFeatureCsvReader {
  private:
   bool readLine();  // parses the next data line into line_*; false at the end
 
-  io::LineReader reader_;
+  LineReader reader_;
   std::vector<std::string_view> fields_;
   bool have_line_ = false;  // line_* hold a parsed line not yet returned
   bool have_prev_ = false;
   double prev_t_ = 0.0;
   double line_t_ = 0.0;
-  msckf::FeatureObservation line_obs_;
-  core::Vec2 line_true_ = core::Vec2::Zero();
+  GtFeatureObservation line_obs_;
 };
 
-}  // namespace esvio::pipeline
+/// Writes the frames atomically (temp + rename, text_parse.h), so that reading the file gives
+/// them back bit-identically; a frame without observations leaves no line (the reader never
+/// returns an empty frame). Throws std::invalid_argument for what the reader would refuse or
+/// read differently: a non-finite number, cam not 0 or 1, an id above 2^63 - 1, frame times not
+/// strictly increasing (two frames at one t would read as one), the same (id, cam) twice in a
+/// frame; std::runtime_error on I/O.
+void writeGtFeaturesCsv(const std::string& path, const std::vector<GtFeatureFrame>& frames);
+
+}  // namespace esvio::io
