@@ -116,8 +116,9 @@ install(TARGETS ${ESVIO_EXPORTED_TARGETS} EXPORT VoxelESVIOTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# *_internal.h: private to their module's sources (e.g. estimator/io/h5_internal.h needs hdf5.h).
 install(DIRECTORY estimator simulator DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/voxel_esvio
-  FILES_MATCHING PATTERN "*.h")
+  FILES_MATCHING PATTERN "*.h" PATTERN "*_internal.h" EXCLUDE)
 install(EXPORT VoxelESVIOTargets NAMESPACE VoxelESVIO::
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/VoxelESVIO)
 configure_package_config_file(cmake/VoxelESVIOConfig.cmake.in

@@ -11,7 +11,8 @@
 
 #include <unistd.h>
 
-#include "estimator/io/dsec_h5.h"
+#include "estimator/io/dsec_event_reader.h"
+#include "estimator/io/dsec_event_writer.h"
 
 namespace {
 

@@ -26,7 +26,9 @@
 
 #include "estimator/io/calibration_io.h"
 #include "estimator/io/dataset.h"
-#include "estimator/io/dsec_h5.h"
+#include "estimator/io/dsec_event_reader.h"
+#include "estimator/io/dsec_event_writer.h"
+#include "estimator/io/dsec_labels.h"
 #include "estimator/io/imu_csv.h"
 #include "estimator/io/trajectory_io.h"
 #include "simulator/sim/post_noise.h"

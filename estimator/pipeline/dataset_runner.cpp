@@ -9,7 +9,7 @@
 #include <stdexcept>
 
 #include "estimator/io/calibration_io.h"
-#include "estimator/io/dsec_h5.h"
+#include "estimator/io/dsec_event_reader.h"
 #include "estimator/io/gt_features_csv.h"
 #include "estimator/io/imu_csv.h"
 #include "estimator/io/input_error.h"

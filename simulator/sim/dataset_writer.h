@@ -10,7 +10,8 @@
 #include <string>
 
 #include "estimator/io/dataset.h"
-#include "estimator/io/dsec_h5.h"
+#include "estimator/io/dsec_event_writer.h"
+#include "estimator/io/dsec_labels.h"
 #include "estimator/io/imu_csv.h"
 #include "simulator/sim/simulation.h"
 

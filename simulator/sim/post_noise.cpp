@@ -12,6 +12,9 @@
 #include <variant>
 
 #include "estimator/io/calibration_io.h"
+#include "estimator/io/dsec_event_reader.h"
+#include "estimator/io/dsec_event_writer.h"
+#include "estimator/io/dsec_labels.h"
 #include "estimator/io/imu_csv.h"
 #include "estimator/io/input_error.h"
 #include "estimator/io/trajectory_io.h"

@@ -8,7 +8,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "estimator/io/dsec_h5.h"
+#include "estimator/io/dsec_event_writer.h"
+#include "estimator/io/dsec_labels.h"
 #include "estimator/io/input_error.h"
 #include "simulator/render/scene.h"
 #include "tests/simulation/sim_fixture.h"

@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "estimator/core/events.h"
-#include "estimator/io/dsec_h5.h"
+#include "estimator/io/dsec_event_reader.h"
 #include "tests/fuzz/fuzz_targets.h"
 
 namespace esvio::fuzz {

@@ -14,7 +14,10 @@
 #include <string>
 #include <vector>
 
+#include "estimator/io/dsec_event_reader.h"
+#include "estimator/io/dsec_event_writer.h"
 #include "estimator/io/dsec_h5.h"
+#include "estimator/io/dsec_labels.h"
 #include "estimator/io/input_error.h"
 #include "tests/io/dsec_raw_file.h"
 #include "tests/test_util.h"

@@ -11,7 +11,8 @@
 #include <utility>
 #include <vector>
 
-#include "estimator/io/dsec_h5.h"
+#include "estimator/io/dsec_event_writer.h"
+#include "estimator/io/dsec_labels.h"
 #include "tests/test_util.h"
 
 namespace esvio::io {

@@ -14,7 +14,7 @@
 
 #include "estimator/core/events.h"
 #include "estimator/io/calibration_io.h"
-#include "estimator/io/dsec_h5.h"
+#include "estimator/io/dsec_event_writer.h"
 #include "estimator/io/text_parse.h"
 #include "estimator/io/trajectory_io.h"
 #include "tests/io/dsec_raw_file.h"

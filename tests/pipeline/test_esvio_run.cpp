@@ -7,7 +7,8 @@
 #include "estimator/eval/evaluator.h"
 #include "estimator/io/calibration_io.h"
 #include "estimator/io/dataset.h"
-#include "estimator/io/dsec_h5.h"
+#include "estimator/io/dsec_event_reader.h"
+#include "estimator/io/dsec_labels.h"
 #include "estimator/io/trajectory_io.h"
 #include "tests/pipeline/pipeline_fixture.h"
 #include "tests/test_util.h"
@@ -21,8 +22,8 @@ namespace {
 
 struct Score {
   size_t poses = 0;
-  double ate = 0.0;       ///< m, RMSE after SE(3) alignment (evo_ape -a)
-  double path = 0.0;      ///< m, matched ground-truth path length
+  double ate = 0.0;   ///< m, RMSE after SE(3) alignment (evo_ape -a)
+  double path = 0.0;  ///< m, matched ground-truth path length
 };
 
 Score score(const fs::path& dataset, const fs::path& est_path) {
@@ -48,8 +49,9 @@ TEST(EsvioRun, GtFeaturesWithGroundTruthInitTrackTheRoomTrajectory) {
   ASSERT_FALSE(ds.empty());
   const fs::path out = dir / "traj.tum", stats = dir / "stats.json";
   const tp::ToolResult r =
-      tp::runTool("esvio_run", {"--dataset", ds.string(), "--out", out.string(), "--features", "gt",
-                                "--init", "groundtruth", "--stats", stats.string(), "--quiet"},
+      tp::runTool("esvio_run",
+                  {"--dataset", ds.string(), "--out", out.string(), "--features", "gt", "--init",
+                   "groundtruth", "--stats", stats.string(), "--quiet"},
                   dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.err, "");
@@ -77,10 +79,11 @@ TEST(EsvioRun, EventsWithGroundTruthInitStayNearTheTrajectory) {
   const fs::path ds = tp::simulateRoom(dir, spec);
   ASSERT_FALSE(ds.empty());
   const fs::path out = dir / "traj.tum", stats = dir / "stats.json";
-  const tp::ToolResult r = tp::runTool(
-      "esvio_run", {"--dataset", ds.string(), "--out", out.string(), "--features", "events",
-                    "--init", "groundtruth", "--stats", stats.string(), "--quiet"},
-      dir);
+  const tp::ToolResult r =
+      tp::runTool("esvio_run",
+                  {"--dataset", ds.string(), "--out", out.string(), "--features", "events",
+                   "--init", "groundtruth", "--stats", stats.string(), "--quiet"},
+                  dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("(a) event processing"), std::string::npos) << r.out;
   const Score s = score(ds, out);
@@ -101,10 +104,11 @@ TEST(EsvioRun, EventsWithGroundTruthInitStayNearTheTrajectory) {
   // batch, and the filter only ever sees IMU up to each frame.
   const std::string cfg = test::writeFile(dir, "window.yaml", "runner: {event_window: 0.0037}\n");
   const fs::path out_w = dir / "window.tum";
-  const tp::ToolResult rw = tp::runTool(
-      "esvio_run", {"--dataset", ds.string(), "--out", out_w.string(), "--features", "events",
-                    "--init", "groundtruth", "--config", cfg, "--quiet"},
-      dir);
+  const tp::ToolResult rw =
+      tp::runTool("esvio_run",
+                  {"--dataset", ds.string(), "--out", out_w.string(), "--features", "events",
+                   "--init", "groundtruth", "--config", cfg, "--quiet"},
+                  dir);
   ASSERT_EQ(rw.exit_code, 0) << rw.err;
   EXPECT_EQ(tp::readAll(out_w), tp::readAll(out));
 
@@ -114,10 +118,11 @@ TEST(EsvioRun, EventsWithGroundTruthInitStayNearTheTrajectory) {
   const std::string cfg_init = test::writeFile(
       dir, "init.yaml", "msckf: {initializer: {dynamic: {window: 1.0, min_span: 0.8}}}\n");
   const fs::path out_auto = dir / "auto.tum";
-  const tp::ToolResult ra = tp::runTool(
-      "esvio_run", {"--dataset", ds.string(), "--out", out_auto.string(), "--features", "events",
-                    "--init", "auto", "--config", cfg_init, "--quiet"},
-      dir);
+  const tp::ToolResult ra =
+      tp::runTool("esvio_run",
+                  {"--dataset", ds.string(), "--out", out_auto.string(), "--features", "events",
+                   "--init", "auto", "--config", cfg_init, "--quiet"},
+                  dir);
   ASSERT_EQ(ra.exit_code, 0) << ra.err;
   const Score sa = score(ds, out_auto);
   std::printf("[events, auto init] poses %zu path %.2f m ATE %.4f m\n", sa.poses, sa.path, sa.ate);
@@ -165,10 +170,10 @@ TEST(EsvioRun, NoEventsDatasetRunsOnGtFeaturesExactlyAsTheFullOne) {
   std::array<std::string, 2> traj;
   for (int k = 0; k < 2; ++k) {
     const fs::path ds = k == 0 ? full : gt_only, out = dir / (k == 0 ? "full.tum" : "gt.tum");
-    const tp::ToolResult r = tp::runTool(
-        "esvio_run", {"--dataset", ds.string(), "--out", out.string(), "--features", "gt",
-                      "--init", "groundtruth", "--quiet"},
-        dir);
+    const tp::ToolResult r = tp::runTool("esvio_run",
+                                         {"--dataset", ds.string(), "--out", out.string(),
+                                          "--features", "gt", "--init", "groundtruth", "--quiet"},
+                                         dir);
     ASSERT_EQ(r.exit_code, 0) << r.err;
     traj[k] = tp::readAll(out);
   }
@@ -201,8 +206,8 @@ TEST(EsvioRun, BadInputsFailWithOneLineAndWriteNothing) {
     EXPECT_EQ(r.out, "") << what;
   };
   const fs::path good = tp::writeMinimalDataset(dir, head + "10.1,1,0,10,20,10,20\n");
-  expectFailure({"--dataset", (dir / "nope").string()}, (dir / "nope").string() + ": no such dataset",
-                "missing dir");
+  expectFailure({"--dataset", (dir / "nope").string()},
+                (dir / "nope").string() + ": no such dataset", "missing dir");
   {
     const fs::path d = dir / "no_imu";
     fs::create_directories(d);
@@ -216,8 +221,8 @@ TEST(EsvioRun, BadInputsFailWithOneLineAndWriteNothing) {
     fs::create_directories(d);
     expectFailure({"--dataset", d.string()}, "calib.yaml: missing file", "missing calib");
   }
-  expectFailure({"--dataset", good.string(), "--features", "events"}, "events_left.h5: missing file",
-                "missing events");
+  expectFailure({"--dataset", good.string(), "--features", "events"},
+                "events_left.h5: missing file", "missing events");
   {
     const fs::path d = dir / "no_gt";
     fs::create_directories(d);
@@ -227,19 +232,20 @@ TEST(EsvioRun, BadInputsFailWithOneLineAndWriteNothing) {
                   "groundtruth.txt: missing file", "missing groundtruth");
   }
   {
-    const fs::path d = tp::writeMinimalDataset(dir / "bad_line",
-                                               head + "10.1,1,0,10,20,10,20\n10.1,2,0,1x,20,10,20\n");
+    const fs::path d = tp::writeMinimalDataset(
+        dir / "bad_line", head + "10.1,1,0,10,20,10,20\n10.1,2,0,1x,20,10,20\n");
     expectFailure({"--dataset", d.string(), "--features", "gt", "--init", "groundtruth"},
                   "gt_features.csv:3: column 4 (u) is not a number", "malformed line");
   }
   {
-    const fs::path d = tp::writeMinimalDataset(dir / "order",
-                                               head + "10.2,1,0,10,20,10,20\n10.1,1,0,10,20,10,20\n");
+    const fs::path d = tp::writeMinimalDataset(
+        dir / "order", head + "10.2,1,0,10,20,10,20\n10.1,1,0,10,20,10,20\n");
     expectFailure({"--dataset", d.string(), "--features", "gt", "--init", "groundtruth"},
                   "gt_features.csv:3: t 10.1 is before", "out of order");
   }
   {
-    const std::string cfg = test::writeFile(dir, "opts.yaml", "msckf:\n  updatr: {pixel_sigma: 1}\n");
+    const std::string cfg =
+        test::writeFile(dir, "opts.yaml", "msckf:\n  updatr: {pixel_sigma: 1}\n");
     expectFailure({"--dataset", good.string(), "--features", "gt", "--config", cfg},
                   cfg + ":msckf.updatr: unknown key (line 2)", "unknown config key");
   }
@@ -256,8 +262,8 @@ TEST(EsvioRun, BadInputsFailWithOneLineAndWriteNothing) {
                 "--set msckf.updater.thread: unknown key", "--set unknown key");
   expectFailure({"--dataset", good.string(), "--features", "gt", "--set", "msckf.max_clones=1"},
                 "--set: msckf.max_clones: must be >= 2", "--set invalid value");
-  expectFailure({"--dataset", good.string(), "--features", "lines"}, "--features: expected events or gt",
-                "bad --features");
+  expectFailure({"--dataset", good.string(), "--features", "lines"},
+                "--features: expected events or gt", "bad --features");
   // A fresh output path is not created either.
   const fs::path fresh = dir / "fresh.tum";
   const tp::ToolResult r = tp::runTool(
@@ -282,8 +288,8 @@ TEST(EsvioRun, AutoInitIsTheFiltersOwnInitialisation) {
     const fs::path d = tp::writeMinimalDataset(dir / "short", early, 1.0);
     const fs::path out = dir / "short.tum";
     const tp::ToolResult r = tp::runTool(
-        "esvio_run", {"--dataset", d.string(), "--out", out.string(), "--features", "gt", "--quiet"},
-        dir);
+        "esvio_run",
+        {"--dataset", d.string(), "--out", out.string(), "--features", "gt", "--quiet"}, dir);
     EXPECT_NE(r.exit_code, 0);
     EXPECT_EQ(tp::countLines(r.err), 1) << r.err;
     EXPECT_NE(r.err.find("never initialised"), std::string::npos) << r.err;
@@ -295,8 +301,8 @@ TEST(EsvioRun, AutoInitIsTheFiltersOwnInitialisation) {
     const fs::path d = tp::writeMinimalDataset(dir / "long", frames, 2.0);
     const fs::path out = dir / "long.tum";
     const tp::ToolResult r = tp::runTool(
-        "esvio_run", {"--dataset", d.string(), "--out", out.string(), "--features", "gt", "--quiet"},
-        dir);
+        "esvio_run",
+        {"--dataset", d.string(), "--out", out.string(), "--features", "gt", "--quiet"}, dir);
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const core::Trajectory est = io::readTrajectory(out.string());
     ASSERT_EQ(est.size(), 2u);

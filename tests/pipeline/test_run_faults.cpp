@@ -20,7 +20,8 @@
 #include <random>
 
 #include "estimator/eval/evaluator.h"
-#include "estimator/io/dsec_h5.h"
+#include "estimator/io/dsec_event_reader.h"
+#include "estimator/io/dsec_event_writer.h"
 #include "estimator/io/gt_features_csv.h"
 #include "estimator/io/imu_csv.h"
 #include "estimator/io/input_error.h"

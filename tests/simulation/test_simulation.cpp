@@ -5,7 +5,8 @@
 
 #include "estimator/io/calibration_io.h"
 #include "estimator/io/dataset.h"
-#include "estimator/io/dsec_h5.h"
+#include "estimator/io/dsec_event_reader.h"
+#include "estimator/io/dsec_labels.h"
 #include "estimator/io/imu_csv.h"
 #include "estimator/io/trajectory_io.h"
 #include "simulator/events/event_label.h"
@@ -28,8 +29,8 @@ struct SimRun {
 
 SimRun simulate(const fs::path& scene_yaml, const SimulationOptions& opt, uint64_t traj_seed) {
   const render::Scene scene = render::Scene::load(scene_yaml);
-  Se3Spline traj = makeTrajectory("handheld", motionRegionOf(scene), opt.rig, opt.duration + 0.5,
-                                  traj_seed);
+  Se3Spline traj =
+      makeTrajectory("handheld", motionRegionOf(scene), opt.rig, opt.duration + 0.5, traj_seed);
   SimulationOptions o = opt;
   o.t_start = traj.t0();
   Simulation sim(o, scene, traj);
@@ -234,8 +235,8 @@ TEST(EsvioSimTool, WritesDatasetAndReportsBadInputInOneLine) {
   io::writeRigCalibration(calib, fixture::smallRig());
   const std::string cmd = tool + " --scene " + scene.string() + " --rig " + calib +
                           " --trajectory handheld --duration 0.05 --noise noisy"
-                          " --seed 3 --supersampling 1 --gt-features 20 --quiet --out " + out + " > " +
-                          (dir / "log.txt").string() + " 2>&1";
+                          " --seed 3 --supersampling 1 --gt-features 20 --quiet --out " +
+                          out + " > " + (dir / "log.txt").string() + " 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   io::DatasetPaths::fromDirectory(out).checkComplete();
   const auto meta = io::readMetaYaml(out + "/meta.yaml");
@@ -247,15 +248,14 @@ TEST(EsvioSimTool, WritesDatasetAndReportsBadInputInOneLine) {
   EXPECT_EQ(std::to_string(lines - 1), meta.at("stats.gt_feature_observations"));
   EXPECT_GT(lines, 50u);
   // Running again without --overwrite refuses and keeps the dataset.
-  const std::string again = cmd.substr(0, cmd.find(" > ")) + " > " +
-                            (dir / "err.txt").string() + " 2>&1";
+  const std::string again =
+      cmd.substr(0, cmd.find(" > ")) + " > " + (dir / "err.txt").string() + " 2>&1";
   EXPECT_NE(std::system(again.c_str()), 0);
   io::DatasetPaths::fromDirectory(out).checkComplete();
   // A bad noise key: non-zero exit, one line naming the file and the key.
   const std::string bad = test::writeFile(dir, "bad.yaml", "noise:\n  shot_rat_hz: 1\n");
-  const std::string cmd_bad = tool + " --scene " + scene.string() + " --noise " + bad +
-                              " --out " + (dir / "x").string() + " > " +
-                              (dir / "bad.txt").string() + " 2>&1";
+  const std::string cmd_bad = tool + " --scene " + scene.string() + " --noise " + bad + " --out " +
+                              (dir / "x").string() + " > " + (dir / "bad.txt").string() + " 2>&1";
   EXPECT_NE(std::system(cmd_bad.c_str()), 0);
   std::ifstream in(dir / "bad.txt");
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

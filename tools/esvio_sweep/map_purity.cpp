@@ -5,7 +5,8 @@
 #include <limits>
 #include <map>
 
-#include "estimator/io/dsec_h5.h"
+#include "estimator/io/dsec_event_reader.h"
+#include "estimator/io/dsec_labels.h"
 #include "estimator/io/input_error.h"
 #include "estimator/io/text_parse.h"
 #include "simulator/render/gl_context.h"

@@ -20,7 +20,8 @@
 #include "estimator/frontend_eval/track_truth.h"
 #include "estimator/io/calibration_io.h"
 #include "estimator/io/dataset.h"
-#include "estimator/io/dsec_h5.h"
+#include "estimator/io/dsec_event_reader.h"
+#include "estimator/io/dsec_labels.h"
 #include "estimator/io/imu_csv.h"
 #include "estimator/io/input_error.h"
 #include "estimator/io/trajectory_io.h"
@@ -83,7 +84,8 @@ std::string setNames() {
 /// "name=value" -> the option; throws std::invalid_argument naming the bad part.
 void applySet(const std::string& kv, frontend::EventFrontendOptions* fo) {
   const size_t eq = kv.find('=');
-  if (eq == std::string::npos) throw std::invalid_argument("--set '" + kv + "': expected NAME=VALUE");
+  if (eq == std::string::npos)
+    throw std::invalid_argument("--set '" + kv + "': expected NAME=VALUE");
   const std::string name = kv.substr(0, eq), value = kv.substr(eq + 1);
   const std::string key = frontendKey(name);
   if (key.empty())
@@ -113,7 +115,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> sets;
   frontend::truth::TruthOptions truth_opt;
   app.add_option("--dataset", dataset, "dataset directory written by esvio_sim")->required();
-  app.add_option("--frame-rate", frame_rate, "time-surface frames per second")->capture_default_str();
+  app.add_option("--frame-rate", frame_rate, "time-surface frames per second")
+      ->capture_default_str();
   app.add_option("--json", json_out, "also write the numbers as JSON here");
   app.add_option("--duration", duration, "only the first this many seconds (0 = all)");
   app.add_option("--max-features", max_features, "features per frame (0 = scaled default)");
@@ -171,7 +174,8 @@ int main(int argc, char** argv) {
 
     std::array<io::DsecEventReader, 2> reader{
         io::DsecEventReader(paths.events_left, rig.cam[0].model.width(), rig.cam[0].model.height()),
-        io::DsecEventReader(paths.events_right, rig.cam[1].model.width(), rig.cam[1].model.height())};
+        io::DsecEventReader(paths.events_right, rig.cam[1].model.width(),
+                            rig.cam[1].model.height())};
     std::optional<io::DsecLabelReader> labels_left;
     if (fs::exists(paths.labels_left)) {
       labels_left.emplace(paths.labels_left);
@@ -188,18 +192,23 @@ int main(int argc, char** argv) {
     } else if (meta.count("scene")) {
       scene_file = findScene(meta.at("scene"), dataset);
       if (!scene_file)
-        std::fprintf(stderr, "esvio_track_report: warning: scene '%s' of meta.yaml not found; "
-                             "no ground-truth errors\n", meta.at("scene").c_str());
+        std::fprintf(stderr,
+                     "esvio_track_report: warning: scene '%s' of meta.yaml not found; "
+                     "no ground-truth errors\n",
+                     meta.at("scene").c_str());
     } else {
-      std::fprintf(stderr, "esvio_track_report: warning: %s has no 'scene'; no ground-truth "
-                           "errors\n", paths.meta.c_str());
+      std::fprintf(stderr,
+                   "esvio_track_report: warning: %s has no 'scene'; no ground-truth "
+                   "errors\n",
+                   paths.meta.c_str());
     }
     std::unique_ptr<render::Renderer> renderer;
     if (scene_file) {
       const render::Scene scene = render::Scene::load(*scene_file);
       render::RendererOptions ro;
       ro.supersampling = 1;  // depth comes from one representative sample anyway
-      renderer = std::make_unique<render::Renderer>(std::make_shared<render::GlContext>(), scene, ro);
+      renderer =
+          std::make_unique<render::Renderer>(std::make_shared<render::GlContext>(), scene, ro);
     }
     frontend::truth::TrackEvaluator eval(rig, truth_opt);
 
@@ -322,11 +331,14 @@ int main(int argc, char** argv) {
                 dataset.c_str(), noise_name.c_str(), rig.cam[0].model.width(),
                 rig.cam[0].model.height(), t_stop - t0, frames, frame_rate);
     std::printf("  %-38s %s\n", "metric", "value");
-    auto row = [](const char* name, const std::string& v) { std::printf("  %-38s %s\n", name, v.c_str()); };
+    auto row = [](const char* name, const std::string& v) {
+      std::printf("  %-38s %s\n", name, v.c_str());
+    };
     if (renderer) {
       row("temporal error mean [px]", fmt(q.temporal_error.mean));
       row("temporal error median [px]", fmt(q.temporal_error.p50));
-      row("temporal error p90 / max [px]", fmt(q.temporal_error.p90) + " / " + fmt(q.temporal_error.max));
+      row("temporal error p90 / max [px]",
+          fmt(q.temporal_error.p90) + " / " + fmt(q.temporal_error.max));
       row("temporal samples", std::to_string(q.temporal_error.n));
       row("stereo precision (<= 2 px)", fmt(q.stereo_precision));
       row("stereo error median / p90 / max [px]", fmt(q.stereo_error.p50) + " / " +
@@ -337,23 +349,26 @@ int main(int argc, char** argv) {
     }
     row("stereo match ratio", fmt(q.stereo_ratio));
     row("track length mean [frames]", fmt(q.track_length.mean, 2));
-    row("track length p50 / p90 / max [frames]",
-        fmt(q.track_length.p50, 0) + " / " + fmt(q.track_length.p90, 0) + " / " +
-            fmt(q.track_length.max, 0));
+    row("track length p50 / p90 / max [frames]", fmt(q.track_length.p50, 0) + " / " +
+                                                     fmt(q.track_length.p90, 0) + " / " +
+                                                     fmt(q.track_length.max, 0));
     row("tracks", std::to_string(q.tracks));
     row("anchor refinements (tracks x frames)", std::to_string(lost.anchor_refined));
-    row("frames with gyro prediction / without",
-        std::to_string(fe.framesWithGyroPrior()) + " / " +
-            std::to_string(fe.framesWithoutGyroPrior()));
-    row("features per frame mean / min", fmt(fpf.mean, 1) + " / " +
-                                             fmt(features_per_frame.empty() ? 0.0 : *std::min_element(features_per_frame.begin(), features_per_frame.end()), 0));
+    row("frames with gyro prediction / without", std::to_string(fe.framesWithGyroPrior()) + " / " +
+                                                     std::to_string(fe.framesWithoutGyroPrior()));
+    row("features per frame mean / min",
+        fmt(fpf.mean, 1) + " / " +
+            fmt(features_per_frame.empty()
+                    ? 0.0
+                    : *std::min_element(features_per_frame.begin(), features_per_frame.end()),
+                0));
     if (have_labels) {
       row("noise fraction near features", fmt(noise_near));
       row("noise fraction of all left events", fmt(noise_all));
     }
     const double span = std::max(t_stop - t0, 1e-9);
-    row("events/s left / right [M]", fmt(events_in[0] / span / 1e6, 2) + " / " +
-                                         fmt(events_in[1] / span / 1e6, 2));
+    row("events/s left / right [M]",
+        fmt(events_in[0] / span / 1e6, 2) + " / " + fmt(events_in[1] / span / 1e6, 2));
     row("temporal losses klt / fb / error / ransac / dup",
         std::to_string(lost.lost_klt) + " / " + std::to_string(lost.lost_fb) + " / " +
             std::to_string(lost.lost_error) + " / " + std::to_string(lost.lost_ransac) + " / " +
@@ -361,7 +376,8 @@ int main(int argc, char** argv) {
     row("stereo losses klt / fb / error / epipolar / depth",
         std::to_string(lost.stereo_lost_klt) + " / " + std::to_string(lost.stereo_lost_fb) + " / " +
             std::to_string(lost.stereo_lost_error) + " / " +
-            std::to_string(lost.stereo_lost_epipolar) + " / " + std::to_string(lost.stereo_lost_depth));
+            std::to_string(lost.stereo_lost_epipolar) + " / " +
+            std::to_string(lost.stereo_lost_depth));
     row("front-end wall time per frame [ms]", fmt(frames ? 1e3 * fe_seconds / frames : 0.0, 2));
 
     if (!json_out.empty()) {
@@ -372,19 +388,29 @@ int main(int argc, char** argv) {
       j["frame_rate"] = frame_rate;
       j["ground_truth"] = renderer != nullptr;
       j["truth_frames"] = truth_frames;
-      j["temporal_error"] = {{"mean", q.temporal_error.mean}, {"median", q.temporal_error.p50},
-                             {"p90", q.temporal_error.p90}, {"max", q.temporal_error.max},
+      j["temporal_error"] = {{"mean", q.temporal_error.mean},
+                             {"median", q.temporal_error.p50},
+                             {"p90", q.temporal_error.p90},
+                             {"max", q.temporal_error.max},
                              {"n", q.temporal_error.n}};
-      j["stereo"] = {{"precision", q.stereo_precision}, {"median_error", q.stereo_error.p50},
-                     {"n", q.stereo_error.n}, {"match_ratio", q.stereo_ratio}};
-      j["track_length"] = {{"mean", q.track_length.mean}, {"p50", q.track_length.p50},
-                           {"p90", q.track_length.p90}, {"max", q.track_length.max},
+      j["stereo"] = {{"precision", q.stereo_precision},
+                     {"median_error", q.stereo_error.p50},
+                     {"n", q.stereo_error.n},
+                     {"match_ratio", q.stereo_ratio}};
+      j["track_length"] = {{"mean", q.track_length.mean},
+                           {"p50", q.track_length.p50},
+                           {"p90", q.track_length.p90},
+                           {"max", q.track_length.max},
                            {"tracks", q.tracks}};
       j["features_per_frame"] = fpf.mean;
       j["events_per_second"] = {events_in[0] / span, events_in[1] / span};
-      j["losses"] = {{"klt", lost.lost_klt}, {"fb", lost.lost_fb}, {"error", lost.lost_error},
-                     {"ransac", lost.lost_ransac}, {"duplicate", lost.lost_duplicate},
-                     {"stereo_klt", lost.stereo_lost_klt}, {"stereo_fb", lost.stereo_lost_fb},
+      j["losses"] = {{"klt", lost.lost_klt},
+                     {"fb", lost.lost_fb},
+                     {"error", lost.lost_error},
+                     {"ransac", lost.lost_ransac},
+                     {"duplicate", lost.lost_duplicate},
+                     {"stereo_klt", lost.stereo_lost_klt},
+                     {"stereo_fb", lost.stereo_lost_fb},
                      {"stereo_error", lost.stereo_lost_error},
                      {"stereo_epipolar", lost.stereo_lost_epipolar},
                      {"stereo_depth", lost.stereo_lost_depth}};

@@ -1,0 +1,296 @@
+#include "estimator/io/dsec_event_reader.h"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+
+#include "estimator/io/h5_internal.h"
+
+namespace esvio::io {
+
+using namespace h5;  // the private HDF5 plumbing of h5_internal.h
+
+struct DsecEventReader::Impl {
+  std::string path;
+  int width = 0, height = 0;
+  Hid file;
+  InDataset p, t, x, y;
+  std::vector<uint64_t> ms_to_idx;
+  std::size_t n = 0;
+  int64_t t_offset = 0;
+  int64_t t_first_us = 0, t_last_us = 0;  ///< relative (as stored)
+  std::size_t pos = 0;                    ///< next() cursor
+  int64_t last_t_streamed = -1;           ///< t of event pos-1, for the order check across chunks
+  uint64_t window_k = 0;                  ///< nextWindow() cursor
+
+  double toSeconds(int64_t t_rel) const { return static_cast<double>(t_offset + t_rel) / 1e6; }
+
+  /// Checks entry ms of /ms_to_idx against t directly (two point reads).
+  void spotCheckMs(std::size_t ms) const {
+    const uint64_t k = ms_to_idx[ms];
+    const int64_t bound = static_cast<int64_t>(ms) * 1000;
+    if (k < n && t.readOne(k) < bound)
+      throw InputError(path, "/ms_to_idx",
+                       "entry " + std::to_string(ms) + " = " + std::to_string(k) + " but t[" +
+                           std::to_string(k) + "] < " + num(bound) + " us");
+    if (k > 0 && t.readOne(k - 1) >= bound)
+      throw InputError(path, "/ms_to_idx",
+                       "entry " + std::to_string(ms) + " = " + std::to_string(k) + " but t[" +
+                           std::to_string(k - 1) + "] >= " + num(bound) + " us");
+  }
+
+  /// Reads and validates events [begin, end) into out (appending).
+  void readBlock(std::size_t begin, std::size_t end, core::EventArray& out) const {
+    const std::size_t cnt = end - begin;
+    const std::size_t extra = begin > 0 ? 1 : 0;  // t[begin - 1] for the ordering check
+    std::vector<int64_t> tb(cnt + extra);
+    std::vector<int32_t> xb(cnt), yb(cnt), pb(cnt);
+    t.read(begin - extra, cnt + extra, H5T_NATIVE_INT64, tb.data());
+    x.read(begin, cnt, H5T_NATIVE_INT32, xb.data());
+    y.read(begin, cnt, H5T_NATIVE_INT32, yb.data());
+    p.read(begin, cnt, H5T_NATIVE_INT32, pb.data());
+    const int64_t* tt = tb.data() + extra;
+    int64_t prev = extra ? tb[0] : 0;
+    // First millisecond whose ms_to_idx entry must point into this block.
+    std::size_t ms = extra ? static_cast<std::size_t>(prev / 1000 + 1) : 0;
+    for (std::size_t i = 0; i < cnt; ++i) {
+      const std::size_t k = begin + i;
+      if (tt[i] < prev)
+        throw InputError(path, "/events/t",
+                         "event " + std::to_string(k) + ": t = " + num(tt[i]) +
+                             " us is before the previous event's " + num(prev) + " us");
+      prev = tt[i];
+      if (xb[i] < 0 || xb[i] >= width)
+        throw InputError(path, "/events/x",
+                         "event " + std::to_string(k) + ": x = " + std::to_string(xb[i]) +
+                             " is outside the sensor width " + std::to_string(width));
+      if (yb[i] < 0 || yb[i] >= height)
+        throw InputError(path, "/events/y",
+                         "event " + std::to_string(k) + ": y = " + std::to_string(yb[i]) +
+                             " is outside the sensor height " + std::to_string(height));
+      if (pb[i] != 0 && pb[i] != 1)
+        throw InputError(path, "/events/p",
+                         "event " + std::to_string(k) + ": polarity " + std::to_string(pb[i]) +
+                             " is not 0 or 1");
+      while (ms < ms_to_idx.size() && static_cast<int64_t>(ms) * 1000 <= tt[i]) {
+        if (ms_to_idx[ms] != k)
+          throw InputError(path, "/ms_to_idx",
+                           "entry " + std::to_string(ms) + " = " + std::to_string(ms_to_idx[ms]) +
+                               " but the first event with t >= " + num(int64_t(ms) * 1000) +
+                               " us is " + std::to_string(k));
+        ++ms;
+      }
+    }
+    const std::size_t o = out.size();
+    out.t.resize(o + cnt);
+    out.x.resize(o + cnt);
+    out.y.resize(o + cnt);
+    out.p.resize(o + cnt);
+    for (std::size_t i = 0; i < cnt; ++i) {
+      out.t[o + i] = toSeconds(tt[i]);
+      out.x[o + i] = static_cast<uint16_t>(xb[i]);
+      out.y[o + i] = static_cast<uint16_t>(yb[i]);
+      out.p[o + i] = pb[i] ? int8_t{1} : int8_t{-1};
+    }
+  }
+
+  /// First event index with toSeconds(t) >= ts.
+  std::size_t lowerBound(double ts) const {
+    if (n == 0) return 0;
+    // Approximate relative microseconds; conversion error is far below 1 us, so widening the
+    // millisecond range by 2 us on each side brackets the exact answer.
+    const double r = ts * 1e6 - static_cast<double>(t_offset);
+    if (!(r >= -2.0)) return 0;  // also NaN
+    if (r > static_cast<double>(t_last_us) + 2.0) return n;
+    const int64_t lo_ms = static_cast<int64_t>(std::floor((r - 2.0) / 1000.0));
+    const int64_t hi_ms = static_cast<int64_t>(std::floor((r + 2.0) / 1000.0)) + 1;
+    const int64_t L = static_cast<int64_t>(ms_to_idx.size());
+    std::size_t lo = lo_ms < 0 ? 0 : ms_to_idx[static_cast<std::size_t>(std::min(lo_ms, L - 1))];
+    std::size_t hi = hi_ms < L ? ms_to_idx[static_cast<std::size_t>(hi_ms)] : n;
+    // A /ms_to_idx shorter than the events leaves [lo, n) unbounded: bisect with point reads
+    // until the bracket is small (never the case for files of our writer or DSEC's).
+    constexpr std::size_t kMaxBracket = 1 << 16;
+    while (hi - lo > kMaxBracket) {
+      const std::size_t mid = lo + (hi - lo) / 2;
+      if (toSeconds(t.readOne(mid)) < ts)
+        lo = mid + 1;
+      else
+        hi = mid;  // answer <= mid, and the search below can return hi itself
+    }
+    if (hi <= lo) return lo;
+    std::vector<int64_t> tb(hi - lo);
+    t.read(lo, hi - lo, H5T_NATIVE_INT64, tb.data());
+    for (std::size_t i = 1; i < tb.size(); ++i)
+      if (tb[i] < tb[i - 1])
+        throw InputError(path, "/events/t",
+                         "event " + std::to_string(lo + i) + ": t = " + num(tb[i]) +
+                             " us is before the previous event's " + num(tb[i - 1]) + " us");
+    const auto it =
+        std::partition_point(tb.begin(), tb.end(), [&](int64_t v) { return toSeconds(v) < ts; });
+    return lo + static_cast<std::size_t>(it - tb.begin());
+  }
+};
+
+DsecEventReader::DsecEventReader(const std::string& path, int width, int height)
+    : DsecEventReader(path, nullptr, 0, width, height) {}
+
+DsecEventReader::DsecEventReader(const std::string& path, const void* image, std::size_t size,
+                                 int width, int height)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.path = path;
+  m.width = width;
+  m.height = height;
+  if (width <= 0 || height <= 0)
+    throw std::invalid_argument(path + ": sensor size must be positive, got " +
+                                std::to_string(width) + "x" + std::to_string(height));
+  QuietHdf5 quiet;
+  // No image: the file at path (an empty image is no HDF5 file either: the same error).
+  if (image && size == 0) throw InputError(path, "", "not an HDF5 file (empty image)");
+  m.file = image ? openImageForReading(path, image, size) : openForReading(path);
+  const hid_t f = m.file.get();
+
+  m.p = openIntDataset(f, path, "/events/p");
+  m.t = openIntDataset(f, path, "/events/t");
+  m.x = openIntDataset(f, path, "/events/x");
+  m.y = openIntDataset(f, path, "/events/y");
+  m.n = m.t.length;
+  for (const InDataset* d : {&m.p, &m.x, &m.y})
+    if (d->length != m.n)
+      d->fail("has " + std::to_string(d->length) + " events but /events/t has " +
+              std::to_string(m.n));
+
+  InDataset off = openIntDataset(f, path, "/t_offset", /*scalar_ok=*/true);
+  if (off.length != 1) off.fail("must hold one value, has " + std::to_string(off.length));
+  if (H5Dread(off.dset.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, &m.t_offset) < 0)
+    off.fail("cannot read: " + hdf5Error());
+
+  for (const char* name : {"width", "height"}) {
+    const auto v = readRootIntAttribute(f, name);
+    const int expected = name[0] == 'w' ? width : height;
+    if (v && *v != expected)
+      throw InputError(path, std::string("attribute ") + name,
+                       "file says " + num(*v) + ", expected " + std::to_string(expected));
+  }
+
+  if (m.n > 0) {
+    m.t_first_us = m.t.readOne(0);
+    m.t_last_us = m.t.readOne(m.n - 1);
+    if (m.t_first_us < 0)
+      m.t.fail("event 0: t = " + num(m.t_first_us) +
+               " us is negative (t is relative to /t_offset)");
+    if (m.t_last_us < m.t_first_us)
+      m.t.fail("last event's t = " + num(m.t_last_us) + " us is before the first event's " +
+               num(m.t_first_us) + " us");
+  }
+
+  InDataset ms = openIntDataset(f, path, "/ms_to_idx");
+  // One entry per millisecond 0 .. floor(t_last / 1000). Tolerated, since other writers may
+  // count differently: up to 1 s of trailing entries (all = N), and a shorter table (the
+  // milliseconds it lacks are found by bisection). Refused: none at all, or absurd lengths.
+  const hsize_t needed = m.n > 0 ? static_cast<hsize_t>(m.t_last_us / 1000 + 1) : 0;
+  if (m.n > 0 && ms.length == 0)
+    ms.fail("is empty but there are " + std::to_string(m.n) + " events");
+  if (ms.length > needed + 1000)
+    ms.fail("has " + std::to_string(ms.length) + " entries, but the last event at t = " +
+            num(m.t_last_us) + " us needs only " + std::to_string(needed));
+  std::vector<int64_t> raw(ms.length);
+  ms.read(0, ms.length, H5T_NATIVE_INT64, raw.data());
+  m.ms_to_idx.resize(raw.size());
+  for (std::size_t i = 0; i < raw.size(); ++i) {
+    if (raw[i] < 0 || static_cast<uint64_t>(raw[i]) > m.n)
+      ms.fail("entry " + std::to_string(i) + " = " + num(raw[i]) + " is outside [0, " +
+              std::to_string(m.n) + "]");
+    if (i > 0 && raw[i] < raw[i - 1])
+      ms.fail("entry " + std::to_string(i) + " = " + num(raw[i]) + " is below entry " +
+              std::to_string(i - 1) + " = " + num(raw[i - 1]) + " (must be non-decreasing)");
+    if (i >= needed && static_cast<uint64_t>(raw[i]) != m.n)
+      ms.fail("entry " + std::to_string(i) + " is after the last event and must be " +
+              std::to_string(m.n) + ", is " + num(raw[i]));
+    m.ms_to_idx[i] = static_cast<uint64_t>(raw[i]);
+  }
+  // Spot checks at both ends and 30 evenly spaced entries; next() checks every entry it passes.
+  // L = 0 for a file without events, whose table may still hold trailing entries (all 0, as
+  // checked above): nothing to check against t then.
+  const std::size_t L = std::min(m.ms_to_idx.size(), static_cast<std::size_t>(needed));
+  if (L > 0) {
+    for (std::size_t s = 0; s <= 31; ++s) m.spotCheckMs(std::min(L - 1, s * (L - 1) / 31));
+  }
+}
+
+DsecEventReader::~DsecEventReader() {
+  if (impl_) {
+    QuietHdf5 quiet;
+    impl_.reset();
+  }
+}
+DsecEventReader::DsecEventReader(DsecEventReader&&) noexcept = default;
+DsecEventReader& DsecEventReader::operator=(DsecEventReader&&) noexcept = default;
+
+std::size_t DsecEventReader::size() const { return impl_->n; }
+int64_t DsecEventReader::tOffsetUs() const { return impl_->t_offset; }
+double DsecEventReader::tFirst() const { return impl_->toSeconds(impl_->t_first_us); }
+double DsecEventReader::tLast() const { return impl_->toSeconds(impl_->t_last_us); }
+const std::string& DsecEventReader::path() const { return impl_->path; }
+const std::vector<uint64_t>& DsecEventReader::msToIdx() const { return impl_->ms_to_idx; }
+
+std::pair<std::size_t, std::size_t> DsecEventReader::indexRange(double t0, double t1) {
+  QuietHdf5 quiet;
+  const std::size_t b = impl_->lowerBound(t0);
+  if (!(t1 > t0)) return {b, b};
+  return {b, std::max(b, impl_->lowerBound(t1))};
+}
+
+core::EventArray DsecEventReader::read(double t0, double t1) {
+  const auto [b, e] = indexRange(t0, t1);
+  return readIndexRange(b, e);
+}
+
+core::EventArray DsecEventReader::readIndexRange(std::size_t begin, std::size_t end) {
+  if (begin > end || end > impl_->n)
+    throw std::out_of_range(impl_->path + ": event range [" + std::to_string(begin) + ", " +
+                            std::to_string(end) + ") outside [0, " + std::to_string(impl_->n) +
+                            ")");
+  QuietHdf5 quiet;
+  core::EventArray out;
+  out.reserve(end - begin);
+  constexpr std::size_t kBlock = std::size_t{1} << 20;  // bounds the temporary buffers
+  for (std::size_t b = begin; b < end; b += kBlock)
+    impl_->readBlock(b, std::min(end, b + kBlock), out);
+  return out;
+}
+
+bool DsecEventReader::next(core::EventArray& out, std::size_t max_events) {
+  if (max_events == 0) throw std::invalid_argument(impl_->path + ": next() needs max_events > 0");
+  Impl& m = *impl_;
+  out.clear();
+  if (m.pos >= m.n) return false;
+  const std::size_t end = std::min(m.n, m.pos + max_events);
+  out = readIndexRange(m.pos, end);
+  m.pos = end;
+  return true;
+}
+
+bool DsecEventReader::nextWindow(core::EventArray& out, double dt) {
+  if (!(dt > 0.0)) throw std::invalid_argument(impl_->path + ": nextWindow() needs dt > 0");
+  Impl& m = *impl_;
+  out.clear();
+  if (m.n == 0) return false;
+  // Window k is [tFirst + k dt, tFirst + (k+1) dt): computing both ends from k (not by summing)
+  // makes consecutive windows share their boundary exactly, so no event is lost or repeated.
+  const double t0 = tFirst() + static_cast<double>(m.window_k) * dt;
+  if (t0 > tLast()) return false;
+  const double t1 = tFirst() + static_cast<double>(m.window_k + 1) * dt;
+  out = read(t0, t1);
+  ++m.window_k;
+  return true;
+}
+
+void DsecEventReader::rewind() {
+  impl_->pos = 0;
+  impl_->window_k = 0;
+}
+std::size_t DsecEventReader::position() const { return impl_->pos; }
+
+}  // namespace esvio::io
