@@ -36,6 +36,10 @@
 // rotation_tolerance is replaced by that rotation (core::orthonormalize) with one warning on
 // stderr if the distance is at most rotation_repair_tolerance, else it is an error; det(R) < 0 is
 // always an error. All errors are esvio::io::InputError.
+//
+// Sources: one per format (calibration_kalibr.cpp, calibration_ros.cpp, calibration_ze.cpp);
+// calibration_io.cpp has the options, the format detection and the shared helpers
+// (calibration_internal.h, private).
 #include <string>
 #include <vector>
 
