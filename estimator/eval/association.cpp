@@ -6,11 +6,10 @@
 
 namespace esvio::eval {
 
-void AssociationOptions::validate() const {
-  if (!std::isfinite(max_diff) || max_diff < 0.0)
-    throw std::invalid_argument("AssociationOptions.max_diff must be finite and >= 0");
-  if (!std::isfinite(offset))
-    throw std::invalid_argument("AssociationOptions.offset must be finite");
+std::string AssociationOptions::validate() const {
+  if (!std::isfinite(max_diff) || max_diff < 0.0) return "max_diff: must be finite and >= 0";
+  if (!std::isfinite(offset)) return "offset: must be finite";
+  return "";
 }
 
 namespace {
@@ -53,7 +52,8 @@ std::size_t argminBrute(const std::vector<double>& shifted, double x) {
 
 Association associateStamps(const std::vector<double>& t_gt, const std::vector<double>& t_est,
                             const AssociationOptions& options) {
-  options.validate();
+  if (const std::string e = options.validate(); !e.empty())
+    throw std::invalid_argument("AssociationOptions." + e);
   Association out;
   if (t_gt.empty() || t_est.empty()) return out;
 

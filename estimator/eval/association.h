@@ -25,8 +25,8 @@ struct AssociationOptions {
   double max_diff = 0.01;  ///< s, evo's --t_max_diff default
   double offset = 0.0;     ///< s, added to the estimate's stamps (evo's --t_offset)
 
-  /// Throws std::invalid_argument naming the bad field.
-  void validate() const;
+  /// Empty when valid, else "field: reason".
+  std::string validate() const;
 };
 
 /// Matched index pairs, in the order of the short trajectory.

@@ -2,14 +2,15 @@
 
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
 
 namespace esvio::eval {
 
-void EvalOptions::validate() const {
-  association.validate();
-  rpe.validate();
-  if (min_matches < 3)
-    throw std::invalid_argument("EvalOptions.min_matches must be >= 3 (alignment needs 3 points)");
+std::string EvalOptions::validate() const {
+  if (const std::string e = association.validate(); !e.empty()) return "association." + e;
+  if (const std::string e = rpe.validate(); !e.empty()) return "rpe." + e;
+  if (min_matches < 3) return "min_matches: must be >= 3 (alignment needs 3 points)";
+  return "";
 }
 
 namespace {
@@ -29,7 +30,8 @@ void checkFinite(const core::Trajectory& traj, const char* name) {
 
 EvalResult evaluate(const core::Trajectory& gt, const core::Trajectory& est,
                     const EvalOptions& options) {
-  options.validate();
+  if (const std::string e = options.validate(); !e.empty())
+    throw std::invalid_argument("EvalOptions." + e);
   if (gt.empty()) throw EvalError("ground truth is empty");
   if (est.empty()) throw EvalError("estimate is empty");
   checkFinite(gt, "ground truth");

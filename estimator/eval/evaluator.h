@@ -31,20 +31,20 @@ struct EvalOptions {
   bool auto_segments = false;
   std::size_t min_matches = 3;  ///< fewer matched poses is an EvalError
 
-  /// Throws std::invalid_argument naming the bad field.
-  void validate() const;
+  /// Empty when valid, else "field: reason".
+  std::string validate() const;
 };
 
 struct EvalResult {
   std::size_t n_gt = 0, n_est = 0;  ///< input sizes
   Association association;
-  std::vector<double> t_gt, t_est;          ///< stamps of the matched pairs (est without offset)
-  std::vector<core::Pose> gt;               ///< matched ground-truth poses, T_ItoG
-  std::vector<core::Pose> est;              ///< matched estimated poses as given, T_ItoE
-  std::vector<core::Pose> est_aligned;      ///< alignment.apply(est[i]), T_ItoG
+  std::vector<double> t_gt, t_est;      ///< stamps of the matched pairs (est without offset)
+  std::vector<core::Pose> gt;           ///< matched ground-truth poses, T_ItoG
+  std::vector<core::Pose> est;          ///< matched estimated poses as given, T_ItoE
+  std::vector<core::Pose> est_aligned;  ///< alignment.apply(est[i]), T_ItoG
   AlignMethod align_method = AlignMethod::kSe3;
   Alignment alignment;
-  double gt_path_length_m = 0.0;            ///< over the matched ground-truth poses
+  double gt_path_length_m = 0.0;  ///< over the matched ground-truth poses
   AteResult ate;
   std::vector<RpeSegment> rpe;
 };

@@ -9,15 +9,14 @@
 
 namespace esvio::eval {
 
-void RpeOptions::validate() const {
+std::string RpeOptions::validate() const {
   for (std::size_t i = 0; i < segments_m.size(); ++i)
     if (!std::isfinite(segments_m[i]) || segments_m[i] <= 0.0)
-      throw std::invalid_argument("RpeOptions.segments_m[" + std::to_string(i) +
-                                  "] must be finite and > 0");
+      return "segments_m[" + std::to_string(i) + "]: must be finite and > 0";
   if (!std::isfinite(max_dist_diff) || max_dist_diff <= 0.0)
-    throw std::invalid_argument("RpeOptions.max_dist_diff must be finite and > 0");
-  if (std::isnan(rel_dist_tol) || rel_dist_tol <= 0.0)
-    throw std::invalid_argument("RpeOptions.rel_dist_tol must be > 0");
+    return "max_dist_diff: must be finite and > 0";
+  if (std::isnan(rel_dist_tol) || rel_dist_tol <= 0.0) return "rel_dist_tol: must be > 0";
+  return "";
 }
 
 double segmentTolerance(const RpeOptions& options, double length_m) {
@@ -26,7 +25,8 @@ double segmentTolerance(const RpeOptions& options, double length_m) {
 
 std::vector<double> accumulatedDistances(const std::vector<core::Pose>& poses) {
   std::vector<double> d(poses.size(), 0.0);
-  for (std::size_t i = 1; i < poses.size(); ++i) d[i] = d[i - 1] + (poses[i].p - poses[i - 1].p).norm();
+  for (std::size_t i = 1; i < poses.size(); ++i)
+    d[i] = d[i - 1] + (poses[i].p - poses[i - 1].p).norm();
   return d;
 }
 
@@ -60,7 +60,8 @@ std::vector<long> segmentEndIndices(const std::vector<double>& distances, double
 std::vector<RpeSegment> computeRpe(const std::vector<core::Pose>& gt,
                                    const std::vector<core::Pose>& est_aligned,
                                    const RpeOptions& options) {
-  options.validate();
+  if (const std::string e = options.validate(); !e.empty())
+    throw std::invalid_argument("RpeOptions." + e);
   if (gt.size() != est_aligned.size())
     throw std::invalid_argument("computeRpe: trajectories differ in size");
   const std::vector<double> d = accumulatedDistances(gt);

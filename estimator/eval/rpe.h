@@ -15,6 +15,7 @@
 //    |Log(R(T_err))| (deg).
 // Statistics per segment follow evo's definitions (statistics.h), not ov_eval's (which uses the
 // sample std and an off-by-one median for even counts).
+#include <string>
 #include <vector>
 
 #include "estimator/core/pose.h"
@@ -27,8 +28,8 @@ struct RpeOptions {
   double max_dist_diff = 0.5;  ///< m, ov_eval's tolerance on the segment length
   double rel_dist_tol = 0.1;   ///< tolerance also at most this fraction of the segment length
 
-  /// Throws std::invalid_argument naming the bad field.
-  void validate() const;
+  /// Empty when valid, else "field: reason".
+  std::string validate() const;
 };
 
 struct RpeSegment {

@@ -13,14 +13,12 @@ namespace esvio::io {
 
 using namespace h5;  // the private HDF5 plumbing of h5_internal.h
 
-void DsecEventWriter::Options::validate() const {
+std::string DsecEventWriter::Options::validate() const {
   if (width <= 0 || width > 65536)
-    throw std::invalid_argument("DsecEventWriter::Options.width must be in 1..65536, got " +
-                                std::to_string(width));
+    return "width: must be in 1..65536, got " + std::to_string(width);
   if (height <= 0 || height > 65536)
-    throw std::invalid_argument("DsecEventWriter::Options.height must be in 1..65536, got " +
-                                std::to_string(height));
-  validateCompression(compression, level, chunk_size);
+    return "height: must be in 1..65536, got " + std::to_string(height);
+  return compressionError(compression, level, chunk_size);
 }
 
 struct DsecEventWriter::Impl {
@@ -46,7 +44,8 @@ struct DsecEventWriter::Impl {
 
 DsecEventWriter::DsecEventWriter(const std::string& path, const Options& options)
     : impl_(std::make_unique<Impl>()) {
-  options.validate();
+  if (const std::string e = options.validate(); !e.empty())
+    throw std::invalid_argument("DsecEventWriter::Options." + e);
   QuietHdf5 quiet;
   impl_->path = path;
   impl_->opt = options;

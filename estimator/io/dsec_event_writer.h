@@ -26,12 +26,13 @@ class DsecEventWriter {
     /// /t_offset in microseconds. Unset: the first event's time, rounded to the microsecond, so
     /// the stored t starts at 0 as in DSEC.
     std::optional<int64_t> t_offset_us;
-    /// Throws std::invalid_argument naming the bad field.
-    void validate() const;
+    /// Empty when valid, else "field: reason".
+    std::string validate() const;
   };
 
   /// Creates "<path>.partial" (overwriting a stale one). Throws std::invalid_argument for bad
-  /// options, std::runtime_error if the file cannot be created or Blosc is unavailable.
+  /// options ("DsecEventWriter::Options.<field>: ..."), std::runtime_error if the file cannot be
+  /// created or Blosc is unavailable.
   DsecEventWriter(const std::string& path, const Options& options);
   ~DsecEventWriter();
   DsecEventWriter(const DsecEventWriter&) = delete;

@@ -9,8 +9,8 @@ namespace esvio::io {
 
 using namespace h5;  // the private HDF5 plumbing of h5_internal.h
 
-void DsecLabelWriter::Options::validate() const {
-  validateCompression(compression, level, chunk_size);
+std::string DsecLabelWriter::Options::validate() const {
+  return compressionError(compression, level, chunk_size);
 }
 
 struct DsecLabelWriter::Impl {
@@ -23,7 +23,8 @@ struct DsecLabelWriter::Impl {
 
 DsecLabelWriter::DsecLabelWriter(const std::string& path, const Options& options)
     : impl_(std::make_unique<Impl>()) {
-  options.validate();
+  if (const std::string e = options.validate(); !e.empty())
+    throw std::invalid_argument("DsecLabelWriter::Options." + e);
   QuietHdf5 quiet;
   impl_->path = path;
   impl_->opt = options;

@@ -21,7 +21,8 @@ class DsecLabelWriter {
     int level = 4;
     /// Stored as root attribute "legend" when non-empty, e.g. "0 signal, 1 shot, 2 leak, 3 hot".
     std::string legend;
-    void validate() const;
+    /// Empty when valid, else "field: reason".
+    std::string validate() const;
   };
   DsecLabelWriter(const std::string& path, const Options& options);
   ~DsecLabelWriter();

@@ -116,12 +116,12 @@ void publish(Hid& file, const std::string& path) {
   if (ec) throw std::runtime_error(partial + ": cannot rename to " + path + ": " + ec.message());
 }
 
-void validateCompression(H5Compression c, int level, std::size_t chunk_size) {
-  if (chunk_size == 0) throw std::invalid_argument("Options.chunk_size must be > 0");
-  if (chunk_size > (std::size_t{1} << 26))
-    throw std::invalid_argument("Options.chunk_size must be <= 2^26 events");
+std::string compressionError(H5Compression c, int level, std::size_t chunk_size) {
+  if (chunk_size == 0) return "chunk_size: must be > 0";
+  if (chunk_size > (std::size_t{1} << 26)) return "chunk_size: must be <= 2^26 events";
   if (c != H5Compression::kNone && (level < 0 || level > 9))
-    throw std::invalid_argument("Options.level must be in 0..9, got " + std::to_string(level));
+    return "level: must be in 0..9, got " + std::to_string(level);
+  return "";
 }
 
 void InDataset::read(hsize_t begin, hsize_t count, hid_t mem_type, void* buf) const {

@@ -187,8 +187,9 @@ Hid createPartialFile(const std::string& path);
 /// Closes the file (the final flush can fail: disk full) and publishes it under its real name.
 void publish(Hid& file, const std::string& path);
 
-/// The writers' shared Options checks: chunk_size in 1..2^26, level in 0..9 when compressed.
-void validateCompression(H5Compression c, int level, std::size_t chunk_size);
+/// The writers' shared Options checks: chunk_size in 1..2^26, level in 0..9 when compressed;
+/// "" or "field: reason" (the validate() convention).
+std::string compressionError(H5Compression c, int level, std::size_t chunk_size);
 
 // ---------------------------------------------------------------------------------------------
 // Reading

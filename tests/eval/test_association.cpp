@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -123,7 +124,12 @@ TEST(Association, NoOverlapGivesNoMatchesAndBadOptionsThrow) {
   EXPECT_EQ(associateStamps(t_gt, t_est).size(), 0u);
   AssociationOptions bad;
   bad.max_diff = -1.0;
+  EXPECT_EQ(bad.validate(), "max_diff: must be finite and >= 0");
   EXPECT_THROW(associateStamps(t_gt, t_est, bad), std::invalid_argument);
+  bad = AssociationOptions();
+  bad.offset = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(bad.validate(), "offset: must be finite");
+  EXPECT_EQ(AssociationOptions().validate(), "");
 }
 
 }  // namespace

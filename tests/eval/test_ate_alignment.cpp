@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "estimator/eval/alignment.h"
@@ -26,8 +28,8 @@ TEST(Statistics, EvoDefinitionsOnHandComputedValues) {
   EXPECT_EQ(s.count, 4u);
   EXPECT_DOUBLE_EQ(s.rmse, std::sqrt(30.0 / 4.0));
   EXPECT_DOUBLE_EQ(s.mean, 2.5);
-  EXPECT_DOUBLE_EQ(s.median, 2.5);               // even count: mean of the middle two
-  EXPECT_DOUBLE_EQ(s.std, std::sqrt(1.25));      // population std (numpy ddof = 0)
+  EXPECT_DOUBLE_EQ(s.median, 2.5);           // even count: mean of the middle two
+  EXPECT_DOUBLE_EQ(s.std, std::sqrt(1.25));  // population std (numpy ddof = 0)
   EXPECT_DOUBLE_EQ(s.min, 1.0);
   EXPECT_DOUBLE_EQ(s.max, 4.0);
   EXPECT_DOUBLE_EQ(s.sse, 30.0);
@@ -44,7 +46,8 @@ TEST(Ate, FourPosesWithKnownErrors) {
   const Vec3 axes[4] = {Vec3::UnitX(), Vec3::UnitY(), Vec3::UnitZ(), Vec3(1, 1, 1).normalized()};
   for (int i = 0; i < 4; ++i) {
     const Pose T_gt(Quat(Eigen::AngleAxisd(0.3 * i, Vec3::UnitZ())), Vec3(i, 2.0 * i, 0.5));
-    const Pose T_est(T_gt.q * Quat(Eigen::AngleAxisd((i + 1) * kDeg, axes[i])), T_gt.p + offsets[i]);
+    const Pose T_est(T_gt.q * Quat(Eigen::AngleAxisd((i + 1) * kDeg, axes[i])),
+                     T_gt.p + offsets[i]);
     gt.push_back({10.0 + i, T_gt});
     est.push_back({10.0 + i, T_est});
   }
@@ -220,6 +223,28 @@ TEST(Ate, MinimumMatchesAndNoOverlapAreErrors) {
   EXPECT_THROW(evaluate(p.gt, late), EvalError);
   Trajectory two(p.est.begin(), p.est.begin() + 2);
   EXPECT_THROW(evaluate(p.gt, two), EvalError);
+}
+
+TEST(EvalOptions, ValidateNamesTheNestedField) {
+  EXPECT_EQ(EvalOptions().validate(), "");
+  EvalOptions o;
+  o.association.max_diff = -0.1;
+  EXPECT_EQ(o.validate(), "association.max_diff: must be finite and >= 0");
+  o = EvalOptions();
+  o.rpe.rel_dist_tol = 0.0;
+  EXPECT_EQ(o.validate(), "rpe.rel_dist_tol: must be > 0");
+  o = EvalOptions();
+  o.min_matches = 2;
+  EXPECT_EQ(o.validate(), "min_matches: must be >= 3 (alignment needs 3 points)");
+  // evaluate() refuses them with the struct's name in front.
+  const Pair p = makePair(1.0, 0.0, 0.0, 8);
+  try {
+    evaluate(p.gt, p.est, o);
+    ADD_FAILURE() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "EvalOptions.min_matches: must be >= 3 (alignment needs 3 points)");
+  }
 }
 
 }  // namespace

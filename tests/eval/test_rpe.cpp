@@ -146,7 +146,8 @@ TEST(Rpe, DefaultSegmentsScaleWithPathLength) {
   EXPECT_NEAR(small[0], 0.2, 1e-15);
   RpeOptions bad;
   bad.segments_m = {1.0, -2.0};
-  EXPECT_THROW(bad.validate(), std::invalid_argument);
+  EXPECT_EQ(bad.validate(), "segments_m[1]: must be finite and > 0");
+  EXPECT_THROW(computeRpe({}, {}, bad), std::invalid_argument);
 }
 
 }  // namespace

@@ -592,24 +592,29 @@ TEST(DsecH5Writer, RejectsBadEventsAndWritesNothingOfTheBatch) {
 
 TEST(DsecH5Writer, OptionsValidateNamesTheField) {
   DsecEventWriter::Options o;
+  EXPECT_EQ(o.validate(), "");
   o.width = 0;
-  try {
-    o.validate();
-    ADD_FAILURE();
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("width"), std::string::npos);
-  }
+  EXPECT_EQ(o.validate(), "width: must be in 1..65536, got 0");
   o = {};
   o.chunk_size = 0;
-  EXPECT_THROW(o.validate(), std::invalid_argument);
+  EXPECT_EQ(o.validate(), "chunk_size: must be > 0");
   o = {};
   o.level = 12;
+  EXPECT_EQ(o.validate(), "level: must be in 0..9, got 12");
+  // The writers refuse them before creating anything, naming the struct.
+  const auto dir = test::scratchDir();
+  const std::string path = (dir / "e.h5").string();
   try {
-    o.validate();
+    DsecEventWriter w(path, o);
     ADD_FAILURE();
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("level"), std::string::npos);
+    EXPECT_EQ(std::string(e.what()), "DsecEventWriter::Options.level: must be in 0..9, got 12");
   }
+  DsecLabelWriter::Options lo;
+  lo.chunk_size = std::size_t{1} << 27;
+  EXPECT_EQ(lo.validate(), "chunk_size: must be <= 2^26 events");
+  EXPECT_THROW(DsecLabelWriter(path, lo), std::invalid_argument);
+  EXPECT_FALSE(fs::exists(path + ".partial"));
 }
 
 // ---- bad input files ---------------------------------------------------------------------------

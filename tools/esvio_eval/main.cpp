@@ -19,8 +19,8 @@
 #include "estimator/io/input_error.h"
 #include "estimator/io/text_parse.h"
 #include "estimator/io/trajectory_io.h"
-#include "tools/common/plot.h"
 #include "tools/common/cli.h"
+#include "tools/common/plot.h"
 #include "tools/esvio_eval/report.h"
 
 namespace {
@@ -41,15 +41,17 @@ int main(int argc, char** argv) {
   std::vector<double> segments;
   app.add_option("--gt", gt_path, "ground-truth trajectory (TUM or ESIM CSV)")->required();
   app.add_option("--est", est_path, "estimated trajectory (TUM or ESIM CSV)")->required();
-  app.add_option("--align", align_name, "se3 (evo_ape -a) | sim3 (-a --correct_scale) | posyaw | none")
+  app.add_option("--align", align_name,
+                 "se3 (evo_ape -a) | sim3 (-a --correct_scale) | posyaw | none")
       ->capture_default_str();
   app.add_option("--max-dt", max_dt, "max |t_gt - t_est| of a match in s (evo --t_max_diff)")
       ->capture_default_str();
   app.add_option("--offset", offset, "s added to the estimate's stamps (evo --t_offset)")
       ->capture_default_str();
-  app.add_option("--segments", segments, "RPE segment lengths in m, comma separated "
-                                         "(default: 8,16,24,32,40 for >= 80 m paths, scaled down "
-                                         "for shorter ones)")
+  app.add_option("--segments", segments,
+                 "RPE segment lengths in m, comma separated "
+                 "(default: 8,16,24,32,40 for >= 80 m paths, scaled down "
+                 "for shorter ones)")
       ->delimiter(',');
   app.add_option("--max-dist-diff", max_dist_diff,
                  "RPE: max |segment length error| in m (ov_eval: 0.5)")
@@ -71,7 +73,8 @@ int main(int argc, char** argv) {
     opt.rpe.rel_dist_tol = rel_dist_tol;
     opt.auto_segments = segments.empty();
     if (!segments.empty()) opt.rpe.segments_m = segments;
-    opt.validate();
+    if (const std::string e = opt.validate(); !e.empty())
+      throw std::invalid_argument("EvalOptions." + e);
 
     const core::Trajectory gt = io::readTrajectory(gt_path);
     const core::Trajectory est = io::readTrajectory(est_path);
@@ -81,7 +84,8 @@ int main(int argc, char** argv) {
     for (const auto& s : r.rpe) in.segments_m.push_back(s.length_m);
 
     std::fputs(tools::formatTable(in, r).c_str(), stdout);
-    if (!json_path.empty()) io::writeTextFileAtomically(json_path, tools::toJson(in, r).dump(2) + "\n");
+    if (!json_path.empty())
+      io::writeTextFileAtomically(json_path, tools::toJson(in, r).dump(2) + "\n");
     if (!plot_path.empty())
       io::writeTextFileAtomically(
           plot_path, tools::renderTopViewPng(r, baseName(est_path) + " vs " + baseName(gt_path)));

@@ -70,9 +70,7 @@ int main(int argc, char** argv) {
   app.add_option("--min-rate", min_rate, "fast run: renders per second at least")
       ->capture_default_str();
   app.add_flag("--baseline", baseline, "also run today's baseline path (linear, 0.5 px, ss2)");
-  const tools::CliOptions cli{.tool = "esvio_fidelity_report",
-                              .usage_errors = tools::UsageErrors::kCli11,
-                              .newline_before_errors = false};
+  const tools::CliOptions cli{.tool = "esvio_fidelity_report"};
   return tools::runCli(app, argc, argv, cli, [&] {
     sim::SimulationOptions opt;
     opt.rig = sim::rigFromSpec(rig_spec);

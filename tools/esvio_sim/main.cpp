@@ -128,9 +128,7 @@ int main(int argc, char** argv) {
                "no rendering and no events (events_*.h5 and labels_*.h5 are written empty): for "
                "datasets that need only the IMU, the ground truth and --gt-features");
   app.add_flag("--quiet", quiet, "no progress bar");
-  const tools::CliOptions cli{.tool = "esvio_sim",
-                              .usage_errors = tools::UsageErrors::kCli11,
-                              .newline_before_errors = true};
+  const tools::CliOptions cli{.tool = "esvio_sim"};
   return tools::runCli(app, argc, argv, cli, [&] {
     // Checked here so the error names the flag, not the option struct it ends up in.
     if (!(duration > 0.0) || !std::isfinite(duration)) {

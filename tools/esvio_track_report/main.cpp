@@ -136,8 +136,7 @@ int main(int argc, char** argv) {
   app.add_option("--scene", scene_override, "scene YAML (default: meta.yaml's scene)");
   app.add_option("--noise-radius", radius, "px around tracked features for the noise fraction")
       ->capture_default_str();
-  const tools::CliOptions cli{.tool = "esvio_track_report",
-                              .usage_errors = tools::UsageErrors::kCli11};
+  const tools::CliOptions cli{.tool = "esvio_track_report"};
   return tools::runCli(app, argc, argv, cli, [&] {
     {  // --set errors first, before any file is read
       frontend::EventFrontendOptions probe;
