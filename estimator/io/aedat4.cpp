@@ -12,25 +12,14 @@
 #include <stdexcept>
 #include <string_view>
 
-#include "estimator/io/aedat4_events_generated.h"
-#include "estimator/io/aedat4_imu_generated.h"
+#include "estimator/io/aedat4_internal.h"
 #include "estimator/io/aedat4_ioheader_generated.h"
 #include "estimator/io/byte_reader.h"
-#include "estimator/io/event_batch.h"
 #include "estimator/io/input_error.h"
 
 namespace esvio::io {
-namespace {
 
-constexpr char kMagic[] = "#!AER-DAT4.0\r\n";
-constexpr std::size_t kMagicBytes = 14;
-constexpr uint32_t kMaxHeaderBytes = 16u << 20;
-// First capacity of a batch: what next() asks for up to 2^16 events; a time window (no count
-// given) starts at 2^10 and doubles, so short windows do not size (and zero) large arrays.
-constexpr std::size_t kFirstBatch = std::size_t{1} << 16;
-constexpr std::size_t kFirstWindowBatch = std::size_t{1} << 10;
-constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
-static_assert(sizeof(aedat4::Event) == 16, "AEDAT 4.0 events are 16-byte structs");
+namespace aedat4_internal {
 
 std::string printable(std::string_view s) {
   std::string out(s.substr(0, 40));
@@ -38,6 +27,29 @@ std::string printable(std::string_view s) {
     if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) > 0x7e) c = '?';
   return out;
 }
+
+// The stream a reader reads: the given id, which must have the type, or the first of the type.
+const Aedat4Stream& pickStream(const Aedat4File& f, int id, const std::string& type) {
+  const Aedat4Stream* s = id >= 0 ? f.stream(id) : f.firstOfType(type);
+  const auto fail = [&](const std::string& what) { throw InputError(f.path(), "byte 14", what); };
+  if (s == nullptr) {
+    fail(id >= 0 ? "no stream " + std::to_string(id) + " in the header"
+                 : "no " + type + " stream in the header");
+  }
+  if (s->type != type)
+    fail("stream " + std::to_string(s->id) + " is " + printable(s->type) + ", not " + type);
+  return *s;
+}
+
+}  // namespace aedat4_internal
+
+using aedat4_internal::printable;
+
+namespace {
+
+constexpr char kMagic[] = "#!AER-DAT4.0\r\n";
+constexpr std::size_t kMagicBytes = 14;
+constexpr uint32_t kMaxHeaderBytes = 16u << 20;
 
 template <class T>
 bool parseInteger(std::string_view s, T* out) {
@@ -450,247 +462,6 @@ bool Aedat4File::nextPacket(int stream_id, Packet* packet) {
 std::size_t Aedat4File::packetsSeen() const { return impl_->index; }
 void Aedat4File::failPacket(const Packet& p, const std::string& what) const {
   impl_->failPacket(p.offset, p.index, p.stream_id, what);
-}
-
-namespace {
-
-// The stream a reader reads: the given id, which must have the type, or the first of the type.
-const Aedat4Stream& pickStream(const Aedat4File& f, int id, const std::string& type) {
-  const Aedat4Stream* s = id >= 0 ? f.stream(id) : f.firstOfType(type);
-  const auto fail = [&](const std::string& what) { throw InputError(f.path(), "byte 14", what); };
-  if (s == nullptr) {
-    fail(id >= 0 ? "no stream " + std::to_string(id) + " in the header"
-                 : "no " + type + " stream in the header");
-  }
-  if (s->type != type)
-    fail("stream " + std::to_string(s->id) + " is " + printable(s->type) + ", not " + type);
-  return *s;
-}
-
-}  // namespace
-
-// ---- events ----------------------------------------------------------------------------------
-
-struct Aedat4EventReader::Impl {
-  Aedat4File file;
-  Aedat4Stream stream;
-  Aedat4File::Packet packet;
-  const flatbuffers::Vector<const aedat4::Event*>* elements = nullptr;
-  std::size_t n = 0;  // events in the current packet
-  std::size_t i = 0;  // next one
-  std::size_t packets = 0;
-  int64_t last_us = std::numeric_limits<int64_t>::min();
-  double last_s = 0.0;
-
-  explicit Impl(Aedat4File f, int id) : file(std::move(f)), stream(pickStream(file, id, "EVTS")) {
-    if (stream.width <= 0 || stream.height <= 0) {
-      throw InputError(
-          file.path(), "byte 14",
-          "event stream " + std::to_string(stream.id) + " gives no info/sizeX and sizeY");
-    }
-  }
-
-  bool load() {
-    while (file.nextPacket(stream.id, &packet)) {
-      ++packets;
-      // Only the root table: the events are one vector of structs.
-      flatbuffers::Verifier v(packet.data, packet.size, 8, 16);
-      if (!aedat4::VerifySizePrefixedEventPacketBuffer(v))
-        file.failPacket(packet, "the EventPacket flatbuffer fails verification (or is not EVTS)");
-      elements = aedat4::GetSizePrefixedEventPacket(packet.data)->elements();
-      n = elements != nullptr ? elements->size() : 0;
-      i = 0;
-      if (n > 0) return true;
-    }
-    elements = nullptr;
-    n = i = 0;
-    return false;
-  }
-
-  std::size_t run(std::size_t max_events, int64_t t_end_us, core::EventArray* out) {
-    EventBatchWriter w(out,
-                       std::min(max_events, max_events == std::numeric_limits<std::size_t>::max()
-                                                ? kFirstWindowBatch
-                                                : kFirstBatch));
-    const auto width = static_cast<uint32_t>(stream.width);
-    const auto height = static_cast<uint32_t>(stream.height);
-    while (true) {
-      if (i == n && !load()) break;
-      if (w.full()) {
-        if (w.capacity() >= max_events) break;
-        w.grow(std::min(max_events, 2 * w.capacity()));
-      }
-      // Cursor and state in locals (see EventBatchWriter's raw access).
-      double* const out_t = w.tData();
-      uint16_t* const out_x = w.xData();
-      uint16_t* const out_y = w.yData();
-      int8_t* const out_p = w.pData();
-      std::size_t k = w.size();
-      const aedat4::Event* const events = elements->Get(0);  // structs are stored inline
-      std::size_t j = i;
-      const std::size_t stop = i + std::min(n - i, w.room());
-      int64_t last = last_us;
-      bool time_limit = false;
-      const std::size_t k0 = k;
-      for (; j < stop; ++j) {
-        const aedat4::Event& e = events[j];
-        const int64_t t = e.timestamp();
-        if (t > t_end_us) {
-          time_limit = true;
-          break;
-        }
-        // Casting to unsigned folds the negative coordinates into the range check.
-        const auto x = static_cast<uint32_t>(static_cast<int32_t>(e.x()));
-        const auto y = static_cast<uint32_t>(static_cast<int32_t>(e.y()));
-        if (x >= width || y >= height || t < last || t < 0) {
-          w.setSize(k);
-          microsecondsToSecondsInPlace(out_t + k0, k - k0);
-          failEvent(e, j, last);
-        }
-        last = t;
-        std::memcpy(&out_t[k], &t, sizeof t);  // converted to seconds below, all at once
-        out_x[k] = static_cast<uint16_t>(x);
-        out_y[k] = static_cast<uint16_t>(y);
-        uint8_t on;  // the bool's byte (offset 12 of the 16-byte struct), not the bool
-        std::memcpy(&on, reinterpret_cast<const uint8_t*>(&e) + 12, 1);
-        out_p[k] = polarityFromBit(on);
-        ++k;
-      }
-      microsecondsToSecondsInPlace(out_t + k0, k - k0);
-      w.setSize(k);
-      i = j;
-      last_us = last;
-      if (time_limit) break;
-    }
-    return finish(w);
-  }
-  [[noreturn]] void failEvent(const aedat4::Event& e, std::size_t j, int64_t last) const {
-    const auto width = static_cast<uint32_t>(stream.width);
-    const auto height = static_cast<uint32_t>(stream.height);
-    if (e.x() < 0 || e.y() < 0 || e.x() >= stream.width || e.y() >= stream.height) {
-      file.failPacket(packet, "event " + std::to_string(j) + " (" + std::to_string(e.x()) + ", " +
-                                  std::to_string(e.y()) + ") outside the " + std::to_string(width) +
-                                  "x" + std::to_string(height) + " sensor");
-    }
-    if (e.timestamp() < last) {
-      file.failPacket(
-          packet, "event " + std::to_string(j) + " at " + std::to_string(e.timestamp()) +
-                      " us is earlier than the previous event (" + std::to_string(last) + " us)");
-    }
-    file.failPacket(packet, "event " + std::to_string(j) + ": negative time");
-  }
-  static std::size_t finish(EventBatchWriter& w) {
-    const std::size_t n_out = w.size();
-    w.finish();
-    return n_out;
-  }
-};
-
-Aedat4EventReader::Aedat4EventReader(const std::string& path, const Aedat4Options& options)
-    : impl_(std::make_unique<Impl>(Aedat4File(path, options), options.stream_id)) {}
-Aedat4EventReader::Aedat4EventReader(const std::string& name, const void* image, std::size_t size,
-                                     const Aedat4Options& options)
-    : impl_(std::make_unique<Impl>(Aedat4File(name, image, size, options), options.stream_id)) {}
-Aedat4EventReader::~Aedat4EventReader() = default;
-Aedat4EventReader::Aedat4EventReader(Aedat4EventReader&&) noexcept = default;
-Aedat4EventReader& Aedat4EventReader::operator=(Aedat4EventReader&&) noexcept = default;
-
-const Aedat4File& Aedat4EventReader::file() const { return impl_->file; }
-const Aedat4Stream& Aedat4EventReader::stream() const { return impl_->stream; }
-std::size_t Aedat4EventReader::packets() const { return impl_->packets; }
-
-std::size_t Aedat4EventReader::next(std::size_t max_events, core::EventArray* out) {
-  if (max_events == 0) {
-    out->clear();
-    return 0;
-  }
-  return impl_->run(max_events, std::numeric_limits<int64_t>::max(), out);
-}
-
-std::size_t Aedat4EventReader::nextUntil(double t_end, core::EventArray* out) {
-  return impl_->run(std::numeric_limits<std::size_t>::max(), lastMicrosecondAtOrBefore(t_end), out);
-}
-
-// ---- IMU -------------------------------------------------------------------------------------
-
-struct Aedat4ImuReader::Impl {
-  Aedat4File file;
-  Aedat4Stream stream;
-  Aedat4File::Packet packet;
-  const flatbuffers::Vector<flatbuffers::Offset<aedat4::IMU>>* elements = nullptr;
-  std::size_t n = 0;
-  std::size_t i = 0;
-  std::size_t packets = 0;
-  int64_t last_us = std::numeric_limits<int64_t>::min();
-  std::vector<float> temperatures;
-
-  explicit Impl(Aedat4File f, int id) : file(std::move(f)), stream(pickStream(file, id, "IMUS")) {}
-
-  bool load() {
-    while (file.nextPacket(stream.id, &packet)) {
-      ++packets;
-      // One table per sample: at most one per 4 bytes of buffer.
-      flatbuffers::Verifier v(packet.data, packet.size, 8,
-                              static_cast<flatbuffers::uoffset_t>(packet.size / 4 + 16));
-      if (!aedat4::VerifySizePrefixedIMUPacketBuffer(v))
-        file.failPacket(packet, "the IMUPacket flatbuffer fails verification (or is not IMUS)");
-      elements = aedat4::GetSizePrefixedIMUPacket(packet.data)->elements();
-      n = elements != nullptr ? elements->size() : 0;
-      i = 0;
-      if (n > 0) return true;
-    }
-    elements = nullptr;
-    n = i = 0;
-    return false;
-  }
-
-  std::size_t next(std::size_t max_samples, std::vector<core::ImuSample>* out) {
-    out->clear();
-    temperatures.clear();
-    while (out->size() < max_samples) {
-      if (i == n && !load()) break;
-      for (; i < n && out->size() < max_samples; ++i) {
-        const aedat4::IMU* s = elements->Get(static_cast<flatbuffers::uoffset_t>(i));
-        const int64_t t = s->timestamp();
-        if (t < last_us) {
-          file.failPacket(packet, "sample " + std::to_string(i) + " at " + std::to_string(t) +
-                                      " us is earlier than the previous sample (" +
-                                      std::to_string(last_us) + " us)");
-        }
-        if (t < 0) file.failPacket(packet, "sample " + std::to_string(i) + ": negative time");
-        last_us = t;
-        const float v[6] = {s->gyroscope_x(),     s->gyroscope_y(),     s->gyroscope_z(),
-                            s->accelerometer_x(), s->accelerometer_y(), s->accelerometer_z()};
-        for (const float f : v)
-          if (!std::isfinite(f))
-            file.failPacket(packet, "sample " + std::to_string(i) + ": a non-finite value");
-        core::ImuSample o;
-        o.t = microsecondsToSeconds(t);
-        o.w = core::Vec3(v[0], v[1], v[2]) * kDegToRad;
-        o.a = core::Vec3(v[3], v[4], v[5]) * kAedat4Gravity;
-        out->push_back(o);
-        temperatures.push_back(s->temperature());
-      }
-    }
-    return out->size();
-  }
-};
-
-Aedat4ImuReader::Aedat4ImuReader(const std::string& path, const Aedat4Options& options)
-    : impl_(std::make_unique<Impl>(Aedat4File(path, options), options.stream_id)) {}
-Aedat4ImuReader::Aedat4ImuReader(const std::string& name, const void* image, std::size_t size,
-                                 const Aedat4Options& options)
-    : impl_(std::make_unique<Impl>(Aedat4File(name, image, size, options), options.stream_id)) {}
-Aedat4ImuReader::~Aedat4ImuReader() = default;
-Aedat4ImuReader::Aedat4ImuReader(Aedat4ImuReader&&) noexcept = default;
-Aedat4ImuReader& Aedat4ImuReader::operator=(Aedat4ImuReader&&) noexcept = default;
-
-const Aedat4File& Aedat4ImuReader::file() const { return impl_->file; }
-const Aedat4Stream& Aedat4ImuReader::stream() const { return impl_->stream; }
-std::size_t Aedat4ImuReader::packets() const { return impl_->packets; }
-const std::vector<float>& Aedat4ImuReader::temperatures() const { return impl_->temperatures; }
-std::size_t Aedat4ImuReader::next(std::size_t max_samples, std::vector<core::ImuSample>* out) {
-  return impl_->next(max_samples, out);
 }
 
 }  // namespace esvio::io
