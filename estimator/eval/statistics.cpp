@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "estimator/core/order_statistics.h"
+
 namespace esvio::eval {
 
 ErrorStats computeStats(const std::vector<double>& errors) {
@@ -33,8 +35,7 @@ ErrorStats computeStats(const std::vector<double>& errors) {
   std::sort(sorted.begin(), sorted.end());
   s.min = sorted.front();
   s.max = sorted.back();
-  const std::size_t mid = sorted.size() / 2;
-  s.median = (sorted.size() % 2 == 1) ? sorted[mid] : 0.5 * (sorted[mid - 1] + sorted[mid]);
+  s.median = core::median(std::move(sorted));
   return s;
 }
 

@@ -9,6 +9,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "estimator/core/order_statistics.h"
+
 namespace esvio::frontend {
 
 namespace {
@@ -32,8 +34,7 @@ float errorLimit(const std::vector<float>& err, const std::vector<uint8_t>& ok, 
   for (size_t k = 0; k < err.size(); ++k)
     if (ok[k]) v.push_back(err[k]);
   if (v.empty()) return std::numeric_limits<float>::infinity();
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return static_cast<float>(ratio * v[v.size() / 2]);
+  return static_cast<float>(ratio * core::quantileUpper(std::move(v), 0.5));  // upper median
 }
 
 /// Pyramidal KLT from `from` to `to` and back, per point k: the forward track p0[k] -> (*p1)[k]
@@ -449,10 +450,7 @@ void StereoTracker::matchStereo() {
     depths.push_back(d0);
     ++stats_.stereo_matched;
   }
-  if (!depths.empty()) {
-    std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
-    last_median_depth_ = depths[depths.size() / 2];
-  }
+  if (!depths.empty()) last_median_depth_ = core::quantileUpper(std::move(depths), 0.5);
 }
 
 void StereoTracker::refineOnAnchors(std::vector<Track>* tracks, float err_limit) {

@@ -5,6 +5,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "estimator/core/order_statistics.h"
+
 namespace esvio::frontend::truth {
 
 std::string TruthOptions::validate() const {
@@ -24,11 +26,8 @@ Percentiles percentiles(std::vector<double> v) {
   double s = 0;
   for (double x : v) s += x;
   p.mean = s / static_cast<double>(v.size());
-  auto at = [&](double q) {
-    return v[std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())))];
-  };
-  p.p50 = at(0.5);
-  p.p90 = at(0.9);
+  p.p50 = core::quantileUpper(v, 0.5);
+  p.p90 = core::quantileUpper(v, 0.9);
   p.max = v.back();
   return p;
 }

@@ -43,7 +43,8 @@ struct Percentiles {
   std::size_t n = 0;
 };
 
-/// Mean, nearest-rank median / 90th percentile (element floor(q n) of the sorted values), max.
+/// Mean, upper median / 90th percentile (core::quantileUpper: element floor(q n) of the sorted
+/// values), max.
 Percentiles percentiles(std::vector<double> v);
 
 struct TrackQuality {

@@ -8,6 +8,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "estimator/core/order_statistics.h"
 #include "estimator/io/calibration_io.h"
 #include "estimator/io/dsec_h5.h"
 #include "estimator/io/imu_csv.h"
@@ -124,9 +125,7 @@ void DatasetRunner::checkClocks() {
   if (t_imu.size() >= 2) {
     std::vector<double> dt(t_imu.size() - 1);
     for (std::size_t i = 0; i + 1 < t_imu.size(); ++i) dt[i] = t_imu[i + 1] - t_imu[i];
-    std::vector<double> sorted = dt;
-    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-    f.imu_median_interval_s = sorted[sorted.size() / 2];
+    f.imu_median_interval_s = core::quantileUpper(dt, 0.5);  // upper median: a sample interval
     // 10 Hz .. 100 kHz: slower is no IMU for odometry, and times in milliseconds or
     // nanoseconds counted from 0 land outside by factors of 1000.
     if (f.imu_median_interval_s < 1e-5 || f.imu_median_interval_s > 0.1)

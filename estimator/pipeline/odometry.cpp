@@ -20,16 +20,6 @@ std::vector<msckf::FeatureObservation> toObservations(const frontend::TrackedFra
   return obs;
 }
 
-double median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  const std::size_t n = v.size(), h = n / 2;
-  std::nth_element(v.begin(), v.begin() + h, v.end());
-  if (n % 2 == 1) return v[h];
-  const double hi = v[h];
-  const double lo = *std::max_element(v.begin(), v.begin() + h);
-  return 0.5 * (lo + hi);
-}
-
 namespace {
 
 const PipelineOptions& checked(const PipelineOptions& o) {

@@ -113,9 +113,6 @@ struct OdometryStats {
 /// only when has_right), same id, raw pixels, t = frame.t.
 std::vector<msckf::FeatureObservation> toObservations(const frontend::TrackedFrame& frame);
 
-/// Median of v (0 for an empty vector; the mean of the two middle values for an even size).
-double median(std::vector<double> v);
-
 class Odometry {
  public:
   /// Throws std::invalid_argument("PipelineOptions.<field>: ...") for bad options and whatever

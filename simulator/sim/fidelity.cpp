@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "estimator/core/order_statistics.h"
 #include "simulator/events/event_label.h"
 
 namespace esvio::sim {
@@ -34,15 +35,6 @@ SimulationOptions denseReference(SimulationOptions o) {
   o.sampling.min_rate_hz = std::max(o.sampling.min_rate_hz, 200.0);
   return o;
 }
-
-namespace {
-double quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5));
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
-  return v[k];
-}
-}  // namespace
 
 std::array<CameraFidelity, 2> compareRuns(const RunRecord& fast, const RunRecord& ref,
                                           const core::RigCalibration& rig) {
@@ -82,8 +74,9 @@ std::array<CameraFidelity, 2> compareRuns(const RunRecord& fast, const RunRecord
     const double va = saa / n - sa / n * sa / n, vb = sbb / n - sb / n * sb / n;
     f.map_corr = va > 0 && vb > 0 ? cov / std::sqrt(va * vb) : 0.0;
     f.matched = dt.size();
-    f.dt_median = quantile(dt, 0.5);
-    f.dt_p90 = quantile(dt, 0.9);
+    // 0 when nothing matched (f.matched says so).
+    f.dt_median = dt.empty() ? 0.0 : core::quantileNearest(dt, 0.5);
+    f.dt_p90 = dt.empty() ? 0.0 : core::quantileNearest(dt, 0.9);
   }
   return out;
 }

@@ -11,6 +11,7 @@
 #include "estimator/pipeline/pipeline_config.h"
 #include "tests/pipeline/pipeline_fixture.h"
 #include "tests/test_util.h"
+#include "tools/esvio_run/run_outputs.h"
 
 using namespace esvio;
 using namespace esvio::pipeline;
@@ -55,10 +56,11 @@ TEST(PipelineUnits, TrackedFrameBecomesOneObservationPerCameraWithTheSameId) {
   for (const auto& o : obs) EXPECT_EQ(o.t, 3.25);
 }
 
+// esvio_run's per-frame median (tools/esvio_run/run_outputs.h: core::median, 0 for no frames).
 TEST(PipelineUnits, MedianOfOddEvenAndEmpty) {
-  EXPECT_EQ(median({}), 0.0);
-  EXPECT_EQ(median({3, 1, 2}), 2.0);
-  EXPECT_EQ(median({4, 1, 3, 2}), 2.5);
+  EXPECT_EQ(tools::run::median({}), 0.0);
+  EXPECT_EQ(tools::run::median({3, 1, 2}), 2.0);
+  EXPECT_EQ(tools::run::median({4, 1, 3, 2}), 2.5);
 }
 
 TEST(PipelineUnits, ConfigMapsNestedKeysOntoTheOptions) {

@@ -302,8 +302,8 @@ int main(int argc, char** argv) {
     // The paper's Table III: per-module time per frame.
     std::printf("  timing per frame [ms]      mean   median      p99\n");
     auto row = [](const char* name, const std::vector<double>& v) {
-      std::printf("  %-24s %7.3f  %7.3f  %7.3f\n", name, tools::run::mean(v),
-                  pipeline::median(v), tools::run::percentile(v, 0.99));
+      std::printf("  %-24s %7.3f  %7.3f  %7.3f\n", name, tools::run::mean(v), tools::run::median(v),
+                  tools::run::percentile(v, 0.99));
     };
     if (events) {
       row("(a) event processing", tm.events_ms);

@@ -6,6 +6,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "estimator/core/order_statistics.h"
 #include "estimator/eval/evaluator.h"
 
 namespace esvio::tools::run {
@@ -16,18 +17,15 @@ double mean(const std::vector<double>& v) {
   return v.empty() ? 0.0 : s / static_cast<double>(v.size());
 }
 
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double pos = q * static_cast<double>(v.size() - 1);
-  const std::size_t i = static_cast<std::size_t>(pos);
-  const double f = pos - static_cast<double>(i);
-  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
+double median(const std::vector<double>& v) { return v.empty() ? 0.0 : core::median(v); }
+
+double percentile(const std::vector<double>& v, double q) {
+  return v.empty() ? 0.0 : core::quantileLinear(v, q);
 }
 
 nlohmann::json timingJson(const std::vector<double>& ms, double total_s) {
   return {{"mean_ms", mean(ms)},
-          {"median_ms", pipeline::median(ms)},
+          {"median_ms", median(ms)},
           {"p90_ms", percentile(ms, 0.9)},
           {"p99_ms", percentile(ms, 0.99)},
           {"max_ms", ms.empty() ? 0.0 : *std::max_element(ms.begin(), ms.end())},
@@ -189,7 +187,7 @@ namespace {
 
 nlohmann::json countJson(const std::vector<double>& v) {
   return {{"mean", mean(v)},
-          {"median", pipeline::median(v)},
+          {"median", median(v)},
           {"min", v.empty() ? 0.0 : *std::min_element(v.begin(), v.end())},
           {"max", v.empty() ? 0.0 : *std::max_element(v.begin(), v.end())}};
 }

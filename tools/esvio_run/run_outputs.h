@@ -28,8 +28,10 @@
 namespace esvio::tools::run {
 
 double mean(const std::vector<double>& v);
-/// Linear interpolation between the order statistics (numpy's default), 0 for an empty vector.
-double percentile(std::vector<double> v, double q);
+/// core::median and core::quantileLinear (estimator/core/order_statistics.h: numpy's median and
+/// default percentile), 0 for an empty vector (no frames).
+double median(const std::vector<double>& v);
+double percentile(const std::vector<double>& v, double q);
 /// mean / median / p90 / p99 / max of per-frame times [ms], their sum [s] and count.
 nlohmann::json timingJson(const std::vector<double>& ms, double total_s);
 

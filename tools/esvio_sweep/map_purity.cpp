@@ -5,6 +5,7 @@
 #include <limits>
 #include <map>
 
+#include "estimator/core/order_statistics.h"
 #include "estimator/io/dsec_h5.h"
 #include "estimator/io/input_error.h"
 #include "estimator/io/text_parse.h"
@@ -17,15 +18,6 @@ namespace esvio::tools::sweep {
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-double median(std::vector<double> v) {
-  if (v.empty()) return kNaN;
-  const std::size_t m = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + m, v.end());
-  if (v.size() % 2) return v[m];
-  const double hi = v[m];
-  return 0.5 * (*std::max_element(v.begin(), v.begin() + m) + hi);
-}
 }  // namespace
 
 std::vector<MapPointRecord> readMapPointsCsv(const std::string& path) {
@@ -146,7 +138,7 @@ GeometricPurity geometricPurity(const std::vector<MapPointRecord>& points,
   }
   g.purity =
       g.evaluated > 0 ? static_cast<double>(g.within) / static_cast<double>(g.evaluated) : kNaN;
-  g.median_abs_error_m = median(errors);
+  g.median_abs_error_m = core::median(errors);  // NaN when nothing was evaluated
   return g;
 }
 
