@@ -77,7 +77,13 @@ std::vector<Vec2> testPoints(const CameraModel& c, std::mt19937& rng) {
   for (int i = 0; i <= 8; ++i)
     for (int j = 0; j <= 6; ++j) pixels.emplace_back(W * i / 8.0, H * j / 6.0);
   std::uniform_real_distribution<double> ux(0.0, W), uy(0.0, H);
-  for (int i = 0; i < 100; ++i) pixels.emplace_back(ux(rng), uy(rng));
+  for (int i = 0; i < 100; ++i) {
+    // Draws in named locals, last argument first: the order gcc evaluated the former
+    // emplace_back(ux(rng), uy(rng)) in (argument order is unspecified: clang goes left to right),
+    // so the data stay gcc's on every compiler.
+    const double v = uy(rng), u = ux(rng);
+    pixels.emplace_back(u, v);
+  }
   for (const Vec2& uv : pixels) {
     Vec2 xn;
     EXPECT_TRUE(c.undistort(uv, &xn)) << uv.transpose();

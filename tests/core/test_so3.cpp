@@ -9,7 +9,11 @@ using namespace esvio::core;
 namespace {
 Vec3 randomVec(std::mt19937& rng, double scale) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  return scale * Vec3(u(rng), u(rng), u(rng));
+  // Draws in named locals, last argument first: the order gcc evaluated the former
+  // Vec3(u(rng), u(rng), u(rng)) in (argument order is unspecified: clang goes left to right),
+  // so the data stay gcc's on every compiler.
+  const double z = u(rng), y = u(rng), x = u(rng);
+  return scale * Vec3(x, y, z);
 }
 }  // namespace
 

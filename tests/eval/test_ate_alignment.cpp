@@ -64,7 +64,13 @@ TEST(Ate, FourPosesWithKnownErrors) {
 
 std::vector<Vec3> randomCloud(test::Gauss& g, int n) {
   std::vector<Vec3> p;
-  for (int i = 0; i < n; ++i) p.push_back(Vec3(3.0 * g(), 2.0 * g(), 0.5 * g()));
+  for (int i = 0; i < n; ++i) {
+    // Draws in named locals, last argument first: the order gcc evaluated the former
+    // Vec3(3.0 * g(), 2.0 * g(), 0.5 * g()) in (argument order is unspecified: clang goes left to
+    // right), so the data stay gcc's on every compiler.
+    const double z = g(), y = g(), x = g();
+    p.push_back(Vec3(3.0 * x, 2.0 * y, 0.5 * z));
+  }
   return p;
 }
 
@@ -98,7 +104,10 @@ TEST(Alignment, PlanarMotionHasAUniqueRotationAndLinesAreDegenerate) {
   // Rank 2 (all points in a plane) is enough (Umeyama's rank m-1 case).
   test::Gauss g(3);
   std::vector<Vec3> p_E;
-  for (int i = 0; i < 30; ++i) p_E.push_back(Vec3(4.0 * g(), 3.0 * g(), 0.0));
+  for (int i = 0; i < 30; ++i) {
+    const double y = g(), x = g();  // gcc's order (see randomCloud)
+    p_E.push_back(Vec3(4.0 * x, 3.0 * y, 0.0));
+  }
   const Mat3 R = core::expSO3(Vec3(0.2, 0.1, -0.8));
   std::vector<Vec3> p_G;
   for (const Vec3& p : p_E) p_G.push_back(R * p + Vec3(1, 2, 3));

@@ -42,7 +42,13 @@ cv::Mat tsTexture(int w, int h, double dx, double dy, uint32_t seed = 7) {
   std::mt19937 rng(seed);
   std::uniform_int_distribution<int> ux(0, w - 1), uy(0, h - 1), us(8, 30);
   std::vector<cv::Rect> rects;
-  for (int k = 0; k < 50; ++k) rects.emplace_back(ux(rng), uy(rng), us(rng), us(rng));
+  for (int k = 0; k < 50; ++k) {
+    // Draws in named locals, last argument first: the order gcc evaluated the former
+    // emplace_back(ux(rng), uy(rng), us(rng), us(rng)) in (argument order is unspecified: clang
+    // goes left to right), so the data stay gcc's on every compiler.
+    const int rh = us(rng), rw = us(rng), ry = uy(rng), rx = ux(rng);
+    rects.emplace_back(rx, ry, rw, rh);
+  }
   TimeSurface ts(w, h, TimeSurfaceOptions{0.005, false});
   for (int j = 0; j < 10; ++j) {
     cv::Mat outline(h, w, CV_8UC1, cv::Scalar(0));

@@ -21,14 +21,26 @@ using core::Vec4;
 
 core::RigCalibration randomRig(std::mt19937_64& rng) {
   std::uniform_real_distribution<double> angle(-3.0, 3.0), lever(-0.5, 0.5);
-  auto rotation = [&] { return core::expQuat(Vec3(angle(rng), angle(rng), angle(rng)) / 1.8); };
+  // Draws in named locals, last argument first: the order gcc evaluated the former
+  // Pose(rotation(), Vec3(lever(rng), lever(rng), lever(rng))) in (argument order is unspecified:
+  // clang goes left to right), so the data stay gcc's on every compiler.
+  auto rotation = [&] {
+    const double z = angle(rng), y = angle(rng), x = angle(rng);
+    return core::expQuat(Vec3(x, y, z) / 1.8);
+  };
+  auto lever_arm = [&] {
+    const double z = lever(rng), y = lever(rng), x = lever(rng);
+    return Vec3(x, y, z);
+  };
   core::RigCalibration rig;
   for (int i = 0; i < 2; ++i)
     rig.cam[i].model = core::CameraModel(640, 480, Vec4(553.469, 553.399, 346.653, 216.521),
                                          core::DistortionModel::kRadTan,
                                          Vec4(-0.0935648, 0.194458, 7.64243e-05, 0.00195639));
-  rig.cam[0].T_CtoI = core::Pose(rotation(), Vec3(lever(rng), lever(rng), lever(rng)));
-  rig.cam[1].T_CtoI = core::Pose(rotation(), Vec3(lever(rng), lever(rng), lever(rng)));
+  for (int i = 0; i < 2; ++i) {
+    const Vec3 p_CinI = lever_arm();  // before the rotation, as gcc evaluated the former call
+    rig.cam[i].T_CtoI = core::Pose(rotation(), p_CinI);
+  }
   return rig;
 }
 

@@ -67,8 +67,13 @@ inline RunResult runMsckf(const World& w, const msckf::MsckfOptions& mo, const R
     P0.diagonal().segment<3>(6).setConstant(ro.sigma_v0 * ro.sigma_v0);
     P0.diagonal().segment<3>(9).setConstant(0.005 * 0.005);
     P0.diagonal().segment<3>(12).setConstant(0.05 * 0.05);
-    x0.q_ItoG = x0.q_ItoG * core::expQuat(ro.sigma_theta0 * Vec3(N(rng), N(rng), N(rng)));
-    x0.v_IinG += ro.sigma_v0 * Vec3(N(rng), N(rng), N(rng));
+    // Draws in named locals, last argument first: the order gcc evaluated the former
+    // Vec3(N(rng), N(rng), N(rng)) in (argument order is unspecified: clang goes left to right),
+    // so the data stay gcc's on every compiler.
+    const double tz = N(rng), ty = N(rng), tx = N(rng);
+    x0.q_ItoG = x0.q_ItoG * core::expQuat(ro.sigma_theta0 * Vec3(tx, ty, tz));
+    const double vz = N(rng), vy = N(rng), vx = N(rng);
+    x0.v_IinG += ro.sigma_v0 * Vec3(vx, vy, vz);
     x0.bg.setZero();  // true biases are drawn by the world: the filter starts at zero
     x0.ba.setZero();
   }

@@ -139,8 +139,12 @@ inline World makeWorld(const WorldOptions& o) {
       double r = U(rng) * total;
       int face = 0;
       while (face < 5 && r > area[face]) r -= area[face++];
-      Vec3 p(lo.x() + U(rng) * (hi.x() - lo.x()), lo.y() + U(rng) * (hi.y() - lo.y()),
-             lo.z() + U(rng) * (hi.z() - lo.z()));
+      // Draws in named locals, last argument first: the order gcc evaluated the former
+      // Vec3(lo.x() + U(rng) * ..., ...) in (argument order is unspecified: clang goes left to
+      // right), so the data stay gcc's on every compiler.
+      const double uz = U(rng), uy = U(rng), ux = U(rng);
+      Vec3 p(lo.x() + ux * (hi.x() - lo.x()), lo.y() + uy * (hi.y() - lo.y()),
+             lo.z() + uz * (hi.z() - lo.z()));
       if (face == 0) p.x() = lo.x();
       if (face == 1) p.x() = hi.x();
       if (face == 2) p.y() = lo.y();
@@ -167,10 +171,13 @@ inline World makeWorld(const WorldOptions& o) {
         const double along = U(rng) * step;
         Vec3 base = T.p + fwd * along;
         base.z() = 0.0;
-        if (U(rng) < 0.75)
-          w.points.push_back(base + left * side * (6.0 + 6.0 * U(rng)) + Vec3(0, 0, 8.0 * U(rng)));
-        else
+        if (U(rng) < 0.75) {
+          // gcc evaluated the right operand of the former a + b(U) + c(U) first.
+          const double height = U(rng), offset = U(rng);
+          w.points.push_back(base + left * side * (6.0 + 6.0 * offset) + Vec3(0, 0, 8.0 * height));
+        } else {
           w.points.push_back(base + left * side * (1.5 + 3.5 * U(rng)));
+        }
       }
     }
   }
@@ -236,7 +243,8 @@ inline World makeWorld(const WorldOptions& o) {
         ob.id = id;
         ob.cam = c;
         ob.t = f.t_cam;
-        ob.uv = it->second + o.pixel_sigma * core::Vec2(N(rng), N(rng));
+        const double nv = N(rng), nu = N(rng);  // gcc's order of Vec2(N(rng), N(rng))
+        ob.uv = it->second + o.pixel_sigma * core::Vec2(nu, nv);
         f.obs.push_back(ob);
       }
     w.frames.push_back(std::move(f));

@@ -88,7 +88,8 @@ struct InitFixture {
         const Vec3 pc = (T_ItoG * rig.cam[c].T_CtoI).inverse() * p_true;
         core::Vec2 uv;
         EXPECT_TRUE(rig.cam[c].model.project(pc, &uv));
-        db.add({7, c, uv + 0.3 * core::Vec2(N(rng), N(rng)), t});
+        const double nv = N(rng), nu = N(rng);  // gcc's order of Vec2(N(rng), N(rng))
+        db.add({7, c, uv + 0.3 * core::Vec2(nu, nv), t});
       }
       t_last = t;
     }

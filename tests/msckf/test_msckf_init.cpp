@@ -77,7 +77,11 @@ World makeWorldOnSpline(const World& base, sim::Se3Spline traj, double duration,
           o.id = i + 1;
           o.cam = c;
           o.t = t;
-          o.uv = uv[c] + (noisy ? 1.0 : 0.0) * core::Vec2(N(rng), N(rng));
+          // Draws in named locals, last argument first: the order gcc evaluated the former
+          // Vec2(N(rng), N(rng)) in (argument order is unspecified: clang goes left to right),
+          // so the data stay gcc's on every compiler.
+          const double nv = N(rng), nu = N(rng);
+          o.uv = uv[c] + (noisy ? 1.0 : 0.0) * core::Vec2(nu, nv);
           f.obs.push_back(o);
         }
     }
@@ -420,9 +424,10 @@ TEST(DynamicInit, RejectsNoMotionTooFewFeaturesAndGarbage) {
       for (size_t j = 0; j < fr.obs.size(); ++j) {
         msckf::FeatureObservation& o = fr.obs[j];
         const double r = U(rng);
-        if (r < 0.15)
-          o.uv = core::Vec2(640 * U(rng), 480 * U(rng));
-        else if (r < 0.17)
+        if (r < 0.15) {
+          const double uv_ = U(rng), uu = U(rng);
+          o.uv = core::Vec2(640 * uu, 480 * uv_);
+        } else if (r < 0.17)
           o.uv.x() = NAN;
         else if (r < 0.19)
           o.uv.y() = INFINITY;
@@ -456,7 +461,10 @@ TEST(DynamicInit, RejectsNoMotionTooFewFeaturesAndGarbage) {
     std::deque<core::ImuSample> imu(moving.imu.begin(), moving.imu.end());
     for (size_t fi = 0; fi < 41; ++fi) {
       msckf::InitFrame fr{moving.frames[fi].t_cam, moving.frames[fi].obs};
-      for (auto& o : fr.obs) o.uv = core::Vec2(640 * U(rng), 480 * U(rng));
+      for (auto& o : fr.obs) {
+        const double uv_ = U(rng), uu = U(rng);
+        o.uv = core::Vec2(640 * uu, 480 * uv_);
+      }
       frames.push_back(fr);
     }
     msckf::ImuState s;

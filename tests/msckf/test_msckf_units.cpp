@@ -23,7 +23,11 @@ namespace {
 
 Vec3 rnd(std::mt19937& g, double s) {
   std::uniform_real_distribution<double> u(-1, 1);
-  return s * Vec3(u(g), u(g), u(g));
+  // Draws in named locals, last argument first: the order gcc evaluated the former
+  // Vec3(u(g), u(g), u(g)) in (argument order is unspecified: clang goes left to right),
+  // so the data stay gcc's on every compiler.
+  const double z = u(g), y = u(g), x = u(g);
+  return s * Vec3(x, y, z);
 }
 
 ImuState randomImu(std::mt19937& g) {
@@ -119,16 +123,20 @@ TEST(Propagator, DiscreteNoiseMatchesMonteCarlo) {
     for (size_t k = 1; k < ideal.size(); ++k) {
       const double dt = ideal[k].t - ideal[k - 1].t;
       // Same noise on both ends of the step (the model's piecewise-constant noise).
-      const Vec3 nw = noise.gyroscope_noise_density / std::sqrt(dt) * Vec3(N(g), N(g), N(g));
-      const Vec3 na = noise.accelerometer_noise_density / std::sqrt(dt) * Vec3(N(g), N(g), N(g));
+      const double wz = N(g), wy = N(g), wx = N(g);
+      const Vec3 nw = noise.gyroscope_noise_density / std::sqrt(dt) * Vec3(wx, wy, wz);
+      const double az = N(g), ay = N(g), ax = N(g);
+      const Vec3 na = noise.accelerometer_noise_density / std::sqrt(dt) * Vec3(ax, ay, az);
       ImuSample a = ideal[k - 1], b = ideal[k];
       a.w += nw + bg;
       b.w += nw + bg;
       a.a += na + ba;
       b.a += na + ba;
       x = Propagator::step(x, a, b, 9.81, nullptr, nullptr, nullptr);
-      bg += noise.gyroscope_random_walk * std::sqrt(dt) * Vec3(N(g), N(g), N(g));
-      ba += noise.accelerometer_random_walk * std::sqrt(dt) * Vec3(N(g), N(g), N(g));
+      const double gz = N(g), gy = N(g), gx = N(g);
+      bg += noise.gyroscope_random_walk * std::sqrt(dt) * Vec3(gx, gy, gz);
+      const double bz = N(g), by = N(g), bx = N(g);
+      ba += noise.accelerometer_random_walk * std::sqrt(dt) * Vec3(bx, by, bz);
     }
     // The estimator's biases stay 0; the true ones walked: error = -(true - est) convention.
     x.bg = -bg;
@@ -592,7 +600,8 @@ TEST(UpdaterMsckf, BlockGateEqualsDenseGateAndProjectedDefinition) {
           if (i == 5 && k == 0) continue;               // not seen from the first clone
           core::Vec2 uv;
           if (!projectFeature(c.T_ItoG, sc.s.cam[cam], pf, &uv)) continue;
-          f.obs[t].uv[cam] = uv + 1.5 * core::Vec2(N(g), N(g));
+          const double nv = N(g), nu = N(g);
+          f.obs[t].uv[cam] = uv + 1.5 * core::Vec2(nu, nv);
           f.obs[t].has[cam] = true;
         }
         ++k;
@@ -654,9 +663,11 @@ TEST(StaticInitializer, GravityAndGyroBiasFromRest) {
   for (int k = 0; k < 400; ++k) {
     ImuSample m;
     m.t = k / rate;
+    const double az = N(g), ay = N(g), ax = N(g);
     m.a = q_true.conjugate() * Vec3(0, 0, 9.81) +
-          noise.accelerometer_noise_density * std::sqrt(rate) * Vec3(N(g), N(g), N(g));
-    m.w = bg + noise.gyroscope_noise_density * std::sqrt(rate) * Vec3(N(g), N(g), N(g));
+          noise.accelerometer_noise_density * std::sqrt(rate) * Vec3(ax, ay, az);
+    const double wz = N(g), wy = N(g), wx = N(g);
+    m.w = bg + noise.gyroscope_noise_density * std::sqrt(rate) * Vec3(wx, wy, wz);
     buf.push_back(m);
   }
   StaticInitializer init;

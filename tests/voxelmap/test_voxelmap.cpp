@@ -326,7 +326,11 @@ TEST(VoxelMap, RandomOperationsAgainstAReference) {
   for (int it = 0; it < 6000; ++it) {
     const uint64_t id = idd(rng);
     const int o = op(rng);
-    const Vec3 p(U(rng), U(rng), U(rng));
+    // Draws in named locals, last argument first: the order gcc evaluated the former
+    // Vec3(U(rng), U(rng), U(rng)) in (argument order is unspecified: clang goes left to right),
+    // so the data stay gcc's on every compiler.
+    const double uz = U(rng), uy = U(rng), ux = U(rng);
+    const Vec3 p(ux, uy, uz);
     if (o < 5) {
       EXPECT_EQ(map.insert(id, p, 0.0, 1), ref.count(id) == 0);
       ref.emplace(id, p);
@@ -334,7 +338,10 @@ TEST(VoxelMap, RandomOperationsAgainstAReference) {
       const bool known = ref.count(id) > 0;
       // Small moves (crossing a face now and then) and large ones.
       Vec3 q = p;
-      if (known && o == 5) q = ref[id] + 0.05 * Vec3(U(rng), U(rng), U(rng));
+      if (known && o == 5) {
+        const double dz = U(rng), dy = U(rng), dx = U(rng);
+        q = ref[id] + 0.05 * Vec3(dx, dy, dz);
+      }
       EXPECT_EQ(map.move(id, q), known);
       if (known) ref[id] = q;
     } else {
@@ -716,7 +723,9 @@ TEST(PointManager, RandomBatchesAgainstABruteForceReference) {
       std::vector<Candidate> b;
       const int n = bs(rng);
       for (int i = 0; i < n; ++i) {
-        Candidate c = cand(next_id++, Vec3(U(rng), U(rng), U(rng)), ob(rng));
+        const int obs = ob(rng);
+        const double uz = U(rng), uy = U(rng), ux = U(rng);
+        Candidate c = cand(next_id++, Vec3(ux, uy, uz), obs);
         const int r = pick(rng);
         if (r < 3) c.p_FinG.y() = kNaN;
         if (r >= 3 && r < 6 && next_id > 10) c.id = 1 + next_id % 9;  // likely in the map
@@ -827,13 +836,15 @@ TEST(Frustum, ConservativeForSpheresReachingIntoTheView) {
   for (int t = 0; t < 20000; ++t) {
     const double r = 0.26 * (0.5 + U01(rng));  // around the half-diagonal of a 0.3 m voxel
     const double zc = 0.3 + 6.0 * U01(rng);
-    const Vec3 cC(2.0 * zc * U(rng), 1.5 * zc * U(rng), zc);  // camera frame
+    const double uy = U(rng), ux = U(rng);
+    const Vec3 cC(2.0 * zc * ux, 1.5 * zc * uy, zc);  // camera frame
     const Vec3 cG = f.cam[0].R_GtoC.transpose() * (cC - f.cam[0].p_GinC);
     const bool got = f.intersectsSphere(cG, r);
     got ? ++in : ++out;
     if (got) continue;
     for (int s = 0; s < 100; ++s) {
-      Vec3 d(N(rng), N(rng), N(rng));
+      const double nz = N(rng), ny = N(rng), nx = N(rng);
+      const Vec3 d(nx, ny, nz);
       const Vec3 q = cC + r * std::cbrt(U01(rng)) * d.normalized();
       if (q.z() < f.near || q.z() > f.far) continue;
       const double u = 320 * q.x() / q.z() + 320, v = 320 * q.y() / q.z() + 240;
@@ -903,7 +914,9 @@ struct Room {
     auto add = [&]() {
       const uint64_t i = id;
       id += 1 + (rng() % 3);
-      if (map.insert(i, randomPoint(), 0.0, ob(rng))) inserted.push_back(i);
+      const int obs = ob(rng);
+      const Vec3 p = randomPoint();
+      if (map.insert(i, p, 0.0, obs)) inserted.push_back(i);
     };
     for (int i = 0; i < n; ++i) add();
     std::vector<uint64_t> ids = inserted;
@@ -997,7 +1010,10 @@ std::vector<Vec3> seedsInView(const VoxelMap& map, const Frustum& fr, int n, std
   std::shuffle(vis.begin(), vis.end(), rng);
   if (static_cast<int>(vis.size()) > n) vis.resize(n);
   std::normal_distribution<double> N(0.0, 0.02);
-  for (Vec3& p : vis) p += Vec3(N(rng), N(rng), N(rng));
+  for (Vec3& p : vis) {
+    const double nz = N(rng), ny = N(rng), nx = N(rng);
+    p += Vec3(nx, ny, nz);
+  }
   vis.push_back(Vec3(kNaN, 1.0, 1.0));
   return vis;
 }
@@ -1019,7 +1035,8 @@ TEST(PointSelector, VoxelModeAgainstABruteForceReference) {
   PointSelector sel_big(big), sel_small(small);
   int frames = 0, checked_small_one_per_voxel = 0;
   for (int frame = 0; frame < 12; ++frame) {
-    const Vec3 pos(1.0 + 4.0 * U(rng), 1.0 + 2.0 * U(rng), 1.0 + U(rng));
+    const double uz = U(rng), uy = U(rng), ux = U(rng);
+    const Vec3 pos(1.0 + 4.0 * ux, 1.0 + 2.0 * uy, 1.0 + uz);
     const double yaw = 2 * M_PI * U(rng);
     const Frustum fr = stereo(pos, yaw);
     const std::vector<Vec3> seeds = seedsInView(pristine, fr, 150, rng);
