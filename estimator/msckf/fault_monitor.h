@@ -49,6 +49,9 @@ class FaultMonitor {
   /// becomes the reference for the next frame when it is plausible.
   std::string checkMotion(const ImuState& x);
 
+  /// IMU time of the last frame checkFeatures saw with a valid observation (or of start()): the
+  /// one clock of the featureless stretch, for the fault and for Msckf's imu_only_max_s.
+  double lastFeatureTime() const { return t_last_features_; }
   const FaultOptions& options() const { return opt_; }
 
  private:

@@ -63,7 +63,6 @@ void Msckf::initialize(const ImuState& imu, const Mat15& P0) {
                  opt_.sigma_focal_center, opt_.sigma_distortion, opt_.sigma_time_offset);
   initialized_ = true;
   monitor_.start(imu);
-  last_visual_t_ = imu.t;
   init_frames_.clear();
   last_init_failure_.clear();
   stats_.init_method = InitMethod::kExternal;
@@ -207,8 +206,8 @@ bool Msckf::feedFrame(double t_cam, const std::vector<FeatureObservation>& obs) 
   for (const FeatureObservation& o : obs)
     n_valid += (o.cam == 0 || o.cam == 1) && o.uv.allFinite() && std::abs(o.t - t_cam) <= 1e-9;
   const bool any_valid = n_valid > 0;
-  if (any_valid) last_visual_t_ = t_imu;
-  else stats_.imu_only_max_s = std::max(stats_.imu_only_max_s, t_imu - last_visual_t_);
+  if (!any_valid)
+    stats_.imu_only_max_s = std::max(stats_.imu_only_max_s, t_imu - monitor_.lastFeatureTime());
   Vec3 w_hat;
   if (!propagator_.propagateTo(state_, t_imu, &w_hat)) {
     ++stats_.frames_dropped;

@@ -151,7 +151,6 @@ class Msckf {
   std::optional<MapPointSystem> maps_;  // optional, not a pointer: a copy of the filter copies it
   bool initialized_ = false;
   double last_frame_t_ = -1e300;
-  double last_visual_t_ = 0.0;  ///< IMU time of the last frame with a valid observation
   MsckfStats stats_;
 };
 
