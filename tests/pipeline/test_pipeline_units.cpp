@@ -63,6 +63,59 @@ TEST(PipelineUnits, MedianOfOddEvenAndEmpty) {
   EXPECT_EQ(tools::run::median({4, 1, 3, 2}), 2.5);
 }
 
+// summary.json's "faults" is read out of the --stats blocks (one writer per counter): the filter's
+// counters under their --stats names, "log" = fault_log, the per-camera pairs summed.
+TEST(PipelineUnits, SummaryFaultsAreTheStatsBlocks) {
+  msckf::MsckfStats fs;
+  fs.imu_gaps = 2;
+  fs.divergences = 3;
+  fs.pose_jumps = 1;
+  fs.featureless = 4;
+  fs.resets = 9;
+  fs.fault_log = {"t 1.000000: a", "t 2.000000: b"};
+  fs.imu_rejected = 5;
+  fs.frames_dropped = 6;
+  fs.obs_dropped_invalid = 7;
+  fs.frames_imu_only = 8;
+  fs.imu_only_max_s = 0.125;
+  InputFaults in;
+  in.warnings = {"imu.csv: a gap"};
+  OdometryStats st;
+  st.imu_duplicates = 1;
+  st.imu_out_of_order = 10;
+  st.imu_non_finite = 100;
+  st.frames_capped[0] = 2;
+  st.frames_capped[1] = 20;
+  st.events_dropped[0] = 3;
+  st.events_dropped[1] = 30;
+  st.dark_frames[0] = 4;
+  st.dark_frames[1] = 40;
+  st.frames_deferred = 11;
+  const nlohmann::json m = tools::run::msckfJson(fs), i = tools::run::inputFaultsJson(in),
+                       r = tools::run::runFaultsJson(st, {"dark left"});
+  EXPECT_EQ(r.at("frames_capped"), nlohmann::json({2, 20}));
+  const nlohmann::json f = tools::run::faultsJson(m, i, r);
+  const nlohmann::json want = {{"input_warnings", {"imu.csv: a gap"}},
+                               {"imu_gaps", 2},
+                               {"divergences", 3},
+                               {"pose_jumps", 1},
+                               {"featureless", 4},
+                               {"resets", 9},
+                               {"log", {"t 1.000000: a", "t 2.000000: b"}},
+                               {"imu_rejected", 5},
+                               {"frames_dropped", 6},
+                               {"obs_dropped_invalid", 7},
+                               {"frames_imu_only", 8},
+                               {"imu_only_max_s", 0.125},
+                               {"run_warnings", {"dark left"}},
+                               {"imu_dropped", 111},
+                               {"frames_capped", 22},
+                               {"events_dropped", 33},
+                               {"dark_frames", 44},
+                               {"frames_deferred", 11}};
+  EXPECT_EQ(f, want) << f.dump(1);
+}
+
 TEST(PipelineUnits, ConfigMapsNestedKeysOntoTheOptions) {
   PipelineOptions o;
   RunnerOptions r;

@@ -400,53 +400,9 @@ int main(int argc, char** argv) {
                              {"rejected_capacity", g.rejected_capacity},
                              {"replaced", g.replaced}}}};
       }
-      j["msckf"] = {{"imu_accepted", fs_.imu_accepted},
-                    {"imu_rejected", fs_.imu_rejected},
-                    {"frames_processed", fs_.frames_processed},
-                    {"frames_before_init", fs_.frames_before_init},
-                    {"frames_dropped", fs_.frames_dropped},
-                    {"obs_dropped_invalid", fs_.obs_dropped_invalid},
-                    {"keyframes", fs_.keyframes},
-                    {"updates", fs_.updates},
-                    {"features_used", fs_.features_used},
-                    {"features_rejected_chi2", fs_.features_rejected_chi2},
-                    {"features_rejected_triangulation", fs_.features_rejected_triangulation},
-                    {"imu_gaps", fs_.imu_gaps},
-                    {"divergences", fs_.divergences},
-                    {"pose_jumps", fs_.pose_jumps},
-                    {"featureless", fs_.featureless},
-                    {"frames_imu_only", fs_.frames_imu_only},
-                    {"imu_only_max_s", fs_.imu_only_max_s},
-                    {"resets", fs_.resets},
-                    {"last_fault", fs_.last_fault},
-                    {"fault_log", fs_.fault_log}};
-      const pipeline::InputFaults& in = runner.inputFaults();
-      j["input_faults"] = {{"imu_samples", in.imu_samples},
-                           {"imu_median_interval_s", in.imu_median_interval_s},
-                           {"imu_gap_bound_s", in.imu_gap_bound_s},
-                           {"imu_gaps", in.imu_gaps},
-                           {"imu_gap_max_s", in.imu_gap_max_s},
-                           {"imu_missing_start_s", in.imu_missing_start_s},
-                           {"imu_missing_end_s", in.imu_missing_end_s},
-                           {"camera_without_events", in.camera_without_events},
-                           {"camera_missing_s", in.camera_missing_s},
-                           {"warnings", in.warnings}};
-      auto pair = [](const auto& v) { return nlohmann::json({v[0], v[1]}); };
-      j["run_faults"] = {{"imu_duplicates", st.imu_duplicates},
-                         {"imu_out_of_order", st.imu_out_of_order},
-                         {"imu_non_finite", st.imu_non_finite},
-                         {"event_cap", pair(st.event_cap)},
-                         {"frames_capped", pair(st.frames_capped)},
-                         {"events_dropped", pair(st.events_dropped)},
-                         {"events_max_per_frame", pair(st.events_max_per_frame)},
-                         {"dark_frames", pair(st.dark_frames)},
-                         {"dark_stretches", pair(st.dark_stretches)},
-                         {"dark_longest_s", pair(st.dark_longest_s)},
-                         {"frames_one_camera", pair(st.frames_one_camera)},
-                         {"frames_no_features", st.frames_no_features},
-                         {"frames_deferred", st.frames_deferred},
-                         {"events_absorbed", st.events_absorbed},
-                         {"warnings", odo.faultWarnings()}};
+      j["msckf"] = tools::run::msckfJson(fs_);
+      j["input_faults"] = tools::run::inputFaultsJson(runner.inputFaults());
+      j["run_faults"] = tools::run::runFaultsJson(st, odo.faultWarnings());
       nlohmann::json cfg = nlohmann::json::object();
       for (const auto& [k, v] : pipeline::configValues(opt, ropt)) cfg[k] = v;
       j["options"] = cfg;

@@ -194,6 +194,89 @@ nlohmann::json countJson(const std::vector<double>& v) {
 
 }  // namespace
 
+nlohmann::json msckfJson(const msckf::MsckfStats& fs) {
+  return {{"imu_accepted", fs.imu_accepted},
+          {"imu_rejected", fs.imu_rejected},
+          {"frames_processed", fs.frames_processed},
+          {"frames_before_init", fs.frames_before_init},
+          {"frames_dropped", fs.frames_dropped},
+          {"obs_dropped_invalid", fs.obs_dropped_invalid},
+          {"keyframes", fs.keyframes},
+          {"updates", fs.updates},
+          {"features_used", fs.features_used},
+          {"features_rejected_chi2", fs.features_rejected_chi2},
+          {"features_rejected_triangulation", fs.features_rejected_triangulation},
+          {"imu_gaps", fs.imu_gaps},
+          {"divergences", fs.divergences},
+          {"pose_jumps", fs.pose_jumps},
+          {"featureless", fs.featureless},
+          {"frames_imu_only", fs.frames_imu_only},
+          {"imu_only_max_s", fs.imu_only_max_s},
+          {"resets", fs.resets},
+          {"last_fault", fs.last_fault},
+          {"fault_log", fs.fault_log}};
+}
+
+nlohmann::json inputFaultsJson(const pipeline::InputFaults& in) {
+  return {{"imu_samples", in.imu_samples},
+          {"imu_median_interval_s", in.imu_median_interval_s},
+          {"imu_gap_bound_s", in.imu_gap_bound_s},
+          {"imu_gaps", in.imu_gaps},
+          {"imu_gap_max_s", in.imu_gap_max_s},
+          {"imu_missing_start_s", in.imu_missing_start_s},
+          {"imu_missing_end_s", in.imu_missing_end_s},
+          {"camera_without_events", in.camera_without_events},
+          {"camera_missing_s", in.camera_missing_s},
+          {"warnings", in.warnings}};
+}
+
+nlohmann::json runFaultsJson(const pipeline::OdometryStats& st,
+                             const std::vector<std::string>& warnings) {
+  auto pair = [](const auto& v) { return nlohmann::json({v[0], v[1]}); };
+  return {{"imu_duplicates", st.imu_duplicates},
+          {"imu_out_of_order", st.imu_out_of_order},
+          {"imu_non_finite", st.imu_non_finite},
+          {"event_cap", pair(st.event_cap)},
+          {"frames_capped", pair(st.frames_capped)},
+          {"events_dropped", pair(st.events_dropped)},
+          {"events_max_per_frame", pair(st.events_max_per_frame)},
+          {"dark_frames", pair(st.dark_frames)},
+          {"dark_stretches", pair(st.dark_stretches)},
+          {"dark_longest_s", pair(st.dark_longest_s)},
+          {"frames_one_camera", pair(st.frames_one_camera)},
+          {"frames_no_features", st.frames_no_features},
+          {"frames_deferred", st.frames_deferred},
+          {"events_absorbed", st.events_absorbed},
+          {"warnings", warnings}};
+}
+
+nlohmann::json faultsJson(const nlohmann::json& msckf, const nlohmann::json& input,
+                          const nlohmann::json& run) {
+  // Counters of both cameras, summed.
+  auto sum = [&](std::initializer_list<const char*> keys) {
+    uint64_t s = 0;
+    for (const char* k : keys) {
+      const nlohmann::json& v = run.at(k);
+      if (v.is_array())
+        for (const nlohmann::json& x : v) s += x.get<uint64_t>();
+      else
+        s += v.get<uint64_t>();
+    }
+    return s;
+  };
+  nlohmann::json j = {{"input_warnings", input.at("warnings")}, {"log", msckf.at("fault_log")}};
+  for (const char* k :
+       {"imu_gaps", "divergences", "pose_jumps", "featureless", "resets", "imu_rejected",
+        "frames_dropped", "obs_dropped_invalid", "frames_imu_only", "imu_only_max_s"})
+    j[k] = msckf.at(k);
+  // Sensor faults handled during the run (Odometry): --stats' run_faults, summed over the cameras.
+  j["run_warnings"] = run.at("warnings");
+  j["imu_dropped"] = sum({"imu_duplicates", "imu_out_of_order", "imu_non_finite"});
+  for (const char* k : {"frames_capped", "events_dropped", "dark_frames", "frames_deferred"})
+    j[k] = sum({k});
+  return j;
+}
+
 nlohmann::json summaryJson(const SummaryInputs& in) {
   const pipeline::Odometry& odo = *in.odometry;
   const pipeline::PipelineOptions& opt = *in.options;
@@ -253,26 +336,8 @@ nlohmann::json summaryJson(const SummaryInputs& in) {
                          {"delay_s", st.initialized ? st.t_init - st.t_first : 0.0},
                          {"initialized_at_end", odo.filter().initialized()}};
   const pipeline::InputFaults& input = in.runner->inputFaults();
-  j["faults"] = {{"input_warnings", input.warnings},
-                 {"imu_gaps", fs.imu_gaps},
-                 {"divergences", fs.divergences},
-                 {"pose_jumps", fs.pose_jumps},
-                 {"featureless", fs.featureless},
-                 {"resets", fs.resets},
-                 {"log", fs.fault_log},
-                 {"imu_rejected", fs.imu_rejected},
-                 {"frames_dropped", fs.frames_dropped},
-                 {"obs_dropped_invalid", fs.obs_dropped_invalid},
-                 {"frames_imu_only", fs.frames_imu_only},
-                 {"imu_only_max_s", fs.imu_only_max_s},
-                 // Sensor faults handled during the run (Odometry): the same numbers as
-                 // --stats' run_faults, summed over the cameras.
-                 {"run_warnings", odo.faultWarnings()},
-                 {"imu_dropped", st.imu_duplicates + st.imu_out_of_order + st.imu_non_finite},
-                 {"frames_capped", st.frames_capped[0] + st.frames_capped[1]},
-                 {"events_dropped", st.events_dropped[0] + st.events_dropped[1]},
-                 {"dark_frames", st.dark_frames[0] + st.dark_frames[1]},
-                 {"frames_deferred", st.frames_deferred}};
+  j["faults"] =
+      faultsJson(msckfJson(fs), inputFaultsJson(input), runFaultsJson(st, odo.faultWarnings()));
   if (in.groundtruth && !in.groundtruth->empty() && !traj.empty()) {
     j["ate"] = ateJson(*in.groundtruth, traj);
   } else {

@@ -116,6 +116,21 @@ struct SummaryInputs {
   double wall_s = 0.0;
 };
 
+/// The fault blocks of the --stats file, one writer each; summary.json's "faults" is made of
+/// them (faultsJson), so a counter is read out of its struct in one place.
+///   msckfJson       "msckf": the filter's counters (MsckfStats), its resets and their log
+///   inputFaultsJson "input_faults": what DatasetRunner found in the inputs before the run
+///   runFaultsJson   "run_faults": the sensor faults Odometry handled during the run, per camera
+///                   ([left, right] pairs), and its warnings (Odometry::faultWarnings)
+nlohmann::json msckfJson(const msckf::MsckfStats& fs);
+nlohmann::json inputFaultsJson(const pipeline::InputFaults& in);
+nlohmann::json runFaultsJson(const pipeline::OdometryStats& st,
+                             const std::vector<std::string>& warnings);
+/// summary.json's "faults": input_warnings, the filter's resets by kind and their log, its
+/// dropped input, and the run-time sensor faults with the camera pairs summed.
+nlohmann::json faultsJson(const nlohmann::json& msckf, const nlohmann::json& input,
+                          const nlohmann::json& run);
+
 /// summary.json (see the top of this file); only its "timing" object holds wall-clock values.
 nlohmann::json summaryJson(const SummaryInputs& in);
 
