@@ -37,7 +37,8 @@ EventFrontend::EventFrontend(const core::RigCalibration& rig, const EventFronten
           TimeSurface(rig.cam[1].model.width(), rig.cam[1].model.height(), options.time_surface)},
       tracker_(rig, options.tracker),
       R_C0toI_(rig.cam[0].T_CtoI.R()),
-      timeshift_cam_imu_(rig.timeshift_cam_imu) {}
+      timeshift_cam_imu_(rig.timeshift_cam_imu),
+      clock_(opt_.frame_rate) {}
 
 void EventFrontend::feedGyro(double t_imu, const core::Vec3& w) {
   if (opt_.gyro_prediction) gyro_.add(t_imu, w);
@@ -75,24 +76,13 @@ std::vector<TrackedFrame> EventFrontend::process(const core::EventArray& left,
     cur[i] = end;
   };
   if (opt_.mode == FrameMode::kFixedRate) {
-    const double period = 1.0 / opt_.frame_rate;
-    if (!started_) {
-      double t0 = std::numeric_limits<double>::infinity();
-      if (!left.empty()) t0 = std::min(t0, left.t.front());
-      if (!right.empty()) t0 = std::min(t0, right.t.front());
-      if (std::isfinite(t0)) {
-        started_ = true;
-        t_first_ = t0;
-        frame_index_ = 1;
-        next_frame_ = t0 + period;
-      }
-    }
-    while (started_ && next_frame_ <= t_end) {
-      advance(0, next_frame_);
-      advance(1, next_frame_);
-      frames.push_back(makeFrame(next_frame_));
-      // From the index, not by accumulation, so frame times do not drift.
-      next_frame_ = t_first_ + static_cast<double>(++frame_index_) * period;
+    clock_.start(left, right);
+    while (clock_.started() && clock_.next() <= t_end) {
+      const double t = clock_.next();
+      advance(0, t);
+      advance(1, t);
+      frames.push_back(makeFrame(t));
+      clock_.advance();
     }
   } else {
     const long n = opt_.events_per_frame;

@@ -11,6 +11,7 @@
 
 #include "estimator/core/events.h"
 #include "estimator/core/rig.h"
+#include "estimator/frontend/frame_clock.h"
 #include "estimator/frontend/gyro_integrator.h"
 #include "estimator/frontend/stereo_tracker.h"
 #include "estimator/frontend/time_surface.h"
@@ -65,6 +66,15 @@ class EventFrontend {
   long framesDeferred() const { return frames_deferred_; }
   long eventsAbsorbedByDeferral() const { return events_absorbed_; }
 
+  /// kFixedRate: the frame clock (frame_clock.h). process() starts it with its first non-empty
+  /// batch; a caller that cuts the batches at frame times starts it with the whole batch first
+  /// (startFrameClock), so that the first frame is one period after that batch's first event
+  /// whatever part of it is handed to process(), then reads frameClock().next().
+  const FrameClock& frameClock() const { return clock_; }
+  void startFrameClock(const core::EventArray& left, const core::EventArray& right) {
+    clock_.start(left, right);
+  }
+
   const TimeSurface& timeSurface(int cam) const { return ts_[cam]; }
   const StereoTracker& tracker() const { return tracker_; }
   /// The time-surface images of the last frame (raw sensor pixels).
@@ -84,10 +94,7 @@ class EventFrontend {
   bool have_last_frame_ = false;
   double last_frame_t_ = 0.0;
   long gyro_frames_ = 0, gyro_missing_frames_ = 0;
-  bool started_ = false;
-  double t_first_ = 0.0;
-  long frame_index_ = 0;
-  double next_frame_ = 0.0;
+  FrameClock clock_;  ///< kFixedRate
   long left_since_frame_ = 0;
   bool deferring_ = false;  ///< the current frame's count is reached, its time is not
   long frames_deferred_ = 0, events_absorbed_ = 0;

@@ -92,7 +92,8 @@ void Odometry::runFrontend(const core::EventArray& left, const core::EventArray&
   stats_.frames_deferred = static_cast<uint64_t>(frontend_->framesDeferred());
   stats_.events_absorbed = static_cast<uint64_t>(frontend_->eventsAbsorbedByDeferral());
   if (frames.empty()) {
-    // A tracking call without a frame (only if the frame clock mirror were off) still counts.
+    // No frame: time-surface work (the cut just below a frame time, or event-count mode
+    // between frames). A tracking call always makes one (feedEvents checks), but would count.
     if (count_as_tracking) {
       timing_.tracking_total_s += dt;
     } else {
@@ -139,23 +140,14 @@ void Odometry::feedEvents(const core::EventArray& left, const core::EventArray& 
     runFrontend(left, right, t_end, false);
     return;
   }
-  // Mirror of EventFrontend's frame clock: the first frame one period after the first event of
-  // the first non-empty batch, then t_first + k * period (computed the same way, so the times
-  // agree to the bit). Each batch is cut at the frame times: the events up to a frame time go in
-  // with t_end just below it (no frame: pure time-surface work), then an empty call at the frame
-  // time renders and tracks. The frames are identical to one call with the whole batch: in both
-  // cases the surface holds exactly the events with t <= frame time when the frame is rendered.
-  const double period = 1.0 / opt_.frontend.frame_rate;
-  if (!fe_started_) {
-    double t0 = std::numeric_limits<double>::infinity();
-    if (!left.empty()) t0 = std::min(t0, left.t.front());
-    if (!right.empty()) t0 = std::min(t0, right.t.front());
-    if (std::isfinite(t0)) {
-      fe_started_ = true;
-      fe_t_first_ = t0;
-      fe_index_ = 1;
-    }
-  }
+  // EventFrontend's frame clock (frontend/frame_clock.h), started with the whole batch: the first
+  // frame one period after its first event, then t_first + k * period. Each batch is cut at the
+  // frame times: the events up to a frame time go in with t_end just below it (no frame: pure
+  // time-surface work), then an empty call at the frame time renders and tracks, and the clock
+  // moves on. The frames are identical to one call with the whole batch: in both cases the
+  // surface holds exactly the events with t <= frame time when the frame is rendered.
+  frontend_->startFrameClock(left, right);
+  const frontend::FrameClock& clock = frontend_->frameClock();
   // The events wait in buf_ until their frame time (the cap and the dark check need a whole
   // interval); see the top of odometry.h for why the frames do not change.
   static const core::EventArray kNone;
@@ -163,8 +155,8 @@ void Odometry::feedEvents(const core::EventArray& left, const core::EventArray& 
   buf_[1].append(right);
   std::size_t b[2] = {0, 0};
   core::EventArray frame_ev[2];
-  while (fe_started_) {
-    const double tf = fe_t_first_ + static_cast<double>(fe_index_) * period;
+  while (clock.started()) {
+    const double tf = clock.next();
     if (tf > t_end) break;
     std::size_t e[2];
     for (int i = 0; i < 2; ++i)
@@ -173,9 +165,10 @@ void Odometry::feedEvents(const core::EventArray& left, const core::EventArray& 
     runFrontend(frame_ev[0], frame_ev[1],
                 std::nextafter(tf, -std::numeric_limits<double>::infinity()), false);
     runFrontend(kNone, kNone, tf, true);
+    if (clock.next() == tf)
+      throw std::logic_error("Odometry: the front-end made no frame at its own frame time");
     b[0] = e[0];
     b[1] = e[1];
-    ++fe_index_;
   }
   for (int i = 0; i < 2; ++i) {
     core::EventArray& a = buf_[i];

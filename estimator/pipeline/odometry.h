@@ -183,10 +183,6 @@ class Odometry {
   double last_frame_t_ = -1e300;  // camera clock, last frame enqueued
   double last_event_t_[2] = {-1e300, -1e300};
   double last_t_end_ = -1e300;
-  // The front-end's frame clock (kFixedRate), mirrored to cut batches at frame times.
-  bool fe_started_ = false;
-  double fe_t_first_ = 0.0;
-  long fe_index_ = 1;
   double pending_events_s_ = 0.0;  // time-surface time since the last frame
   // Front-end times of the frame about to be enqueued (its row of timing_.frames).
   double next_events_ms_ = 0.0, next_tracking_ms_ = 0.0;

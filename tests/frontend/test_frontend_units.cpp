@@ -310,6 +310,46 @@ TEST(EventFrontend, EventCountFramesAreRateLimitedInABurst) {
   EXPECT_NE(o.validate().find("max_frame_rate"), std::string::npos);
 }
 
+// The one fixed-rate clock (frame_clock.h): the earliest event of either camera starts it, frame k
+// is t_first + k * period to the bit (no accumulation), and process() makes its frames at exactly
+// the times frameClock() announces (pipeline::Odometry cuts its batches there).
+TEST(EventFrontend, FrameClockIsTheFrontEndsFrameTimes) {
+  FrameClock c(30.0);
+  core::EventArray none, left, right;
+  c.start(none, none);
+  EXPECT_FALSE(c.started());
+  left.push_back({0.25, 1, 1, 1});
+  right.push_back({0.125, 1, 1, 1});
+  c.start(left, right);
+  ASSERT_TRUE(c.started());
+  c.start(none, left);  // started: no restart
+  for (int k = 1; k <= 1000; ++k) {
+    ASSERT_EQ(c.next(), 0.125 + static_cast<double>(k) * (1.0 / 30.0)) << k;
+    c.advance();
+  }
+
+  const core::RigCalibration rig = pinholeRig(64, 48, 50, 0.1);
+  EventFrontendOptions o;
+  o.frame_rate = 100.0;
+  EventFrontend fe(rig, o);
+  core::EventArray ev;
+  for (int k = 0; k < 300; ++k)
+    ev.push_back(
+        {0.0005 + 0.001 * k, static_cast<uint16_t>(k % 64), static_cast<uint16_t>(k % 48), 1});
+  fe.startFrameClock(ev, none);  // the whole batch first, as Odometry does
+  EXPECT_EQ(fe.frameClock().next(), 0.0005 + 0.01);
+  std::vector<double> times;
+  for (const auto& f : fe.process(ev, none, 0.2995)) times.push_back(f.t);
+  ASSERT_EQ(times.size(), 29u);  // 0.0105 .. 0.2905
+  FrameClock ref(100.0);
+  ref.start(ev, none);
+  for (double t : times) {
+    EXPECT_EQ(t, ref.next());
+    ref.advance();
+  }
+  EXPECT_EQ(fe.frameClock().next(), ref.next());
+}
+
 TEST(EventFrontend, FixedRateAndEventCountFrameTimes) {
   const core::RigCalibration rig = pinholeRig(64, 48, 50, 0.1);
   core::EventArray ev;
