@@ -28,8 +28,10 @@
 namespace esvio::tools::run {
 
 double mean(const std::vector<double>& v);
-/// Linear interpolation between the order statistics (numpy's default), 0 for an empty vector.
-double percentile(std::vector<double> v, double q);
+/// core::median and core::quantileLinear (estimator/core/order_statistics.h: numpy's median and
+/// default percentile), 0 for an empty vector (no frames).
+double median(const std::vector<double>& v);
+double percentile(const std::vector<double>& v, double q);
 /// mean / median / p90 / p99 / max of per-frame times [ms], their sum [s] and count.
 nlohmann::json timingJson(const std::vector<double>& ms, double total_s);
 
@@ -113,6 +115,21 @@ struct SummaryInputs {
   Status status;
   double wall_s = 0.0;
 };
+
+/// The fault blocks of the --stats file, one writer each; summary.json's "faults" is made of
+/// them (faultsJson), so a counter is read out of its struct in one place.
+///   msckfJson       "msckf": the filter's counters (MsckfStats), its resets and their log
+///   inputFaultsJson "input_faults": what DatasetRunner found in the inputs before the run
+///   runFaultsJson   "run_faults": the sensor faults Odometry handled during the run, per camera
+///                   ([left, right] pairs), and its warnings (Odometry::faultWarnings)
+nlohmann::json msckfJson(const msckf::MsckfStats& fs);
+nlohmann::json inputFaultsJson(const pipeline::InputFaults& in);
+nlohmann::json runFaultsJson(const pipeline::OdometryStats& st,
+                             const std::vector<std::string>& warnings);
+/// summary.json's "faults": input_warnings, the filter's resets by kind and their log, its
+/// dropped input, and the run-time sensor faults with the camera pairs summed.
+nlohmann::json faultsJson(const nlohmann::json& msckf, const nlohmann::json& input,
+                          const nlohmann::json& run);
 
 /// summary.json (see the top of this file); only its "timing" object holds wall-clock values.
 nlohmann::json summaryJson(const SummaryInputs& in);

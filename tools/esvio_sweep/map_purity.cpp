@@ -5,6 +5,7 @@
 #include <limits>
 #include <map>
 
+#include "estimator/core/order_statistics.h"
 #include "estimator/io/dsec_event_reader.h"
 #include "estimator/io/dsec_labels.h"
 #include "estimator/io/input_error.h"
@@ -18,15 +19,6 @@ namespace esvio::tools::sweep {
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-double median(std::vector<double> v) {
-  if (v.empty()) return kNaN;
-  const std::size_t m = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + m, v.end());
-  if (v.size() % 2) return v[m];
-  const double hi = v[m];
-  return 0.5 * (*std::max_element(v.begin(), v.begin() + m) + hi);
-}
 }  // namespace
 
 std::vector<MapPointRecord> readMapPointsCsv(const std::string& path) {
@@ -147,7 +139,7 @@ GeometricPurity geometricPurity(const std::vector<MapPointRecord>& points,
   }
   g.purity =
       g.evaluated > 0 ? static_cast<double>(g.within) / static_cast<double>(g.evaluated) : kNaN;
-  g.median_abs_error_m = median(errors);
+  g.median_abs_error_m = core::median(errors);  // NaN when nothing was evaluated
   return g;
 }
 
