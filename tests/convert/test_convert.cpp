@@ -257,6 +257,45 @@ TEST(EsvioConvert, MaxEventsPrefixMatchesTheReader) {
   EXPECT_EQ(meta.at("events_left.truncated_by_max_events"), "true");
 }
 
+// A dataset's own DSEC h5 files convert too (the format the estimator reads): every event comes
+// back, shifted by the new origin.
+TEST(EsvioConvert, DsecH5InputRoundTrips) {
+  const fs::path dir = test::scratchDir();
+  const std::string calib = writeCalib(dir, 320, 240);
+  core::EventArray ev;
+  for (int k = 0; k < 5000; ++k)
+    ev.push_back({2.0 + 1e-4 * k, static_cast<uint16_t>(k % 320), static_cast<uint16_t>(k % 240),
+                  static_cast<int8_t>(k % 3 == 0 ? 1 : -1)});
+  const std::string h5 = (dir / "in.h5").string();
+  {
+    io::DsecEventWriter::Options wo;
+    wo.width = 320;
+    wo.height = 240;
+    io::DsecEventWriter w(h5, wo);
+    w.append(ev);
+    w.close();
+  }
+  const std::string imu = writeImu(dir, 1.9, 2.6);
+  const fs::path ds = dir / "ds";
+  const ToolResult r = convert({"--left", h5, "--right", h5, "--imu", imu, "--calib", calib,
+                                "--out", ds.string(), "--batch", "1000", "--quiet"},
+                               dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  io::DsecEventReader back(io::DatasetPaths::fromDirectory(ds.string()).events_left, 320, 240);
+  core::EventArray got;
+  ASSERT_TRUE(back.next(got, 10000));
+  ASSERT_EQ(got.size(), ev.size());
+  for (std::size_t k = 0; k < ev.size(); ++k) {
+    ASSERT_EQ(got.t[k], (std::llround(ev.t[k] * 1e6) - 1900000) / 1e6) << k;
+    ASSERT_EQ(got.x[k], ev.x[k]);
+    ASSERT_EQ(got.y[k], ev.y[k]);
+    ASSERT_EQ(got.p[k], ev.p[k]);
+  }
+  const auto meta = io::readMetaYaml((ds / "meta.yaml").string());
+  EXPECT_EQ(meta.at("events_left.format"), "DSEC h5");
+  checkOpensInEstimator(ds, 701);
+}
+
 TEST(EsvioConvert, BadInputsGiveOneLineAndWriteNothing) {
   const fs::path dir = test::scratchDir();
   const std::string calib = writeCalib(dir, 320, 240);

@@ -83,23 +83,28 @@ int main(int argc, char** argv) {
         if (c == '_') c = '-';
       throw std::invalid_argument("--" + flag + e.substr(field.size()));
     }
-    std::size_t before = 0, done_events = 0;  // events of the finished cameras; of this one
-    std::string last_stage;
+    // One line, redrawn at most twice a second: the stage, its count, and the events of both
+    // cameras so far per wall second.
+    std::size_t left_events = 0, right_events = 0;
+    std::string stage_now;
+    std::size_t done_now = 0;
+    auto draw = [&](bool force) {
+      if (quiet) return;
+      const std::optional<double> wall = line.due(force);
+      if (!wall) return;
+      const double ev = static_cast<double>(left_events + right_events);
+      line.draw("%-11s %10zu | %8.3f M events in %6.1f s | %7.2f M events/s ", stage_now.c_str(),
+                done_now, ev / 1e6, *wall, *wall > 0 ? ev / *wall / 1e6 : 0.0);
+    };
     const auto res =
         tools::convert::convertRecording(opt, [&](const std::string& stage, std::size_t done) {
-          if (stage != last_stage) {
-            if (last_stage == "left") before = done_events;
-            last_stage = stage;
-          }
-          if (stage == "left" || stage == "right") done_events = done;
-          if (quiet) return;
-          const std::optional<double> wall = line.due();
-          if (!wall) return;
-          const double ev = static_cast<double>(before + (stage == "right" ? done_events : 0) +
-                                                (stage == "left" ? done_events : 0));
-          line.draw("%-11s %10zu | %8.2f M events in %6.1f s | %7.2f M events/s ", stage.c_str(),
-                    done, ev / 1e6, *wall, *wall > 0 ? ev / *wall / 1e6 : 0.0);
+          if (stage == "left") left_events = done;
+          if (stage == "right") right_events = done;
+          stage_now = stage;
+          done_now = done;
+          draw(false);
         });
+    draw(true);
     if (!quiet) line.finish();
     const double wall = line.elapsed();
     const double events = static_cast<double>(res.cam[0].count + res.cam[1].count);
