@@ -184,6 +184,7 @@ TEST(EsvioConvert, Evt3WithExplicitTimeOriginAndGroundTruth) {
   EXPECT_EQ(meta.at("clock.origin_us"), "11700000");
   EXPECT_EQ(meta.at("events_left.format"), "EVT 3.0");
   EXPECT_EQ(meta.at("groundtruth.poses"), "5");
+  EXPECT_EQ(meta.at("groundtruth.format"), "tum");
   const io::DatasetPaths p = io::DatasetPaths::fromDirectory(ds.string());
   checkEvents(p.events_left, 1280, 720, kEvt3, 11700000);
   checkEvents(p.events_right, 1280, 720, kEvt3, 11700000);
@@ -294,6 +295,27 @@ TEST(EsvioConvert, DsecH5InputRoundTrips) {
   const auto meta = io::readMetaYaml((ds / "meta.yaml").string());
   EXPECT_EQ(meta.at("events_left.format"), "DSEC h5");
   checkOpensInEstimator(ds, 701);
+}
+
+// Same inputs, same bytes: every output file of two conversions is identical.
+TEST(EsvioConvert, SameInputsGiveIdenticalFiles) {
+  const fs::path dir = test::scratchDir();
+  const std::string calib = writeCalib(dir, 320, 240);
+  std::string text = "320 240\n";
+  for (int k = 0; k < 3000; ++k)
+    text += std::to_string(0.5 + 1e-4 * k) + " " + std::to_string(k % 320) + " " +
+            std::to_string((7 * k) % 240) + " " + std::to_string(k % 2) + "\n";
+  const std::string txt = test::writeFile(dir, "ev.txt", text);
+  const std::string imu = writeImu(dir, 0.45, 0.9);
+  for (const char* out : {"a", "b"}) {
+    const ToolResult r = convert({"--left", txt, "--right", txt, "--imu", imu, "--calib", calib,
+                                  "--out", (dir / out).string(), "--quiet"},
+                                 dir);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  for (const char* f : {"events_left.h5", "events_right.h5", "imu.csv", "calib.yaml", "meta.yaml"})
+    EXPECT_EQ(readAll(dir / "a" / f), readAll(dir / "b" / f)) << f;
+  EXPECT_EQ(io::readMetaYaml((dir / "a" / "meta.yaml").string()).at("events_left.events"), "3000");
 }
 
 TEST(EsvioConvert, BadInputsGiveOneLineAndWriteNothing) {

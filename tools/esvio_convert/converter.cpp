@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <stdexcept>
 #include <vector>
@@ -55,6 +56,21 @@ struct Camera {
   core::EventArray batch;
   bool pending = false;
 };
+
+// trajectory_io's kAuto rule, made explicit so that meta.yaml names the format that was read:
+// ".csv", or a comma in the first line that is neither blank nor a '#' comment -> ESIM CSV.
+io::TrajectoryFormat groundTruthFormat(const std::string& path) {
+  if (fs::path(path).extension() == ".csv") return io::TrajectoryFormat::kEsimCsv;
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line)) {
+    const std::size_t k = line.find_first_not_of(" \t\r");
+    if (k == std::string::npos || line[k] == '#') continue;
+    return line.find(',') != std::string::npos ? io::TrajectoryFormat::kEsimCsv
+                                               : io::TrajectoryFormat::kTum;
+  }
+  return io::TrajectoryFormat::kTum;
+}
 
 }  // namespace
 
@@ -126,11 +142,12 @@ ConvertResult convertRecording(const ConvertOptions& opt, const ConvertProgress&
   }
   core::Trajectory gt;
   if (!opt.groundtruth.empty()) {
-    gt = io::readTrajectory(opt.groundtruth, io::TrajectoryFormat::kAuto);
+    const io::TrajectoryFormat gt_format = groundTruthFormat(opt.groundtruth);
+    gt = io::readTrajectory(opt.groundtruth, gt_format);  // its errors name a missing file
     if (gt.empty()) throw io::InputError(opt.groundtruth, "", "no poses");
     res.have_groundtruth = true;
     res.groundtruth.file = opt.groundtruth;
-    res.groundtruth.format = fs::path(opt.groundtruth).extension() == ".csv" ? "esim_csv" : "tum";
+    res.groundtruth.format = gt_format == io::TrajectoryFormat::kEsimCsv ? "esim_csv" : "tum";
     res.groundtruth.source_first = gt.front().t;
     res.groundtruth.source_last = gt.back().t;
   }
