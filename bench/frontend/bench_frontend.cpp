@@ -63,9 +63,13 @@ const Stream& stream() {
     std::mt19937 rng(11);
     std::uniform_int_distribution<int> ux(0, tex.cols - 1), uy(0, tex.rows - 1), us(10, 60);
     std::uniform_real_distribution<float> ug(0.05f, 1.0f);
-    for (int k = 0; k < 70; ++k)
-      cv::rectangle(tex, cv::Rect(ux(rng), uy(rng), us(rng), us(rng)), cv::Scalar(ug(rng)),
-                    cv::FILLED);
+    for (int k = 0; k < 70; ++k) {
+      // Named draws in gcc's order (last argument first): one call's argument order is
+      // unspecified, and clang's differs.
+      const float grey = ug(rng);
+      const int h = us(rng), w = us(rng), y = uy(rng), x = ux(rng);
+      cv::rectangle(tex, cv::Rect(x, y, w, h), cv::Scalar(grey), cv::FILLED);
+    }
     cv::GaussianBlur(tex, tex, cv::Size(0, 0), 1.0);
     cv::log(tex + 1e-3f, tex);
     const double vx = 120.0, vy = 40.0, disparity = 20.0, C = 0.3, dt = 0.0005;

@@ -92,7 +92,8 @@ void BM_UpdatePerFrame(benchmark::State& st) {
   std::vector<uint64_t> ids;
   uint64_t id = 1;
   while (ids.size() < 100) {
-    const Vec3 pf(4.0 + 2.0 * U(g), 2.5 * U(g) + 0.4, 1.8 * U(g));
+    const double uz = U(g), uy = U(g), ux = U(g);  // gcc's order: last argument first
+    const Vec3 pf(4.0 + 2.0 * ux, 2.5 * uy + 0.4, 1.8 * uz);
     bool all = true;
     std::vector<FeatureObservation> obs;
     for (const auto& [t, c] : s0.clones)
@@ -103,7 +104,8 @@ void BM_UpdatePerFrame(benchmark::State& st) {
           all = false;
           continue;
         }
-        obs.push_back({id, cam, uv + 0.5 * core::Vec2(N(g), N(g)), t});
+        const double nv = N(g), nu = N(g);  // gcc's order: last argument first
+        obs.push_back({id, cam, uv + 0.5 * core::Vec2(nu, nv), t});
       }
     if (!all) continue;
     for (const auto& o : obs) db.add(o);

@@ -288,7 +288,10 @@ std::vector<Vec3> frameSeeds(const VoxelMap& map, const Frustum& f) {
   Rng g{12345};
   std::vector<Vec3> seeds;
   for (std::size_t i = 0; i < vis.size() && seeds.size() < 150; i += std::max<std::size_t>(1, vis.size() / 150))
-    seeds.push_back(vis[i] + 0.01 * Vec3(g.uniform() - 0.5, g.uniform() - 0.5, g.uniform() - 0.5));
+  {
+    const double dz = g.uniform(), dy = g.uniform(), dx = g.uniform();  // gcc's order
+    seeds.push_back(vis[i] + 0.01 * Vec3(dx - 0.5, dy - 0.5, dz - 0.5));
+  }
   // In no spatial order (stereo matches come in track order).
   std::shuffle(seeds.begin(), seeds.end(), std::mt19937_64(7));
   return seeds;
@@ -530,7 +533,8 @@ void rebucketLoop(benchmark::State& state, World& w, Map& map) {
   int crossing = 0;
   for (uint64_t id : ids) {
     base.push_back(map.find(id)->p_FinG);
-    Vec3 d(g.uniform() - 0.5, g.uniform() - 0.5, g.uniform() - 0.5);
+    const double dz = g.uniform(), dy = g.uniform(), dx = g.uniform();  // gcc's order
+    Vec3 d(dx - 0.5, dy - 0.5, dz - 0.5);
     d = d.normalized() * (0.02 + 0.03 * g.uniform());
     moved.push_back(base.back() + d);
     crossing += map.keyOf(base.back()) != map.keyOf(moved.back());
@@ -612,9 +616,11 @@ const Queries& queries(World& w, int n) {
   std::vector<VoxelKey> hits, misses;
   while (hits.size() < 2048) hits.push_back(occ[g.next() % occ.size()]);
   while (misses.size() < 2048) {
-    const VoxelKey k = occ[g.next() % occ.size()].offset(static_cast<int>(g.next() % 5) - 2,
-                                                          static_cast<int>(g.next() % 5) - 2,
-                                                          static_cast<int>(g.next() % 5) - 2);
+    // The object first (C++17), then the arguments in gcc's order (last first).
+    const VoxelKey base = occ[g.next() % occ.size()];
+    const int oz = static_cast<int>(g.next() % 5) - 2, oy = static_cast<int>(g.next() % 5) - 2,
+              ox = static_cast<int>(g.next() % 5) - 2;
+    const VoxelKey k = base.offset(ox, oy, oz);
     if (!w.map.voxel(k)) misses.push_back(k);
   }
   q.keys = hits;
