@@ -16,7 +16,8 @@
 
 #include "estimator/io/aedat4.h"
 #include "estimator/io/dataset.h"
-#include "estimator/io/dsec_h5.h"
+#include "estimator/io/dsec_event_reader.h"
+#include "estimator/io/dsec_event_writer.h"
 #include "estimator/io/imu_csv.h"
 #include "estimator/io/prophesee_raw.h"
 #include "estimator/io/trajectory_io.h"

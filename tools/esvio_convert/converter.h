@@ -30,7 +30,7 @@
 #include <optional>
 #include <string>
 
-#include "estimator/io/dsec_h5.h"
+#include "estimator/io/dsec_event_writer.h"
 
 namespace esvio::tools::convert {
 

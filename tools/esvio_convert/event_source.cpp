@@ -6,7 +6,7 @@
 #include <optional>
 
 #include "estimator/io/aedat4.h"
-#include "estimator/io/dsec_h5.h"
+#include "estimator/io/dsec_event_reader.h"
 #include "estimator/io/imu_csv.h"
 #include "estimator/io/input_error.h"
 #include "estimator/io/prophesee_raw.h"
