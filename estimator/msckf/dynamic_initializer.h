@@ -37,6 +37,9 @@
 // the incremental poses, before the bundle adjustments: a resting rig is cheap), a large
 // reprojection or rotation residual, gravity magnitude far from the rig's, non-finite results.
 // Deterministic: RANSAC uses a fixed-seed std::mt19937_64 with modulo sampling.
+// Files (internal to the msckf library, namespace dyninit): step 1 dynamic_init_geometry.h,
+// dynamic_init_sfm.h, dynamic_init_ba.h; step 2 dynamic_init_imu.h (+ the gyro bundle
+// adjustment); step 3 dynamic_init_velocity.h; dynamic_initializer.cpp runs them in order.
 #include <deque>
 #include <string>
 #include <vector>
