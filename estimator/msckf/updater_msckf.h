@@ -21,7 +21,7 @@
 // the oblique-projection identity N (N^T S N)^-1 N^T = S^-1 - S^-1 B (B^T S^-1 B)^-1 B^T S^-1.
 // S is built from the block structure of A (6x6 clone blocks of P, calibration columns through a
 // split prior, stereo pairs rotated to 3 rows without calibration); see gateDistanceFast in
-// updater_msckf.cpp and GateMethod for the dense reference.
+// updater_gate.cpp and GateMethod for the dense reference.
 // UpdaterOptions::compression = kQr keeps the explicit Householder path (reference for tests).
 #include <Eigen/Core>
 #include <memory>
