@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "estimator/core/imu_interpolation.h"
+
 namespace esvio::frontend {
 
 bool GyroIntegrator::add(double t, const core::Vec3& w) {
@@ -16,14 +18,12 @@ bool GyroIntegrator::add(double t, const core::Vec3& w) {
 }
 
 core::Vec3 GyroIntegrator::rateAt(size_t k, double t) const {
-  const core::ImuSample& a = s_[k];
-  const core::ImuSample& b = s_[k + 1];
-  const double u = (t - a.t) / (b.t - a.t);
-  return (1.0 - u) * a.w + u * b.w;
+  return core::interpolateImu(s_[k], s_[k + 1], t).w;
 }
 
 bool GyroIntegrator::rotation(double t0, double t1, core::Mat3* R_I1toI0) const {
   if (!(t1 >= t0) || s_.size() < 2 || t0 < s_.front().t || t1 > s_.back().t) return false;
+  if (t1 > t0 && core::largestImuGap(s_, t0, t1) > max_gap) return false;
   // First sample interval [s_k, s_k+1] that contains t0.
   auto it = std::upper_bound(s_.begin(), s_.end(), t0,
                              [](double t, const core::ImuSample& m) { return t < m.t; });
@@ -32,10 +32,10 @@ bool GyroIntegrator::rotation(double t0, double t1, core::Mat3* R_I1toI0) const 
   double t = t0;
   while (t < t1) {
     if (k + 1 >= s_.size()) return false;
-    if (s_[k + 1].t - s_[k].t > max_gap) return false;
     const double te = std::min(t1, s_[k + 1].t);
     if (te > t) {
-      const core::Vec3 w = rateAt(k, 0.5 * (t + te)) - bg_;  // midpoint of a linear rate: exact mean
+      const core::Vec3 w =
+          rateAt(k, 0.5 * (t + te)) - bg_;  // midpoint of a linear rate: exact mean
       R = R * core::expSO3(w * (te - t));
     }
     t = te;

@@ -6,9 +6,9 @@
 // motion. Translation (depth dependent) is left to the KLT.
 //
 // Samples are kept as given (IMU clock, seconds); the angular rate is interpolated linearly
-// between them and integrated by the midpoint rule on each piece: R_I1toI0 = prod Exp((w - bg) dt)
-// (x_I0 = R_I1toI0 x_I1). The bias bg is whatever the caller last set (the filter's estimate
-// once it runs; zero before).
+// between them (core/imu_interpolation.h, the filter's interpolation) and integrated by the
+// midpoint rule on each piece: R_I1toI0 = prod Exp((w - bg) dt) (x_I0 = R_I1toI0 x_I1). The bias bg
+// is whatever the caller last set (the filter's estimate once it runs; zero before).
 #include <deque>
 
 #include "estimator/core/imu.h"

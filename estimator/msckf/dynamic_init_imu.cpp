@@ -1,9 +1,9 @@
 #include "estimator/msckf/dynamic_init_imu.h"
 
 #include <Eigen/Dense>
-#include <algorithm>
 #include <cmath>
 
+#include "estimator/core/imu_interpolation.h"
 #include "estimator/msckf/propagator.h"
 
 namespace esvio::msckf::dyninit {
@@ -12,37 +12,7 @@ using core::ImuSample;
 
 bool collectImu(const std::deque<ImuSample>& buf, double t0, double t1, double hold,
                 std::vector<ImuSample>* seq) {
-  seq->clear();
-  if (buf.empty() || buf.front().t > t0 + hold || buf.back().t < t1 - hold) return false;
-  auto at = [&](double t) {
-    if (t <= buf.front().t) {
-      ImuSample m = buf.front();
-      m.t = t;
-      return m;
-    }
-    if (t >= buf.back().t) {
-      ImuSample m = buf.back();
-      m.t = t;
-      return m;
-    }
-    auto hi = std::lower_bound(buf.begin(), buf.end(), t,
-                               [](const ImuSample& s, double v) { return s.t < v; });
-    auto lo = hi - 1;
-    const double s = (t - lo->t) / (hi->t - lo->t);
-    ImuSample m;
-    m.t = t;
-    m.w = (1.0 - s) * lo->w + s * hi->w;
-    m.a = (1.0 - s) * lo->a + s * hi->a;
-    return m;
-  };
-  seq->push_back(at(t0));
-  auto it = std::upper_bound(buf.begin(), buf.end(), t0,
-                             [](double v, const ImuSample& s) { return v < s.t; });
-  for (; it != buf.end() && it->t < t1; ++it) seq->push_back(*it);
-  seq->push_back(at(t1));
-  for (size_t i = 1; i < seq->size(); ++i)
-    if ((*seq)[i].t - (*seq)[i - 1].t > 0.1) return false;  // a gap: not a usable stream
-  return true;
+  return core::collectImu(buf, t0, t1, hold, kMaxImuGap, seq) == core::ImuSpan::kOk;
 }
 
 Preintegrated preintegrate(const std::vector<ImuSample>& seq, const Vec3& bg) {

@@ -10,9 +10,13 @@
 
 namespace esvio::msckf::dyninit {
 
-/// IMU samples covering [t0, t1], linearly interpolated at both ends; the first / last sample may
-/// be held for up to `hold` seconds. False when the buffer does not cover [t0, t1] or the
-/// sequence has a gap (> 0.1 s).
+/// Longest interval between IMU samples the initialiser integrates across [s]: the default of
+/// PropagatorOptions::max_gap (20x the interval of a 200 Hz IMU).
+constexpr double kMaxImuGap = 0.1;
+
+/// IMU samples covering [t0, t1], linearly interpolated at both ends (core::collectImu); the
+/// first / last sample may be held for up to `hold` seconds. False when the buffer does not
+/// cover [t0, t1] or has a gap longer than kMaxImuGap there.
 bool collectImu(const std::deque<core::ImuSample>& buf, double t0, double t1, double hold,
                 std::vector<core::ImuSample>* seq);
 

@@ -1,7 +1,8 @@
 #include "estimator/msckf/propagator.h"
 
-#include <algorithm>
 #include <cmath>
+
+#include "estimator/core/imu_interpolation.h"
 
 namespace esvio::msckf {
 
@@ -38,47 +39,12 @@ bool Propagator::feedImu(const ImuSample& m) {
 }
 
 bool Propagator::interpolate(double t, ImuSample* out) const {
-  if (buf_.empty()) return false;
-  if (t <= buf_.front().t) {
-    if (buf_.front().t - t > opt_.max_extrapolation) return false;
-    *out = buf_.front();
-    out->t = t;
-    return true;
-  }
-  if (t >= buf_.back().t) {
-    if (t - buf_.back().t > opt_.max_extrapolation) return false;
-    *out = buf_.back();
-    out->t = t;
-    return true;
-  }
-  // First sample with time >= t (binary search: buffers hold ~1 s of 200-1000 Hz data).
-  size_t lo = 0, hi = buf_.size() - 1;
-  while (hi - lo > 1) {
-    const size_t mid = (lo + hi) / 2;
-    (buf_[mid].t < t ? lo : hi) = mid;
-  }
-  const ImuSample& a = buf_[lo];
-  const ImuSample& b = buf_[hi];
-  const double s = (t - a.t) / (b.t - a.t);
-  out->t = t;
-  out->w = (1.0 - s) * a.w + s * b.w;
-  out->a = (1.0 - s) * a.a + s * b.a;
-  return true;
+  return core::imuAt(buf_, t, opt_.max_extrapolation, out);
 }
 
 bool Propagator::collect(double t0, double t1, std::vector<ImuSample>* seq) const {
-  seq->clear();
-  ImuSample m;
-  if (!interpolate(t0, &m)) return false;
-  seq->push_back(m);
-  auto it = std::upper_bound(buf_.begin(), buf_.end(), t0,
-                             [](double t, const ImuSample& s) { return t < s.t; });
-  for (; it != buf_.end() && it->t < t1; ++it) seq->push_back(*it);
-  if (t1 > t0) {
-    if (!interpolate(t1, &m)) return false;
-    seq->push_back(m);
-  }
-  return true;
+  return core::collectImu(buf_, t0, t1, opt_.max_extrapolation, opt_.max_gap, seq) ==
+         core::ImuSpan::kOk;
 }
 
 ImuState Propagator::step(const ImuState& x, const ImuSample& m0, const ImuSample& m1,
@@ -158,22 +124,11 @@ bool Propagator::predictMean(const ImuState& x, double t_imu, ImuState* out) con
 }
 
 double Propagator::largestGap(double t0, double t1) const {
-  if (buf_.size() < 2) return 0.0;
-  // From the last sample at or before t0 to the first at or after t1.
-  auto it = std::upper_bound(buf_.begin(), buf_.end(), t0,
-                             [](double t, const ImuSample& s) { return t < s.t; });
-  if (it != buf_.begin()) --it;
-  double gap = 0.0;
-  for (auto nx = std::next(it); nx != buf_.end(); it = nx++) {
-    gap = std::max(gap, nx->t - it->t);
-    if (nx->t >= t1) break;
-  }
-  return gap;
+  return core::largestImuGap(buf_, t0, t1);
 }
 
 bool Propagator::propagateTo(State& s, double t_imu, Vec3* w_hat) {
   if (!std::isfinite(t_imu) || t_imu < s.imu.t) return false;
-  if (largestGap(s.imu.t, t_imu) > opt_.max_gap) return false;
   std::vector<ImuSample> seq;
   if (!collect(s.imu.t, t_imu, &seq)) return false;
   Mat15 Phi_tot = Mat15::Identity(), Q_tot = Mat15::Zero(), Phi, Q;
@@ -199,7 +154,8 @@ bool Propagator::propagateTo(State& s, double t_imu, Vec3* w_hat) {
     const Mat3 R0 = f0.R_ItoG();
     Phi_tot.block<3, 3>(0, 0) = cur.R_ItoG().transpose() * R0;
     Phi_tot.block<3, 3>(6, 0) = -skew(cur.v_IinG - f0.v_IinG - g * T) * R0;
-    Phi_tot.block<3, 3>(3, 0) = -skew(cur.p_IinG - f0.p_IinG - f0.v_IinG * T - 0.5 * g * T * T) * R0;
+    Phi_tot.block<3, 3>(3, 0) =
+        -skew(cur.p_IinG - f0.p_IinG - f0.v_IinG * T - 0.5 * g * T * T) * R0;
   }
   s.imu = cur;
   s.imu_fej = cur;

@@ -43,22 +43,25 @@ class Propagator {
   bool feedImu(const core::ImuSample& m);
 
   /// Propagates s.imu and s.P from s.imu.t to t_imu (>= s.imu.t) using the buffered samples,
-  /// linearly interpolated at both ends. w_hat (optional) receives the bias-corrected angular
-  /// velocity at t_imu (for clone augmentation). False, and the state untouched, when the buffer
-  /// does not cover [s.imu.t, t_imu] within max_extrapolation.
+  /// linearly interpolated at both ends (core/imu_interpolation.h). w_hat (optional) receives the
+  /// bias-corrected angular velocity at t_imu (for clone augmentation). False, and the state
+  /// untouched, when the buffer does not cover [s.imu.t, t_imu] within max_extrapolation or has
+  /// a gap longer than max_gap there.
   bool propagateTo(State& s, double t_imu, Vec3* w_hat = nullptr);
   /// Largest interval between consecutive buffered samples that bracket [t0, t1] (0 when the
   /// buffer does not reach). propagateTo refuses when it exceeds max_gap.
   double largestGap(double t0, double t1) const;
 
-  /// Mean-only propagation (for a pose query between frames); same model as propagateTo.
+  /// Mean-only propagation (for a pose query between frames); same model and the same refusals
+  /// (coverage, gaps) as propagateTo.
   bool predictMean(const ImuState& x, double t_imu, ImuState* out) const;
 
   /// One step of the discrete model from x (at time m0.t) to m1.t. Phi and Q optional.
   static ImuState step(const ImuState& x, const core::ImuSample& m0, const core::ImuSample& m1,
                        double gravity, const core::ImuNoise* noise, Mat15* Phi, Mat15* Q);
 
-  /// Interpolated measurement at time t (false when t is outside the tolerated range).
+  /// Interpolated measurement at time t (core::imuAt; false when t is outside the tolerated
+  /// range).
   bool interpolate(double t, core::ImuSample* out) const;
 
   const std::deque<core::ImuSample>& buffer() const { return buf_; }

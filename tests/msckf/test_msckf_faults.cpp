@@ -39,11 +39,12 @@ TEST(MsckfFaults, ImuGapResetsAndTheFilterRecovers) {
     }
   }
   const msckf::MsckfStats& st = filter.stats();
-  std::printf("gap %.1f s at %.1f s: gaps %llu resets %llu (%s); initialised again %.2f s after "
-              "the gap (%s)\n",
-              gap, t_gap - w.t_begin, static_cast<unsigned long long>(st.imu_gaps),
-              static_cast<unsigned long long>(st.resets), st.last_fault.c_str(),
-              t_reinit - (t_gap + gap), msckf::toString(st.init_method));
+  std::printf(
+      "gap %.1f s at %.1f s: gaps %llu resets %llu (%s); initialised again %.2f s after "
+      "the gap (%s)\n",
+      gap, t_gap - w.t_begin, static_cast<unsigned long long>(st.imu_gaps),
+      static_cast<unsigned long long>(st.resets), st.last_fault.c_str(), t_reinit - (t_gap + gap),
+      msckf::toString(st.init_method));
   EXPECT_EQ(st.imu_gaps, 1u);
   EXPECT_EQ(st.resets, 1u);
   EXPECT_EQ(st.divergences, 0u);
@@ -79,10 +80,18 @@ TEST(MsckfFaults, PropagatorRefusesToIntegrateAcrossAGap) {
   EXPECT_TRUE(p.propagateTo(s, 0.2));
   EXPECT_FALSE(p.propagateTo(s, 0.6));
   EXPECT_DOUBLE_EQ(s.imu.t, 0.2);  // untouched
+  // The mean-only prediction refuses the same gap, also when both ends lie inside it.
+  msckf::ImuState x;
+  EXPECT_TRUE(p.predictMean(s.imu, 0.24, &x));
+  EXPECT_FALSE(p.predictMean(s.imu, 0.6, &x));
+  msckf::ImuState in_gap = s.imu;
+  in_gap.t = 0.3;
+  EXPECT_FALSE(p.predictMean(in_gap, 0.35, &x));
   msckf::PropagatorOptions loose = po;
   loose.max_gap = 0.5;
   msckf::Propagator q(loose);
   for (const core::ImuSample& m : p.buffer()) q.feedImu(m);
+  EXPECT_TRUE(q.predictMean(in_gap, 0.35, &x));
   EXPECT_TRUE(q.propagateTo(s, 0.6));
   po.max_gap = 0.0;
   EXPECT_NE(po.validate().find("max_gap"), std::string::npos);

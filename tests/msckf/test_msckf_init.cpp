@@ -98,14 +98,14 @@ World makeRestingWorld(const World& base, double duration, bool noisy, uint64_t 
 
 /// Constant velocity v_IinG, no rotation: the accelerometer reads -g and the gyro zero, exactly
 /// as at rest; only the images show the motion.
-World makeConstantVelocityWorld(const World& base, double duration, const Vec3& v_IinG,
-                                bool noisy, uint64_t seed) {
+World makeConstantVelocityWorld(const World& base, double duration, const Vec3& v_IinG, bool noisy,
+                                uint64_t seed) {
   const Pose T0 = base.traj.pose(base.traj.t0() + 1.0);
   std::vector<Pose> knots;
   for (size_t i = 0; i < static_cast<size_t>(duration / 0.1) + 8; ++i)
     knots.emplace_back(T0.q, T0.p + v_IinG * (0.1 * (static_cast<double>(i) - 1.0)));
-  return makeWorldOnSpline(base, sim::Se3Spline::fromControlPoses(0.0, 0.1, knots), duration,
-                           noisy, seed);
+  return makeWorldOnSpline(base, sim::Se3Spline::fromControlPoses(0.0, 0.1, knots), duration, noisy,
+                           seed);
 }
 
 struct InitErrors {
@@ -347,9 +347,10 @@ TEST(MsckfInit, ConstantVelocityStartIsNotTakenForRest) {
     EXPECT_EQ(f.stats().init_method, msckf::InitMethod::kDynamic);
     InitErrors e;
     compareToTruth(w, f.state().imu, &e);
-    std::printf("[constant velocity] frame %d (t %.2f): dynamic, gravity %.4f deg velocity %.4f "
-                "m/s\n",
-                i, w.frames[i].t_cam, e.gravity_deg, e.velocity);
+    std::printf(
+        "[constant velocity] frame %d (t %.2f): dynamic, gravity %.4f deg velocity %.4f "
+        "m/s\n",
+        i, w.frames[i].t_cam, e.gravity_deg, e.velocity);
     EXPECT_LT(e.gravity_deg, 1.0);
     EXPECT_LT(e.velocity, 0.05);
   }
@@ -404,6 +405,20 @@ TEST(DynamicInit, RejectsNoMotionTooFewFeaturesAndGarbage) {
       if (m.t > frames[3].t_cam) late.push_back(m);
     EXPECT_FALSE(init.initialize(late, frames, moving.rig, &s, &P0, &why));
     EXPECT_EQ(why, "IMU data does not cover the frame window");
+    // A 0.15 s dropout inside the window (core::collectImu's gap rule, kMaxImuGap = 0.1 s), and
+    // the same stream with only 0.08 s missing, which is bridged.
+    for (double hole : {0.15, 0.08}) {
+      std::deque<core::ImuSample> holed;
+      for (const auto& m : moving.imu)
+        if (!(m.t > 1.0 && m.t < 1.0 + hole)) holed.push_back(m);
+      const bool ok = init.initialize(holed, frames, moving.rig, &s, &P0, &why);
+      if (hole > 0.1) {
+        EXPECT_FALSE(ok);
+        EXPECT_EQ(why, "IMU data does not cover the frame window");
+      } else {
+        EXPECT_TRUE(ok) << why;
+      }
+    }
     EXPECT_FALSE(init.initialize(imu, {}, moving.rig, &s, &P0, &why));
     std::swap(frames[2], frames[3]);
     EXPECT_FALSE(init.initialize(imu, frames, moving.rig, &s, &P0, &why));
@@ -487,9 +502,9 @@ TEST(DynamicInit, OptionsValidateNamesTheBadField) {
 
 // (5) Full runs from a moving start: auto init (dynamic), no ground truth anywhere in the
 // filter; ATE after position + yaw alignment (roll/pitch are observable, so an initial gravity
-// error stays in the result). Measured 0.034-0.041 % (2 s window), bound 0.1 %. Reference: the same world run
-// from the perturbed true state (msckf_runner.h, sigma 0.29 deg / 2 cm/s; the system tests
-// bound that ATE at 0.05 %): the self-initialised run must stay within 2x of it.
+// error stays in the result). Measured 0.034-0.041 % (2 s window), bound 0.1 %. Reference: the same
+// world run from the perturbed true state (msckf_runner.h, sigma 0.29 deg / 2 cm/s; the system
+// tests bound that ATE at 0.05 %): the self-initialised run must stay within 2x of it.
 TEST(MsckfInit, FullRunFromMovingStartWithAutoInit) {
   for (uint64_t seed : {61, 62, 63}) {
     const World w = makeWorld(handheld(25.0, seed, true));
