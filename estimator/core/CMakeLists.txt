@@ -1,3 +1,3 @@
 esvio_library(NAME core
-  SOURCES so3.cpp pose.cpp events.cpp imu.cpp imu_interpolation.cpp camera.cpp rig.cpp
+  SOURCES so3.cpp pose.cpp events.cpp imu.cpp imu_interpolation.cpp umeyama.cpp camera.cpp rig.cpp
   DEPS Eigen3::Eigen)

@@ -1,9 +1,9 @@
 #include "estimator/eval/alignment.h"
 
-#include <Eigen/SVD>
 #include <cmath>
-#include <limits>
 #include <stdexcept>
+
+#include "estimator/core/umeyama.h"
 
 namespace esvio::eval {
 
@@ -20,10 +20,14 @@ AlignMethod parseAlignMethod(const std::string& name) {
 
 std::string toString(AlignMethod method) {
   switch (method) {
-    case AlignMethod::kNone: return "none";
-    case AlignMethod::kSe3: return "se3";
-    case AlignMethod::kSim3: return "sim3";
-    case AlignMethod::kPosYaw: return "posyaw";
+    case AlignMethod::kNone:
+      return "none";
+    case AlignMethod::kSe3:
+      return "se3";
+    case AlignMethod::kSim3:
+      return "sim3";
+    case AlignMethod::kPosYaw:
+      return "posyaw";
   }
   return "?";
 }
@@ -35,8 +39,7 @@ core::Pose Alignment::apply(const core::Pose& T_ItoE) const {
 namespace {
 
 void checkSizes(const std::vector<Vec3>& p_E, const std::vector<Vec3>& p_G) {
-  if (p_E.size() != p_G.size())
-    throw std::invalid_argument("alignment: point sets differ in size");
+  if (p_E.size() != p_G.size()) throw std::invalid_argument("alignment: point sets differ in size");
   if (p_E.empty()) throw std::invalid_argument("alignment: no points");
 }
 
@@ -51,47 +54,22 @@ Vec3 mean(const std::vector<Vec3>& p) {
 Alignment alignUmeyama(const std::vector<Vec3>& p_E, const std::vector<Vec3>& p_G,
                        bool with_scale) {
   checkSizes(p_E, p_G);
-  const double n = static_cast<double>(p_E.size());
-  // Eqs. (34)-(35): means; (36): variance of the source (estimate) points; (38): covariance
-  // Sigma_xy = 1/n sum (y - mu_y)(x - mu_x)^T with x = estimate, y = ground truth.
-  const Vec3 mu_E = mean(p_E);
-  const Vec3 mu_G = mean(p_G);
-  double sigma2_E = 0.0;
-  Mat3 Sigma = Mat3::Zero();
-  for (std::size_t i = 0; i < p_E.size(); ++i) {
-    const Vec3 dE = p_E[i] - mu_E;
-    sigma2_E += dE.squaredNorm();
-    Sigma.noalias() += (p_G[i] - mu_G) * dE.transpose();
+  // x = estimate, y = ground truth, as evo's umeyama_alignment.
+  core::Similarity sim;
+  switch (core::umeyama(p_E.data(), p_G.data(), p_E.size(), with_scale, &sim)) {
+    case core::UmeyamaResult::kOk:
+      break;
+    case core::UmeyamaResult::kRankDeficient:
+      throw std::runtime_error(
+          "degenerate trajectory for alignment (cross-covariance rank < 2: points on a line or "
+          "a single point)");
+    case core::UmeyamaResult::kZeroSpread:
+      throw std::runtime_error("degenerate estimate: zero spread for sim3");
   }
-  sigma2_E /= n;
-  Sigma /= n;
-
-  // SVD Sigma = U D V^T (text between eqs. 38 and 39). Rank m-1 = 2 is enough for a unique
-  // rotation; below that the problem is degenerate.
-  Eigen::JacobiSVD<Mat3> svd(Sigma, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Vec3 d = svd.singularValues();
-  int rank = 0;
-  for (int k = 0; k < 3; ++k)
-    if (d(k) > std::numeric_limits<double>::epsilon()) ++rank;
-  if (rank < 2)
-    throw std::runtime_error(
-        "degenerate trajectory for alignment (cross-covariance rank < 2: points on a line or "
-        "a single point)");
-
-  // Eq. (43): S = diag(1, 1, -1) when det(U) det(V) < 0, which makes R a proper rotation (the
-  // reflection case of Kabsch/Umeyama); eq. (40): R = U S V^T.
-  const Mat3& U = svd.matrixU();
-  const Mat3& V = svd.matrixV();
-  Vec3 S = Vec3::Ones();
-  if (U.determinant() * V.determinant() < 0.0) S(2) = -1.0;
-
   Alignment a;
-  a.R_EtoG = U * S.asDiagonal() * V.transpose();
-  if (with_scale) {
-    if (!(sigma2_E > 0.0)) throw std::runtime_error("degenerate estimate: zero spread for sim3");
-    a.scale = d.dot(S) / sigma2_E;  // eq. (42): c = tr(D S) / sigma_x^2
-  }
-  a.p_EinG = mu_G - a.scale * (a.R_EtoG * mu_E);  // eq. (41)
+  a.R_EtoG = sim.R;
+  a.p_EinG = sim.t;
+  a.scale = sim.scale;
   return a;
 }
 
@@ -114,10 +92,15 @@ Alignment alignPosYaw(const std::vector<Vec3>& p_E, const std::vector<Vec3>& p_G
 
 Alignment align(AlignMethod method, const std::vector<Vec3>& p_E, const std::vector<Vec3>& p_G) {
   switch (method) {
-    case AlignMethod::kNone: checkSizes(p_E, p_G); return Alignment{};
-    case AlignMethod::kSe3: return alignUmeyama(p_E, p_G, false);
-    case AlignMethod::kSim3: return alignUmeyama(p_E, p_G, true);
-    case AlignMethod::kPosYaw: return alignPosYaw(p_E, p_G);
+    case AlignMethod::kNone:
+      checkSizes(p_E, p_G);
+      return Alignment{};
+    case AlignMethod::kSe3:
+      return alignUmeyama(p_E, p_G, false);
+    case AlignMethod::kSim3:
+      return alignUmeyama(p_E, p_G, true);
+    case AlignMethod::kPosYaw:
+      return alignPosYaw(p_E, p_G);
   }
   throw std::invalid_argument("alignment: bad method");
 }

@@ -3,9 +3,10 @@
 // matched positions, so that p_G ~= s * R_EtoG * p_E + p_EinG.
 //  * kSe3 / kSim3: Umeyama, "Least-squares estimation of transformation parameters between two
 //    point patterns", IEEE PAMI 13(4), 1991, eqs. (34)-(43), as evo's umeyama_alignment uses it
-//    (x = estimate, y = ground truth; kSim3 is evo_ape --correct_scale).
+//    (x = estimate, y = ground truth; kSim3 is evo_ape --correct_scale); core/umeyama.h.
 //  * kPosYaw: translation + rotation about gravity (z) only, scale 1: for VIO, whose roll and
-//    pitch are observable, as OpenVINS' ov_eval "posyaw" (Zhang & Scaramuzza, IROS 2018, eq. 17-18).
+//    pitch are observable, as OpenVINS' ov_eval "posyaw" (Zhang & Scaramuzza, IROS 2018, eq.
+//    17-18).
 //  * kNone: identity.
 #include <string>
 #include <vector>

@@ -1,11 +1,11 @@
 #include "estimator/msckf/dynamic_init_sfm.h"
 
 #include <Eigen/Dense>
-#include <Eigen/Geometry>
 #include <cmath>
 #include <cstdio>
 #include <random>
 
+#include "estimator/core/umeyama.h"
 #include "estimator/msckf/dynamic_init_ba.h"
 
 namespace esvio::msckf::dyninit {
@@ -123,12 +123,13 @@ std::string StereoSfm::poseIncrementally() {
         const size_t a = rng() % m, b = rng() % m, c = rng() % m;
         if (a == b || b == c || a == c) continue;
         if ((src[b] - src[a]).cross(src[c] - src[a]).norm() < 1e-4) continue;  // collinear
-        Eigen::Matrix3d S, D;
-        S << src[a], src[b], src[c];
-        D << dst[a], dst[b], dst[c];
-        const Eigen::Matrix4d T = Eigen::umeyama(S, D, false);  // D = R S + t
-        if (!T.allFinite()) continue;
-        const Pose hyp(Mat3(T.topLeftCorner<3, 3>()), Vec3(T.topRightCorner<3, 1>()));
+        const Vec3 S[3] = {src[a], src[b], src[c]};
+        const Vec3 D[3] = {dst[a], dst[b], dst[c]};
+        core::Similarity T;  // D = R S + t
+        if (core::umeyama(S, D, 3, false, &T) != core::UmeyamaResult::kOk || !T.R.allFinite() ||
+            !T.t.allFinite())
+          continue;
+        const Pose hyp(T.R, T.t);
         const int cnt = geo.countInliers(po, hyp, opt_.inlier_px);
         if (cnt > best_n) {
           best_n = cnt;

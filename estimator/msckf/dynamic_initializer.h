@@ -5,12 +5,12 @@
 //  1. Vision (frame W = left camera of the oldest frame of the window): every stereo-matched
 //     feature of a frame is triangulated in its left camera (two-ray least squares + Gauss-Newton
 //     on the pixel error of both cameras). Frame k's pose T_WtoC0 comes from the map points it
-//     sees: RANSAC over 3-point Horn/Umeyama hypotheses from the 3D-3D pairs (points of the map
-//     against the frame's own stereo points; the previous pose is one more hypothesis), scored by
-//     pixel reprojection in both cameras, then robust Gauss-Newton on the reprojection error.
-//     After each frame its points are re-intersected with all their views; at the end a bundle
-//     adjustment (Levenberg-Marquardt, Schur complement on the points, the oldest frame fixed as
-//     the gauge) refines all poses and points jointly.
+//     sees: RANSAC over 3-point Umeyama hypotheses (core/umeyama.h) from the 3D-3D pairs (points of
+//     the map against the frame's own stereo points; the previous pose is one more hypothesis),
+//     scored by pixel reprojection in both cameras, then robust Gauss-Newton on the reprojection
+//     error. After each frame its points are re-intersected with all their views; at the end a
+//     bundle adjustment (Levenberg-Marquardt, Schur complement on the points, the oldest frame
+//     fixed as the gauge) refines all poses and points jointly.
 //  2. Gyro bias: IMU poses T_ItoW = T_C0toW T_ItoC0; for each consecutive pair the gyro-integrated
 //     rotation (Propagator::step, the filter's own discrete model) must equal the vision relative
 //     rotation: Log(dR_imu(bg)^T dR_vis) = J_bg dbg, J_bg = d dtheta / d bg of the integration
