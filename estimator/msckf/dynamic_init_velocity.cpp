@@ -29,7 +29,7 @@ std::string solveVelocityGravity(const std::vector<Preintegrated>& pre,
     const Mat3 Rk = T_ItoW[k].R();
     const double wp = 1.0 / opt.sigma_vision_position;
     // Without ba in the unknowns its prior enters the velocity rows as noise.
-    const double sb = opt.estimate_ba ? 0.0 : opt.sigma_ba;
+    const double sb = opt.estimate_ba ? 0.0 : opt.prior.sigma_ba;
     const double wv = 1.0 / std::sqrt(sa * sa * dt + sb * sb * dt * dt + 1e-12);
     const int r0 = 6 * k;
     // p_{k+1} - p_k - R_k dp0 = v_k dt + g dt^2 / 2 + R_k J_p_ba ba
@@ -46,7 +46,7 @@ std::string solveVelocityGravity(const std::vector<Preintegrated>& pre,
       A.block<3, 3>(r0 + 3, nba) = -wv * Rk * pre[k].J_v_ba;
     }
   }
-  if (nb) A.block<3, 3>(6 * (n - 1), nba) = Mat3::Identity() / opt.sigma_ba;
+  if (nb) A.block<3, 3>(6 * (n - 1), nba) = Mat3::Identity() / opt.prior.sigma_ba;
   Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(A);
   if (qr.rank() < A.cols()) return "velocity / gravity least squares is rank deficient";
   Eigen::VectorXd x = qr.solve(y);

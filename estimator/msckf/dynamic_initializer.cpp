@@ -42,10 +42,7 @@ std::string DynamicInitializerOptions::validate() const {
   if (!pos(max_gravity_error)) return "max_gravity_error: must be > 0";
   if (!pos(sigma_vision_position)) return "sigma_vision_position: must be > 0";
   if (!nonneg(max_imu_extrapolation)) return "max_imu_extrapolation: must be >= 0";
-  if (std::string e = validatePriorStds(sigma_tilt, sigma_yaw, sigma_position, sigma_velocity,
-                                        sigma_bg, sigma_ba);
-      !e.empty())
-    return e;
+  if (std::string e = prior.validate(); !e.empty()) return e;
   return "";
 }
 
@@ -204,8 +201,7 @@ bool DynamicInitializer::initialize(const std::deque<core::ImuSample>& imu,
       !s.ba.allFinite())
     return fail("non-finite initial state");
   *imu_state = s;
-  *P0 = gravityAlignedPrior(R_GtoI, opt_.sigma_tilt, opt_.sigma_yaw, opt_.sigma_position,
-                            opt_.sigma_velocity, opt_.sigma_bg, opt_.sigma_ba);
+  *P0 = gravityAlignedPrior(R_GtoI, opt_.prior);
   rep.g_W = vg.g_W;
   for (int k = 0; k < n; ++k) {
     rep.t_imu.push_back(fd[k].t_imu);

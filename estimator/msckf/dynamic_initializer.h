@@ -47,6 +47,7 @@
 #include "estimator/core/imu.h"
 #include "estimator/core/rig.h"
 #include "estimator/msckf/feature_database.h"
+#include "estimator/msckf/prior_stds.h"
 #include "estimator/msckf/state.h"
 
 namespace esvio::msckf {
@@ -91,14 +92,11 @@ struct DynamicInitializerOptions {
   double max_gravity_error = 0.5;        ///< m/s^2, | |g_W| - g | of the unconstrained solution
   double sigma_vision_position = 0.003;  ///< m, weight of the position rows of step 3
   double max_imu_extrapolation = 0.02;   ///< s the first / last IMU sample may be held
-  // Prior standard deviations of the output (measured errors: see the README).
-  double sigma_tilt = 0.006;     ///< rad, roll/pitch
-  double sigma_yaw = 1e-3;       ///< rad (gauge freedom)
-  double sigma_position = 1e-3;  ///< m (gauge freedom)
-  double sigma_velocity = 0.03;  ///< m/s
-  double sigma_bg = 0.003;       ///< rad/s
-  double sigma_ba = 0.05;        ///< m/s^2: prior of ba (zero mean) in step 3 and in P0
-  /// Estimate ba in step 3 (with the sigma_ba prior); off: ba = 0 and its prior is noise of
+  /// Prior standard deviations of the output (measured errors: see the README): tilt 6 mrad,
+  /// velocity 3 cm/s, bg 3e-3 rad/s, yaw and position 1e-3 (gauge), ba 0.05 m/s^2 (also the
+  /// zero-mean prior of ba in step 3).
+  PriorStds prior{.sigma_tilt = 0.006, .sigma_velocity = 0.03, .sigma_bg = 0.003};
+  /// Estimate ba in step 3 (with the prior.sigma_ba prior); off: ba = 0 and its prior is noise of
   /// the velocity rows.
   bool estimate_ba = true;
   /// Empty when valid, else "field: reason".

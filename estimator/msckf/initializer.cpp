@@ -42,25 +42,9 @@ std::string InitializerOptions::validate() const {
   if (!(std::isfinite(max_rest_disparity_px) && max_rest_disparity_px >= 0.0))
     return "max_rest_disparity_px: must be >= 0";
   if (min_rest_disparity_features < 1) return "min_rest_disparity_features: must be >= 1";
-  if (std::string e = validatePriorStds(sigma_tilt, sigma_yaw, sigma_position, sigma_velocity,
-                                        sigma_bg, sigma_ba);
-      !e.empty())
-    return e;
+  if (std::string e = prior.validate(); !e.empty()) return e;
   const std::string e = dynamic.validate();
   if (!e.empty()) return "dynamic." + e;
-  return "";
-}
-
-std::string validatePriorStds(double sigma_tilt, double sigma_yaw, double sigma_position,
-                              double sigma_velocity, double sigma_bg, double sigma_ba) {
-  const std::pair<const char*, double> stds[] = {{"sigma_tilt", sigma_tilt},
-                                                 {"sigma_yaw", sigma_yaw},
-                                                 {"sigma_position", sigma_position},
-                                                 {"sigma_velocity", sigma_velocity},
-                                                 {"sigma_bg", sigma_bg},
-                                                 {"sigma_ba", sigma_ba}};
-  for (const auto& [name, v] : stds)
-    if (!(std::isfinite(v) && v > 0.0)) return std::string(name) + ": must be > 0";
   return "";
 }
 
@@ -77,9 +61,10 @@ Mat3 gravityAlignedR_GtoI(const Vec3& up_in_I) {
   return R_GtoI;
 }
 
-Mat15 gravityAlignedPrior(const Mat3& R_GtoI, double sigma_tilt, double sigma_yaw,
-                          double sigma_position, double sigma_velocity, double sigma_bg,
-                          double sigma_ba) {
+Mat15 gravityAlignedPrior(const Mat3& R_GtoI, const PriorStds& stds) {
+  const double sigma_tilt = stds.sigma_tilt, sigma_yaw = stds.sigma_yaw;
+  const double sigma_position = stds.sigma_position, sigma_velocity = stds.sigma_velocity;
+  const double sigma_bg = stds.sigma_bg, sigma_ba = stds.sigma_ba;
   // Roll/pitch about G's horizontal axes, yaw about G's z. In the right-perturbation (IMU-frame)
   // error dtheta_I = R_GtoI dtheta_G.
   Mat3 Pth_G = Mat3::Zero();
@@ -129,8 +114,7 @@ bool StaticInitializer::initialize(const std::deque<core::ImuSample>& buf, doubl
   s.q_ItoG = Quat(Mat3(R_GtoI.transpose())).normalized();
   s.bg = w_mean;
   *imu = s;
-  *P0 = gravityAlignedPrior(R_GtoI, opt_.sigma_tilt, opt_.sigma_yaw, opt_.sigma_position,
-                            opt_.sigma_velocity, opt_.sigma_bg, opt_.sigma_ba);
+  *P0 = gravityAlignedPrior(R_GtoI, opt_.prior);
   return true;
 }
 

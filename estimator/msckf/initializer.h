@@ -14,6 +14,7 @@
 
 #include "estimator/core/imu.h"
 #include "estimator/msckf/dynamic_initializer.h"
+#include "estimator/msckf/prior_stds.h"
 #include "estimator/msckf/state.h"
 
 namespace esvio::msckf {
@@ -33,9 +34,9 @@ const char* toString(InitMethod m);
 struct InitializerOptions {
   InitMode mode = InitMode::kAuto;
   // Static initialiser.
-  double window = 1.0;           ///< s of IMU data averaged
-  double max_accel_std = 0.08;   ///< m/s^2; above: moving, no initialisation
-  double max_gyro_std = 0.02;    ///< rad/s
+  double window = 1.0;          ///< s of IMU data averaged
+  double max_accel_std = 0.08;  ///< m/s^2; above: moving, no initialisation
+  double max_gyro_std = 0.02;   ///< rad/s
   /// Image check of the at-rest decision (the IMU cannot tell rest from constant velocity): mean
   /// left-camera pixel motion of the features shared by the oldest and the newest frame of the
   /// static window. Above it the rig is moving and the static initialiser is not used. 1 px
@@ -43,12 +44,9 @@ struct InitializerOptions {
   /// 0 disables the check (IMU only).
   double max_rest_disparity_px = 4.0;
   int min_rest_disparity_features = 10;  ///< fewer shared features: the check does not apply
-  double sigma_tilt = 0.02;      ///< rad, prior std of roll/pitch
-  double sigma_yaw = 1e-3;       ///< rad, prior std of yaw (gauge freedom)
-  double sigma_position = 1e-3;  ///< m (gauge freedom)
-  double sigma_velocity = 0.02;  ///< m/s
-  double sigma_bg = 0.005;       ///< rad/s
-  double sigma_ba = 0.05;        ///< m/s^2
+  /// Prior stds of the static initialiser's state (tilt 0.02 rad, velocity 0.02 m/s, bg 0.005
+  /// rad/s, ba 0.05 m/s^2, yaw / position 1e-3: the PriorStds defaults).
+  PriorStds prior;
   /// Dynamic initialiser (window of frames, rejection thresholds and its own prior stds).
   DynamicInitializerOptions dynamic;
   std::string validate() const;
@@ -59,17 +57,10 @@ struct InitializerOptions {
 /// (I's y axis if x is nearly vertical), i.e. yaw = 0 in the convention of both initialisers.
 Mat3 gravityAlignedR_GtoI(const Vec3& up_in_I);
 
-/// Empty when every prior std of gravityAlignedPrior is finite and > 0, else "sigma_<name>: must
-/// be > 0" for the first bad one (the options of both initialisers use these names).
-std::string validatePriorStds(double sigma_tilt, double sigma_yaw, double sigma_position,
-                              double sigma_velocity, double sigma_bg, double sigma_ba);
-
 /// 15x15 prior in the IMU error order with roll/pitch std `sigma_tilt` and yaw std `sigma_yaw`
 /// about G's axes (mapped into the right-perturbation IMU-frame error: dtheta_I = R_GtoI
 /// dtheta_G), and isotropic stds for position, velocity and the biases.
-Mat15 gravityAlignedPrior(const Mat3& R_GtoI, double sigma_tilt, double sigma_yaw,
-                          double sigma_position, double sigma_velocity, double sigma_bg,
-                          double sigma_ba);
+Mat15 gravityAlignedPrior(const Mat3& R_GtoI, const PriorStds& stds);
 
 class StaticInitializer {
  public:

@@ -59,8 +59,13 @@ bool Msckf::feedImu(const core::ImuSample& m) {
 }
 
 void Msckf::initialize(const ImuState& imu, const Mat15& P0) {
-  state_ = State(opt_.state, rig_, imu, P0, opt_.sigma_ext_rot, opt_.sigma_ext_pos,
-                 opt_.sigma_focal_center, opt_.sigma_distortion, opt_.sigma_time_offset);
+  CalibrationPriorStds calib;
+  calib.sigma_ext_rot = opt_.sigma_ext_rot;
+  calib.sigma_ext_pos = opt_.sigma_ext_pos;
+  calib.sigma_focal_center = opt_.sigma_focal_center;
+  calib.sigma_distortion = opt_.sigma_distortion;
+  calib.sigma_time_offset = opt_.sigma_time_offset;
+  state_ = State(opt_.state, rig_, imu, P0, calib);
   initialized_ = true;
   monitor_.start(imu);
   last_visual_t_ = imu.t;

@@ -15,9 +15,12 @@ ImuState ImuState::boxplus(const Vec15& dx) const {
 }
 
 State::State(const StateOptions& opt, const core::RigCalibration& rig, const ImuState& imu0,
-             const Mat15& P_imu, double sigma_ext_rot, double sigma_ext_pos,
-             double sigma_focal_center, double sigma_distortion, double sigma_time_offset)
+             const Mat15& P_imu, const CalibrationPriorStds& calib)
     : imu(imu0), imu_fej(imu0), opt_(opt), imu_noise_(rig.imu) {
+  const double sigma_ext_rot = calib.sigma_ext_rot, sigma_ext_pos = calib.sigma_ext_pos;
+  const double sigma_focal_center = calib.sigma_focal_center;
+  const double sigma_distortion = calib.sigma_distortion;
+  const double sigma_time_offset = calib.sigma_time_offset;
   P = P_imu;
   dt_cam_imu = rig.timeshift_cam_imu;
   for (int i = 0; i < 2; ++i) {

@@ -23,6 +23,7 @@
 
 #include "estimator/core/pose.h"
 #include "estimator/core/rig.h"
+#include "estimator/msckf/prior_stds.h"
 
 namespace esvio::msckf {
 
@@ -55,7 +56,7 @@ struct ImuState {
 };
 
 struct Clone {
-  Pose T_ItoG;      ///< IMU pose at IMU time key + dt_cam_imu
+  Pose T_ItoG;  ///< IMU pose at IMU time key + dt_cam_imu
   Block block;
   Pose T_ItoG_fej;  ///< first estimate (the propagated pose at cloning, never updated)
 };
@@ -91,11 +92,9 @@ class State {
  public:
   State() = default;
   /// IMU block at offset 0 with covariance P_imu; calibration blocks appended after it with the
-  /// given prior standard deviations (only those the options enable).
+  /// prior standard deviations `calib` (only the blocks the options enable).
   State(const StateOptions& opt, const core::RigCalibration& rig, const ImuState& imu,
-        const Mat15& P_imu, double sigma_ext_rot = 0.0, double sigma_ext_pos = 0.0,
-        double sigma_focal_center = 0.0, double sigma_distortion = 0.0,
-        double sigma_time_offset = 0.0);
+        const Mat15& P_imu, const CalibrationPriorStds& calib = {});
 
   const StateOptions& options() const { return opt_; }
 
@@ -103,7 +102,7 @@ class State {
   /// First estimate of imu at imu.t: the propagated value before any update (FEJ).
   ImuState imu_fej;
   Block imu_block{0, 15};
-  std::map<double, Clone> clones;          ///< keyed by camera timestamp
+  std::map<double, Clone> clones;           ///< keyed by camera timestamp
   std::map<uint64_t, MapPoint> map_points;  ///< empty until the voxel-map update plugs in
   CameraState cam[2];
   double dt_cam_imu = 0.0;

@@ -169,6 +169,20 @@ class Scope {
         [cat, m](const PipelineOptions& o, const RunnerOptions& r) { return &(cat(o, r)->*m); });
   }
 
+  /// A nested struct whose fields are keys of this scope, without a key level of its own: the
+  /// initialisers' msckf::PriorStds keep the keys they had as flat fields
+  /// (msckf.initializer.sigma_tilt, msckf.initializer.dynamic.sigma_tilt).
+  template <class C>
+  Scope<C> inlined(C S::*m, const char* name, const char* header) {
+    declare(m);
+    At at = at_;
+    ConstAt cat = cat_;
+    return Scope<C>(
+        t_, prefix_, name, header, runner_,
+        [at, m](PipelineOptions* o, RunnerOptions* r) { return &(at(o, r)->*m); },
+        [cat, m](const PipelineOptions& o, const RunnerOptions& r) { return &(cat(o, r)->*m); });
+  }
+
   /// A field that is deliberately not a key.
   template <class F>
   void exclude(const char* key, F S::*m, const char* why) {
@@ -304,6 +318,16 @@ void declareMapPoints(Scope<msckf::MapPointOptions>& mp) {
            &printFullVoxel);
 }
 
+void declarePriorStds(Scope<msckf::PriorStds>& p) {
+  using P = msckf::PriorStds;
+  p.number("sigma_tilt", &P::sigma_tilt);
+  p.number("sigma_yaw", &P::sigma_yaw);
+  p.number("sigma_position", &P::sigma_position);
+  p.number("sigma_velocity", &P::sigma_velocity);
+  p.number("sigma_bg", &P::sigma_bg);
+  p.number("sigma_ba", &P::sigma_ba);
+}
+
 void declareInitializer(Scope<msckf::InitializerOptions>& in) {
   using I = msckf::InitializerOptions;
   in.choice("mode", &I::mode, "auto, static or dynamic", &parseMsckfInitMode, &printMsckfInitMode);
@@ -312,12 +336,10 @@ void declareInitializer(Scope<msckf::InitializerOptions>& in) {
   in.number("max_gyro_std", &I::max_gyro_std);
   in.number("max_rest_disparity_px", &I::max_rest_disparity_px);
   in.integer("min_rest_disparity_features", &I::min_rest_disparity_features);
-  in.number("sigma_tilt", &I::sigma_tilt);
-  in.number("sigma_yaw", &I::sigma_yaw);
-  in.number("sigma_position", &I::sigma_position);
-  in.number("sigma_velocity", &I::sigma_velocity);
-  in.number("sigma_bg", &I::sigma_bg);
-  in.number("sigma_ba", &I::sigma_ba);
+  {
+    auto p = in.inlined(&I::prior, "PriorStds", "estimator/msckf/prior_stds.h");
+    declarePriorStds(p);
+  }
   using D = msckf::DynamicInitializerOptions;
   auto d = in.nest("dynamic", &I::dynamic, "DynamicInitializerOptions",
                    "estimator/msckf/dynamic_initializer.h");
@@ -344,12 +366,10 @@ void declareInitializer(Scope<msckf::InitializerOptions>& in) {
   d.number("max_gravity_error", &D::max_gravity_error);
   d.number("sigma_vision_position", &D::sigma_vision_position);
   d.number("max_imu_extrapolation", &D::max_imu_extrapolation);
-  d.number("sigma_tilt", &D::sigma_tilt);
-  d.number("sigma_yaw", &D::sigma_yaw);
-  d.number("sigma_position", &D::sigma_position);
-  d.number("sigma_velocity", &D::sigma_velocity);
-  d.number("sigma_bg", &D::sigma_bg);
-  d.number("sigma_ba", &D::sigma_ba);
+  {
+    auto p = d.inlined(&D::prior, "PriorStds", "estimator/msckf/prior_stds.h");
+    declarePriorStds(p);
+  }
   d.flag("estimate_ba", &D::estimate_ba);
 }
 

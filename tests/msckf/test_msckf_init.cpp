@@ -489,7 +489,7 @@ TEST(DynamicInit, OptionsValidateNamesTheBadField) {
   mo.initializer.dynamic.min_frames = 1;
   EXPECT_EQ(mo.validate().rfind("initializer.dynamic.min_frames", 0), 0u) << mo.validate();
   mo = {};
-  mo.initializer.dynamic.sigma_velocity = NAN;
+  mo.initializer.dynamic.prior.sigma_velocity = NAN;
   EXPECT_EQ(mo.validate().rfind("initializer.dynamic.sigma_velocity", 0), 0u);
   mo = {};
   mo.initializer.dynamic.min_span = mo.initializer.dynamic.window + 0.1;

@@ -49,9 +49,9 @@ Eigen::MatrixXd randomSpd(std::mt19937& g, int n, double scale) {
 TEST(ChiSquare, QuantilesMatchReferenceValues) {
   // Reference 95 % quantiles; even dof verified independently with the closed form
   // P(m, y) = 1 - e^-y sum_{j<m} y^j / j! in 50-digit decimal arithmetic.
-  const std::pair<int, double> ref[] = {{1, 3.841458820694124},  {2, 5.991464547107979},
-                                        {3, 7.814727903251178},  {4, 9.487729036781154},
-                                        {10, 18.307038053275146}, {50, 67.504806549541200},
+  const std::pair<int, double> ref[] = {{1, 3.841458820694124},    {2, 5.991464547107979},
+                                        {3, 7.814727903251178},    {4, 9.487729036781154},
+                                        {10, 18.307038053275146},  {50, 67.504806549541200},
                                         {100, 124.342113404004082}};
   ChiSquareTable table(0.95, 200);
   for (const auto& [k, q] : ref) {
@@ -232,7 +232,8 @@ TEST(State, CloneTimeOffsetJacobianMatchesFiniteDifferences) {
   const double t0 = w.imu.front().t + 0.5, tc = t0 + 1.0;
   StateOptions so;
   so.calib_time_offset = true;
-  State s(so, w.rig, w.trueState(t0), Mat15::Identity() * 1e-4, 0, 0, 0, 0, 1e-3);
+  State s(so, w.rig, w.trueState(t0), Mat15::Identity() * 1e-4,
+          CalibrationPriorStds{.sigma_time_offset = 1e-3});
   Vec3 w_hat;
   ASSERT_TRUE(prop.propagateTo(s, tc, &w_hat));
   ASSERT_TRUE(s.augmentClone(tc, w_hat));
@@ -260,8 +261,12 @@ TEST(State, MarginalizeRemovesRowsAndShiftsOffsets) {
   std::mt19937 g(11);
   StateOptions so;
   so.calib_extrinsics = so.calib_intrinsics = so.calib_time_offset = true;
-  State s(so, test::makeRig(), randomImu(g), Mat15::Identity() * 0.01, 0.01, 0.01, 1, 0.01,
-          0.001);
+  State s(so, test::makeRig(), randomImu(g), Mat15::Identity() * 0.01,
+          CalibrationPriorStds{.sigma_ext_rot = 0.01,
+                               .sigma_ext_pos = 0.01,
+                               .sigma_focal_center = 1,
+                               .sigma_distortion = 0.01,
+                               .sigma_time_offset = 0.001});
   for (int k = 0; k < 4; ++k) {
     s.imu.p_IinG += Vec3(0.1, 0, 0);
     ASSERT_TRUE(s.augmentClone(k * 0.1, Vec3(0.1, 0.2, 0.3)));
@@ -297,7 +302,11 @@ TEST(Measurement, JacobiansMatchFiniteDifferences) {
   StateOptions so;
   so.calib_extrinsics = so.calib_intrinsics = true;
   for (int trial = 0; trial < 10; ++trial) {
-    State s(so, test::makeRig(), randomImu(g), Mat15::Identity(), 1, 1, 1, 1);
+    State s(so, test::makeRig(), randomImu(g), Mat15::Identity(),
+            CalibrationPriorStds{.sigma_ext_rot = 1,
+                                 .sigma_ext_pos = 1,
+                                 .sigma_focal_center = 1,
+                                 .sigma_distortion = 1});
     s.imu.q_ItoG = core::expQuat(rnd(g, 1.0));
     ASSERT_TRUE(s.augmentClone(1.0, Vec3::Zero()));
     const int cam = trial % 2;
@@ -345,11 +354,15 @@ struct Scene {
   FeatureTrack f;
   Vec3 p_FinG;
 };
+const CalibrationPriorStds kSceneCalibStds{.sigma_ext_rot = 1e-3,
+                                           .sigma_ext_pos = 1e-3,
+                                           .sigma_focal_center = 0.5,
+                                           .sigma_distortion = 1e-3};
+
 Scene makeScene(int clones, double spacing, const Vec3& p_FinG, bool calib = false) {
   StateOptions so;
   so.calib_extrinsics = so.calib_intrinsics = calib;
-  Scene sc{State(so, test::makeRig(), ImuState{}, Mat15::Identity() * 1e-4, 1e-3, 1e-3, 0.5,
-                 1e-3),
+  Scene sc{State(so, test::makeRig(), ImuState{}, Mat15::Identity() * 1e-4, kSceneCalibStds),
            FeatureTrack{}, p_FinG};
   sc.f.id = 1;
   for (int k = 0; k < clones; ++k) {
@@ -517,8 +530,8 @@ TEST(UpdaterMsckf, InformationCompressionEqualsQr) {
           if (i % 5 == 0 && cam == 1 && t > 0.3) continue;  // right camera lost
           core::Vec2 uv;
           if (projectFeature(c.T_ItoG, sc.s.cam[cam], pf, &uv))
-            db.add(FeatureObservation{static_cast<uint64_t>(i + 1), cam,
-                                      uv + rnd(g, 1.0).head<2>(), t});
+            db.add(FeatureObservation{static_cast<uint64_t>(i + 1), cam, uv + rnd(g, 1.0).head<2>(),
+                                      t});
         }
       ids.push_back(i + 1);
     }
@@ -571,7 +584,7 @@ TEST(UpdaterMsckf, BlockGateEqualsDenseGateAndProjectedDefinition) {
       StateOptions so;
       so.calib_extrinsics = so.calib_intrinsics = calib;
       so.fej = true;
-      State s2(so, test::makeRig(), ImuState{}, Mat15::Identity() * 1e-4, 1e-3, 1e-3, 0.5, 1e-3);
+      State s2(so, test::makeRig(), ImuState{}, Mat15::Identity() * 1e-4, kSceneCalibStds);
       s2.clones = sc.s.clones;
       s2.P = sc.s.P;
       for (auto& [t, c] : s2.clones) c.T_ItoG_fej.p += rnd(g, 0.01);
@@ -589,7 +602,7 @@ TEST(UpdaterMsckf, BlockGateEqualsDenseGateAndProjectedDefinition) {
       for (const auto& [t, c] : sc.s.clones) {
         for (int cam = 0; cam < 2; ++cam) {
           if ((i + k) % 4 == 1 && cam == 1) continue;  // right camera lost in some clones
-          if (i == 5 && k == 0) continue;               // not seen from the first clone
+          if (i == 5 && k == 0) continue;              // not seen from the first clone
           core::Vec2 uv;
           if (!projectFeature(c.T_ItoG, sc.s.cam[cam], pf, &uv)) continue;
           f.obs[t].uv[cam] = uv + 1.5 * core::Vec2(N(g), N(g));
@@ -628,7 +641,7 @@ TEST(KeyframePolicy, ParallaxThreshold) {
   std::map<uint64_t, core::Vec2> a, b, c;
   for (uint64_t i = 0; i < 20; ++i) {
     a[i] = core::Vec2(10.0 * i, 5.0);
-    b[i] = a[i] + core::Vec2(12.0, 9.0);  // 15 px
+    b[i] = a[i] + core::Vec2(12.0, 9.0);   // 15 px
     c[i] = a[i] + core::Vec2(20.0, 15.0);  // 25 px
   }
   EXPECT_TRUE(kp.isKeyframe(a));  // no keyframe yet
@@ -676,4 +689,50 @@ TEST(StaticInitializer, GravityAndGyroBiasFromRest) {
   EXPECT_FALSE(init.initialize(buf, 1.9, 9.81, &x, &P0, &why));
   EXPECT_EQ(why, "accelerometer not at rest");
   EXPECT_FALSE(init.initialize(buf, 0.5, 9.81, &x, &P0, &why));  // window not filled
+}
+
+// Prior stds are named fields (issue 17: they were positional doubles defaulting to 0).
+TEST(PriorStds, ValidateNamesTheFieldAndThePriorsUseEveryStd) {
+  PriorStds p;
+  EXPECT_EQ(p.validate(), "");
+  p.sigma_bg = 0.0;
+  EXPECT_EQ(p.validate(), "sigma_bg: must be > 0");
+  p.sigma_bg = 0.005;
+  p.sigma_tilt = NAN;
+  EXPECT_EQ(p.validate(), "sigma_tilt: must be > 0");
+  p = PriorStds{.sigma_tilt = 0.1,
+                .sigma_yaw = 0.2,
+                .sigma_position = 0.3,
+                .sigma_velocity = 0.4,
+                .sigma_bg = 0.5,
+                .sigma_ba = 0.6};
+  const Mat15 P0 = gravityAlignedPrior(Mat3::Identity(), p);
+  const double expect[15] = {0.01, 0.01, 0.04, 0.09, 0.09, 0.09, 0.16, 0.16,
+                             0.16, 0.25, 0.25, 0.25, 0.36, 0.36, 0.36};
+  for (int i = 0; i < 15; ++i) EXPECT_DOUBLE_EQ(P0(i, i), expect[i]) << i;
+  EXPECT_EQ((P0 - Mat15(P0.diagonal().asDiagonal())).norm(), 0.0);
+
+  CalibrationPriorStds c;
+  EXPECT_EQ(c.validate(), "");
+  c.sigma_time_offset = -1.0;
+  EXPECT_EQ(c.validate(), "sigma_time_offset: must be > 0");
+  c = CalibrationPriorStds{.sigma_ext_rot = 0.1,
+                           .sigma_ext_pos = 0.2,
+                           .sigma_focal_center = 3.0,
+                           .sigma_distortion = 0.4,
+                           .sigma_time_offset = 0.5};
+  StateOptions so;
+  so.calib_extrinsics = so.calib_intrinsics = so.calib_time_offset = true;
+  const State s(so, test::makeRig(), ImuState{}, Mat15::Identity(), c);
+  for (int i = 0; i < 2; ++i) {
+    const int e = s.cam[i].extrinsics.offset, k = s.cam[i].intrinsics.offset;
+    EXPECT_DOUBLE_EQ(s.P(e, e), 0.01);
+    EXPECT_DOUBLE_EQ(s.P(e + 5, e + 5), 0.04);
+    EXPECT_DOUBLE_EQ(s.P(k, k), 9.0);
+    EXPECT_DOUBLE_EQ(s.P(k + 7, k + 7), 0.16);
+  }
+  EXPECT_DOUBLE_EQ(s.P(s.time_offset.offset, s.time_offset.offset), 0.25);
+  // The default calibration prior is not zero (the old positional defaults were).
+  const State d(so, test::makeRig(), ImuState{}, Mat15::Identity());
+  EXPECT_DOUBLE_EQ(d.P(d.time_offset.offset, d.time_offset.offset), 1e-4);
 }

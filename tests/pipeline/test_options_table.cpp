@@ -50,13 +50,26 @@ TEST(OptionsTable, EveryFieldOfEveryOptionsStructIsDeclared) {
     names.insert(c.name);
   }
   // The whole tree: the pipeline's, the runner's, and every nested struct.
-  EXPECT_EQ(names, (std::set<std::string>{
-                       "PipelineOptions", "RunnerOptions", "GroundTruthInitOptions",
-                       "EventFrontendOptions", "TimeSurfaceOptions", "StereoTrackerOptions",
-                       "MsckfOptions", "StateOptions", "PropagatorOptions", "UpdaterOptions",
-                       "TriangulatorOptions", "KeyframeOptions", "InitializerOptions",
-                       "DynamicInitializerOptions", "MapPointOptions", "VoxelMapOptions",
-                       "SelectionOptions", "ManagementOptions", "FaultOptions"}));
+  EXPECT_EQ(names, (std::set<std::string>{"PipelineOptions",
+                                          "RunnerOptions",
+                                          "GroundTruthInitOptions",
+                                          "EventFrontendOptions",
+                                          "TimeSurfaceOptions",
+                                          "StereoTrackerOptions",
+                                          "MsckfOptions",
+                                          "StateOptions",
+                                          "PropagatorOptions",
+                                          "UpdaterOptions",
+                                          "TriangulatorOptions",
+                                          "KeyframeOptions",
+                                          "InitializerOptions",
+                                          "DynamicInitializerOptions",
+                                          "PriorStds",
+                                          "MapPointOptions",
+                                          "VoxelMapOptions",
+                                          "SelectionOptions",
+                                          "ManagementOptions",
+                                          "FaultOptions"}));
   // The counter on a real struct holding a nested non-Options struct (core::ImuNoise noise,
   // max_extrapolation, buffer_keep, max_gap); Probe above checks it on every kind of field.
   std::map<std::string, std::size_t> fields;
