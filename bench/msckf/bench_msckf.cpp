@@ -23,9 +23,9 @@ core::RigCalibration rig() {
   R.col(1) = Vec3(0, 0, -1);
   R.col(2) = Vec3(1, 0, 0);
   for (int i = 0; i < 2; ++i) {
-    r.cam[i].model = core::CameraModel(640, 480, core::Vec4(320, 320, 320, 240),
-                                       core::DistortionModel::kRadTan,
-                                       core::Vec4(-0.03, 0.005, 2e-4, -1e-4));
+    r.cam[i].model =
+        core::CameraModel(640, 480, core::Vec4(320, 320, 320, 240), core::DistortionModel::kRadTan,
+                          core::Vec4(-0.03, 0.005, 2e-4, -1e-4));
     r.cam[i].T_CtoI = Pose(R, Vec3(0.04, i == 0 ? 0.085 : -0.085, 0.02));
   }
   return r;
@@ -38,8 +38,12 @@ StateOptions calibOptions(bool calib) {
 }
 
 State windowState(bool calib, int clones) {
-  State s(calibOptions(calib), rig(), ImuState{}, Mat15::Identity() * 1e-4, 0.01, 0.01, 2.0,
-          0.005, 0.002);
+  State s(calibOptions(calib), rig(), ImuState{}, Mat15::Identity() * 1e-4,
+          CalibrationPriorStds{.sigma_ext_rot = 0.01,
+                               .sigma_ext_pos = 0.01,
+                               .sigma_focal_center = 2.0,
+                               .sigma_distortion = 0.005,
+                               .sigma_time_offset = 0.002});
   for (int k = 0; k < clones; ++k) {
     s.imu.p_IinG = Vec3(0.02 * k, 0.08 * k, 0.01 * k);
     s.imu.q_ItoG = core::expQuat(Vec3(0.005 * k, -0.004 * k, 0.02 * k));
