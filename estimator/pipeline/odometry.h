@@ -46,6 +46,7 @@
 #include "estimator/core/pose.h"
 #include "estimator/frontend/event_frontend.h"
 #include "estimator/frontend/tracked_frame.h"
+#include "estimator/io/gt_features_csv.h"
 #include "estimator/msckf/msckf.h"
 #include "estimator/pipeline/ground_truth_init.h"
 #include "estimator/pipeline/pipeline_options.h"
@@ -112,9 +113,10 @@ struct OdometryStats {
 /// TrackedFrame -> the filter's observations: one per camera a feature is seen in (the right one
 /// only when has_right), same id, raw pixels, t = frame.t.
 std::vector<msckf::FeatureObservation> toObservations(const frontend::TrackedFrame& frame);
-
-/// Median of v (0 for an empty vector; the mean of the two middle values for an even size).
-double median(std::vector<double> v);
+/// A gt_features.csv frame -> the filter's observations (noisy pixels, same order), t = t_cam
+/// (the file's IMU time minus the rig's timeshift_cam_imu, which the caller knows).
+std::vector<msckf::FeatureObservation> toObservations(const io::GtFeatureFrame& frame,
+                                                      double t_cam);
 
 class Odometry {
  public:
@@ -186,10 +188,6 @@ class Odometry {
   double last_frame_t_ = -1e300;  // camera clock, last frame enqueued
   double last_event_t_[2] = {-1e300, -1e300};
   double last_t_end_ = -1e300;
-  // The front-end's frame clock (kFixedRate), mirrored to cut batches at frame times.
-  bool fe_started_ = false;
-  double fe_t_first_ = 0.0;
-  long fe_index_ = 1;
   double pending_events_s_ = 0.0;  // time-surface time since the last frame
   // Front-end times of the frame about to be enqueued (its row of timing_.frames).
   double next_events_ms_ = 0.0, next_tracking_ms_ = 0.0;
