@@ -5,12 +5,12 @@
 //  1. Vision (frame W = left camera of the oldest frame of the window): every stereo-matched
 //     feature of a frame is triangulated in its left camera (two-ray least squares + Gauss-Newton
 //     on the pixel error of both cameras). Frame k's pose T_WtoC0 comes from the map points it
-//     sees: RANSAC over 3-point Horn/Umeyama hypotheses from the 3D-3D pairs (points of the map
-//     against the frame's own stereo points; the previous pose is one more hypothesis), scored by
-//     pixel reprojection in both cameras, then robust Gauss-Newton on the reprojection error.
-//     After each frame its points are re-intersected with all their views; at the end a bundle
-//     adjustment (Levenberg-Marquardt, Schur complement on the points, the oldest frame fixed as
-//     the gauge) refines all poses and points jointly.
+//     sees: RANSAC over 3-point Umeyama hypotheses (core/umeyama.h) from the 3D-3D pairs (points of
+//     the map against the frame's own stereo points; the previous pose is one more hypothesis),
+//     scored by pixel reprojection in both cameras, then robust Gauss-Newton on the reprojection
+//     error. After each frame its points are re-intersected with all their views; at the end a
+//     bundle adjustment (Levenberg-Marquardt, Schur complement on the points, the oldest frame
+//     fixed as the gauge) refines all poses and points jointly.
 //  2. Gyro bias: IMU poses T_ItoW = T_C0toW T_ItoC0; for each consecutive pair the gyro-integrated
 //     rotation (Propagator::step, the filter's own discrete model) must equal the vision relative
 //     rotation: Log(dR_imu(bg)^T dR_vis) = J_bg dbg, J_bg = d dtheta / d bg of the integration
@@ -37,6 +37,9 @@
 // the incremental poses, before the bundle adjustments: a resting rig is cheap), a large
 // reprojection or rotation residual, gravity magnitude far from the rig's, non-finite results.
 // Deterministic: RANSAC uses a fixed-seed std::mt19937_64 with modulo sampling.
+// Files (internal to the msckf library, namespace dyninit): step 1 dynamic_init_geometry.h,
+// dynamic_init_sfm.h, dynamic_init_ba.h; step 2 dynamic_init_imu.h (+ the gyro bundle
+// adjustment); step 3 dynamic_init_velocity.h; dynamic_initializer.cpp runs them in order.
 #include <deque>
 #include <string>
 #include <vector>
@@ -44,6 +47,7 @@
 #include "estimator/core/imu.h"
 #include "estimator/core/rig.h"
 #include "estimator/msckf/feature_database.h"
+#include "estimator/msckf/prior_stds.h"
 #include "estimator/msckf/state.h"
 
 namespace esvio::msckf {
@@ -88,14 +92,11 @@ struct DynamicInitializerOptions {
   double max_gravity_error = 0.5;        ///< m/s^2, | |g_W| - g | of the unconstrained solution
   double sigma_vision_position = 0.003;  ///< m, weight of the position rows of step 3
   double max_imu_extrapolation = 0.02;   ///< s the first / last IMU sample may be held
-  // Prior standard deviations of the output (measured errors: see the README).
-  double sigma_tilt = 0.006;     ///< rad, roll/pitch
-  double sigma_yaw = 1e-3;       ///< rad (gauge freedom)
-  double sigma_position = 1e-3;  ///< m (gauge freedom)
-  double sigma_velocity = 0.03;  ///< m/s
-  double sigma_bg = 0.003;       ///< rad/s
-  double sigma_ba = 0.05;        ///< m/s^2: prior of ba (zero mean) in step 3 and in P0
-  /// Estimate ba in step 3 (with the sigma_ba prior); off: ba = 0 and its prior is noise of
+  /// Prior standard deviations of the output (measured errors: see the README): tilt 6 mrad,
+  /// velocity 3 cm/s, bg 3e-3 rad/s, yaw and position 1e-3 (gauge), ba 0.05 m/s^2 (also the
+  /// zero-mean prior of ba in step 3).
+  PriorStds prior{.sigma_tilt = 0.006, .sigma_velocity = 0.03, .sigma_bg = 0.003};
+  /// Estimate ba in step 3 (with the prior.sigma_ba prior); off: ba = 0 and its prior is noise of
   /// the velocity rows.
   bool estimate_ba = true;
   /// Empty when valid, else "field: reason".
