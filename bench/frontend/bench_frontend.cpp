@@ -123,7 +123,9 @@ void addRate(benchmark::State& state) {
   state.counters["events_per_s_per_cam"] = stream().rate_per_camera;
 }
 
-void BM_EventProcessing(benchmark::State& state) {
+// Event processing frame after frame of the stream: recording the events and, with `render`,
+// the two 8-bit images (BM_EventProcessing); without, the recording alone.
+void eventProcessing(benchmark::State& state, bool render) {
   const Stream& s = stream();
   std::array<TimeSurface, 2> ts{TimeSurface(kW, kH), TimeSurface(kW, kH)};
   std::array<cv::Mat, 2> img;
@@ -133,10 +135,11 @@ void BM_EventProcessing(benchmark::State& state) {
     for (int c = 0; c < 2; ++c) {
       const size_t begin = f == 0 ? 0 : s.frame_end[f - 1][c];
       ts[c].addEvents(s.events[c], begin, s.frame_end[f][c]);
-      ts[c].render(s.frame_t[f], &img[c]);
+      if (render) ts[c].render(s.frame_t[f], &img[c]);
       events += s.frame_end[f][c] - begin;
     }
     benchmark::DoNotOptimize(img[0].data);
+    benchmark::DoNotOptimize(ts[0].lastTime(0, 0));
     if (++f == s.frame_t.size()) {
       state.PauseTiming();
       f = 0;
@@ -150,32 +153,12 @@ void BM_EventProcessing(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(events) / 2, benchmark::Counter::kAvgIterations);
 }
 
-// The two halves of event processing apart: recording the events (linear in their number) and
-// rendering the 8-bit images (linear in the pixels), per stereo frame of the same stream.
-void BM_TimeSurfaceAddEvents(benchmark::State& state) {
-  const Stream& s = stream();
-  std::array<TimeSurface, 2> ts{TimeSurface(kW, kH), TimeSurface(kW, kH)};
-  size_t f = 0, events = 0;
-  for (auto _ : state) {
-    for (int c = 0; c < 2; ++c) {
-      const size_t begin = f == 0 ? 0 : s.frame_end[f - 1][c];
-      ts[c].addEvents(s.events[c], begin, s.frame_end[f][c]);
-      events += s.frame_end[f][c] - begin;
-    }
-    benchmark::DoNotOptimize(ts[0].lastTime(0, 0));
-    if (++f == s.frame_t.size()) {
-      state.PauseTiming();
-      f = 0;
-      ts[0].reset();
-      ts[1].reset();
-      state.ResumeTiming();
-    }
-  }
-  addRate(state);
-  // Time per event = time per iteration / this (both cameras).
-  state.counters["events_per_stereo_frame"] =
-      benchmark::Counter(static_cast<double>(events), benchmark::Counter::kAvgIterations);
-}
+void BM_EventProcessing(benchmark::State& state) { eventProcessing(state, true); }
+
+// The two halves of event processing apart: recording the events (linear in their number; time
+// per event = time per iteration / (2 x events_per_frame_per_cam)) and rendering the 8-bit images
+// (linear in the pixels), per stereo frame of the same stream.
+void BM_TimeSurfaceAddEvents(benchmark::State& state) { eventProcessing(state, false); }
 
 void BM_TimeSurfaceRender(benchmark::State& state) {
   const Stream& s = stream();
