@@ -45,9 +45,21 @@
 // DsecLabelWriter / DsecLabelReader (dsec_labels.h); this header holds what they share. The
 // HDF5 plumbing behind them is private to estimator/io (h5_internal.h).
 
+#include <stdexcept>
+#include <string>
+
 namespace esvio::io {
 
 enum class H5Compression { kNone, kGzip, kBlosc };
+
+/// "none" | "gzip" | "blosc" (the tools' --compression); throws std::invalid_argument naming
+/// `what` (e.g. "--compression") for anything else.
+inline H5Compression parseH5Compression(const std::string& s, const std::string& what) {
+  if (s == "none") return H5Compression::kNone;
+  if (s == "gzip") return H5Compression::kGzip;
+  if (s == "blosc") return H5Compression::kBlosc;
+  throw std::invalid_argument(what + ": expected none, gzip or blosc, got '" + s + "'");
+}
 
 /// HDF5 filter id of Blosc, registered with the HDF Group.
 inline constexpr int kBloscFilterId = 32001;

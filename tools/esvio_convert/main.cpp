@@ -67,15 +67,7 @@ int main(int argc, char** argv) {
   return tools::runCli(app, argc, argv, {.tool = "esvio_convert"}, [&] {
     tools::ProgressLine line;
     opt.time_origin = time_origin;
-    if (compression == "none")
-      opt.compression = io::H5Compression::kNone;
-    else if (compression == "gzip")
-      opt.compression = io::H5Compression::kGzip;
-    else if (compression == "blosc")
-      opt.compression = io::H5Compression::kBlosc;
-    else
-      throw std::invalid_argument("--compression: expected none, gzip or blosc, got '" +
-                                  compression + "'");
+    opt.compression = io::parseH5Compression(compression, "--compression");
     if (const std::string e = opt.validate(); !e.empty()) {
       const std::string field = e.substr(0, e.find(':'));
       std::string flag = field == "batch_events" ? "batch" : field;

@@ -87,15 +87,7 @@ int main(int argc, char** argv) {
     opt.chunk_events = chunk_events;
     opt.threads = threads;
     opt.overwrite = overwrite;
-    if (compression == "none")
-      opt.compression = io::H5Compression::kNone;
-    else if (compression == "gzip")
-      opt.compression = io::H5Compression::kGzip;
-    else if (compression == "blosc")
-      opt.compression = io::H5Compression::kBlosc;
-    else
-      throw std::invalid_argument("--compression: expected none, gzip or blosc, got '" +
-                                  compression + "'");
+    opt.compression = io::parseH5Compression(compression, "--compression");
     if (std::string e = opt.validate(); !e.empty()) {
       if (e.starts_with("chunk_duration")) throw std::invalid_argument("--chunk: " + e.substr(16));
       if (e.starts_with("chunk_events"))

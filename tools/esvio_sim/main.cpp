@@ -155,14 +155,7 @@ int main(int argc, char** argv) {
     sim::DatasetWriterOptions wo;
     wo.overwrite = overwrite;
     wo.preview_interval = preview;
-    if (compression == "none")
-      wo.compression = io::H5Compression::kNone;
-    else if (compression == "gzip")
-      wo.compression = io::H5Compression::kGzip;
-    else if (compression == "blosc")
-      wo.compression = io::H5Compression::kBlosc;
-    else
-      throw std::invalid_argument("--compression: expected none, gzip or blosc");
+    wo.compression = io::parseH5Compression(compression, "--compression");
     if (fs::exists(out_dir) && !overwrite)
       throw std::invalid_argument(out_dir + ": already exists (pass --overwrite to replace it)");
 
