@@ -2,9 +2,11 @@
 //  BM_EventGeneratorStep : one VGA log-intensity update + crossings (pixel updates/s, events/s),
 //                          on a drifting grating (a dense, realistic event load).
 //  BM_NoiseInjector      : noise of the "default"/"noisy" presets for a 1 ms interval at VGA.
-//  BM_SimulateBaseline / BM_SimulateLinear2Threads / BM_SimulateWarp : the whole stream (stereo render + events + noise + IMU),
+//  BM_SimulateBaseline / BM_SimulateLinear2Threads / BM_SimulateWarp : the whole stream (stereo
+//  render + events + noise + IMU),
 //                          office / vector (VGA) and desk / rpg (240 x 180), today's path, its
-//                          two-thread form, and the motion-compensated path; counter "rtf" = simulated seconds per wall second.
+//                          two-thread form, and the motion-compensated path; counter "rtf" =
+//                          simulated seconds per wall second.
 // The generator step on a static image is the baseline of the first family (same binary).
 #include <benchmark/benchmark.h>
 
@@ -75,9 +77,9 @@ BENCHMARK(BM_NoiseInjector)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 // The whole stream of one scene / rig / handheld motion with the "default" noise, today's code
 // path (sim::baselineOptions: linear interpolation, renders every 0.5 px, supersampling 2) against
-// the two-thread and motion-compensated variants, same process, same trajectory segment. Setup (scene upload, undistortion
-// maps) is excluded: it is paid once per run, not per simulated second. Counter "rtf" = simulated
-// seconds per wall second.
+// the two-thread and motion-compensated variants, same process, same trajectory segment. Setup
+// (scene upload, undistortion maps) is excluded: it is paid once per run, not per simulated second.
+// Counter "rtf" = simulated seconds per wall second.
 //   bench_sim_events --benchmark_filter=BM_Simulate --benchmark_repetitions=3
 //     --benchmark_report_aggregates_only=true
 namespace {
@@ -90,7 +92,7 @@ const SimCase kSimCases[] = {{"office", "vector", 0.1}, {"desk", "rpg", 0.3}};
 
 // mode 0: today's path (linear, 0.5 px, supersampling 2, one thread); 1: the same with the
 // second thread (identical events); 2: motion-compensated interpolation (renders 4 px apart),
-// supersampling 2, two threads.
+// supersampling 2 with the renderer's separate depth pass (its default), two threads.
 void simulateCase(benchmark::State& state, int mode) {
   const SimCase& c = kSimCases[state.range(0)];
   const render::Scene scene =
@@ -101,7 +103,10 @@ void simulateCase(benchmark::State& state, int mode) {
   sim::noisePreset("default", &opt.noise);
   opt = sim::baselineOptions(opt);
   opt.threads = mode == 0 ? 1 : 2;
-  if (mode == 2) opt.interpolation = sim::Interpolation::kMotionCompensated;
+  if (mode == 2) {
+    opt.interpolation = sim::Interpolation::kMotionCompensated;
+    opt.render.separate_depth_pass = true;
+  }
   opt.duration = c.duration;
   const sim::Se3Spline traj =
       sim::makeTrajectory("handheld", sim::motionRegionOf(scene), opt.rig, 1.0, 3);
@@ -132,6 +137,18 @@ void simulateCase(benchmark::State& state, int mode) {
 static void BM_SimulateBaseline(benchmark::State& state) { simulateCase(state, 0); }
 static void BM_SimulateLinear2Threads(benchmark::State& state) { simulateCase(state, 1); }
 static void BM_SimulateWarp(benchmark::State& state) { simulateCase(state, 2); }
-BENCHMARK(BM_SimulateBaseline)->DenseRange(0, 1)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
-BENCHMARK(BM_SimulateLinear2Threads)->DenseRange(0, 1)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
-BENCHMARK(BM_SimulateWarp)->DenseRange(0, 1)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_SimulateBaseline)
+    ->DenseRange(0, 1)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime();
+BENCHMARK(BM_SimulateLinear2Threads)
+    ->DenseRange(0, 1)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime();
+BENCHMARK(BM_SimulateWarp)
+    ->DenseRange(0, 1)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime();

@@ -29,7 +29,10 @@ const Scene& scene(int i) {
   static std::map<int, Scene> scenes;
   auto it = scenes.find(i);
   if (it == scenes.end())
-    it = scenes.emplace(i, Scene::load(std::string(ESVIO_SOURCE_DIR) + "/scenes/" + kScenes[i] + ".yaml")).first;
+    it = scenes
+             .emplace(
+                 i, Scene::load(std::string(ESVIO_SOURCE_DIR) + "/scenes/" + kScenes[i] + ".yaml"))
+             .first;
   return it->second;
 }
 
@@ -44,8 +47,10 @@ Renderer& renderer(int scene_index, int supersampling) {
   return *r;
 }
 
-const CameraModel kVga(640, 480, Vec4(320, 320, 319.5, 239.5), DistortionModel::kRadTan, Vec4::Zero());
-const CameraModel kDavis(240, 180, Vec4(196.639, 196.733, 105.064, 72.4717), DistortionModel::kRadTan,
+const CameraModel kVga(640, 480, Vec4(320, 320, 319.5, 239.5), DistortionModel::kRadTan,
+                       Vec4::Zero());
+const CameraModel kDavis(240, 180, Vec4(196.639, 196.733, 105.064, 72.4717),
+                         DistortionModel::kRadTan,
                          Vec4(-0.336733, 0.111789, -0.00140053, -0.000459594));
 
 void BM_RenderVga(benchmark::State& state) {
@@ -56,7 +61,10 @@ void BM_RenderVga(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(r.render(T, kVga));
   state.SetLabel(std::string(kScenes[si]) + " ss" + std::to_string(state.range(1)));
 }
-BENCHMARK(BM_RenderVga)->ArgsProduct({{0, 1, 2}, {1, 2}})->Unit(benchmark::kMillisecond)->MinTime(0.5);
+BENCHMARK(BM_RenderVga)
+    ->ArgsProduct({{0, 1, 2}, {1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(0.5);
 
 void BM_RenderVgaStereoPair(benchmark::State& state) {
   Renderer& r = renderer(0, static_cast<int>(state.range(0)));
@@ -84,6 +92,44 @@ BENCHMARK(BM_RenderDavis240RadTan)->DenseRange(0, 2)->Unit(benchmark::kMilliseco
 
 }  // namespace
 
+namespace {
+
+double processCpuSeconds() {
+  timespec c{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c);
+  return c.tv_sec + 1e-9 * c.tv_nsec;
+}
+
+}  // namespace
+
+// Depth from a second pass at output resolution (arg 1 = 1, the default) against the single
+// supersampled pass that writes intensity, depth and plane at every sample (arg 1 = 0, the path
+// before 2026-12-23: the baseline). Supersampling 2; arg 0: office VGA pinhole, desk DAVIS240
+// radtan, clutter room DAVIS240 radtan. process_cpu_ms counts llvmpipe's worker threads too.
+void BM_RenderDepthPass(benchmark::State& state) {
+  static const Scene clutter = makeClutterScene(ClutterOptions{});
+  const int c = static_cast<int>(state.range(0));
+  const Scene& sc = c == 0 ? scene(0) : c == 1 ? scene(2) : clutter;
+  RendererOptions opt;
+  opt.separate_depth_pass = state.range(1) != 0;
+  Renderer r(context(), sc, opt);
+  const Pose T = sc.views.front().T_CtoW;
+  const CameraModel& cam = c == 0 ? kVga : kDavis;
+  r.render(T, cam);
+  const double c0 = processCpuSeconds();
+  for (auto _ : state) benchmark::DoNotOptimize(r.render(T, cam));
+  state.counters["process_cpu_ms"] =
+      1e3 * (processCpuSeconds() - c0) / static_cast<double>(state.iterations());
+  static const char* kCases[] = {"office VGA", "desk DAVIS240", "clutter DAVIS240"};
+  state.SetLabel(std::string(kCases[c]) +
+                 (opt.separate_depth_pass ? " ss2, depth pass" : " ss2, single pass (baseline)"));
+}
+BENCHMARK(BM_RenderDepthPass)
+    ->ArgsProduct({{0, 1, 2}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(0.5)
+    ->UseRealTime();
+
 // A room cluttered with 300 spheres of 256 triangles (77 k triangles in 301 parts: the shape of a
 // furnished room built from many small meshes), one render at supersampling 2 from the room's
 // centre, VGA pinhole (arg 0 = 0) or the DAVIS240 radtan camera (arg 0 = 1), with frustum culling
@@ -102,13 +148,14 @@ void BM_RenderClutter(benchmark::State& state) {
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c0);
   for (auto _ : state) benchmark::DoNotOptimize(r.render(T, cam));
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c1);
-  state.counters["process_cpu_ms"] =
-      1e3 * ((c1.tv_sec - c0.tv_sec) + 1e-9 * (c1.tv_nsec - c0.tv_nsec)) /
-      static_cast<double>(state.iterations());
+  state.counters["process_cpu_ms"] = 1e3 *
+                                     ((c1.tv_sec - c0.tv_sec) + 1e-9 * (c1.tv_nsec - c0.tv_nsec)) /
+                                     static_cast<double>(state.iterations());
   state.counters["parts_drawn"] = r.lastStats().parts_drawn;
   state.counters["triangles_drawn"] = static_cast<double>(r.lastStats().triangles_drawn);
-  state.SetLabel(std::string(state.range(0) == 0 ? "VGA" : "DAVIS240") +
-                 (opt.frustum_culling ? " clutter 77k tris, culling" : " clutter 77k tris, no culling"));
+  state.SetLabel(
+      std::string(state.range(0) == 0 ? "VGA" : "DAVIS240") +
+      (opt.frustum_culling ? " clutter 77k tris, culling" : " clutter 77k tris, no culling"));
 }
 BENCHMARK(BM_RenderClutter)
     ->ArgsProduct({{0, 1}, {0, 1}})

@@ -5,7 +5,10 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <utility>
 #include <vector>
+
+#include <opencv2/imgproc.hpp>
 
 #include "simulator/render/gl.h"
 #include "simulator/render/shaders_internal.h"
@@ -34,8 +37,101 @@ GLuint compile(GLenum type, const char* src) {
 void checkGl(const char* where) {
   const GLenum e = glGetError();
   if (e != GL_NO_ERROR)
-    throw std::runtime_error(std::string("Renderer: OpenGL error 0x") + std::to_string(e) +
-                             " in " + where);
+    throw std::runtime_error(std::string("Renderer: OpenGL error 0x") + std::to_string(e) + " in " +
+                             where);
+}
+
+// A linked program and its uniforms (-1 where the program does not use one: glUniform* then
+// does nothing).
+struct Program {
+  GLuint id = 0;
+  GLint u_M_to_C = -1, u_N_to_C = -1, u_proj = -1, u_tex = -1, u_has_tex = -1, u_kd = -1,
+        u_to_light_C = -1, u_ambient = -1, u_directional = -1;
+};
+// An offscreen framebuffer: float colour attachments and a float depth buffer.
+struct Target {
+  Target(std::vector<GLenum> f, bool intensity)
+      : formats(std::move(f)), intensity_first(intensity) {}
+  std::vector<GLenum> formats;   ///< of the colour attachments, in location order
+  bool intensity_first = false;  ///< attachment 0 is intensity (cleared to the background)
+  GLuint fbo = 0, zbuffer = 0;
+  std::vector<GLuint> colour;
+  int w = 0, h = 0;
+};
+
+void ensureTarget(Target& t, int w, int h, int max_size) {
+  if (w == t.w && h == t.h) return;
+  if (w > max_size || h > max_size)
+    throw std::runtime_error("Renderer: framebuffer " + std::to_string(w) + "x" +
+                             std::to_string(h) + " exceeds GL limit " + std::to_string(max_size));
+  if (!t.fbo) {
+    glGenFramebuffers(1, &t.fbo);
+    t.colour.resize(t.formats.size());
+    glGenRenderbuffers(static_cast<GLsizei>(t.colour.size()), t.colour.data());
+    glGenRenderbuffers(1, &t.zbuffer);
+  }
+  glBindFramebuffer(GL_FRAMEBUFFER, t.fbo);
+  std::vector<GLenum> bufs;
+  for (size_t i = 0; i < t.colour.size(); ++i) {
+    glBindRenderbuffer(GL_RENDERBUFFER, t.colour[i]);
+    glRenderbufferStorage(GL_RENDERBUFFER, t.formats[i], w, h);
+    const GLenum at = GL_COLOR_ATTACHMENT0 + static_cast<GLenum>(i);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, at, GL_RENDERBUFFER, t.colour[i]);
+    bufs.push_back(at);
+  }
+  glBindRenderbuffer(GL_RENDERBUFFER, t.zbuffer);
+  glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT32F, w, h);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, t.zbuffer);
+  glDrawBuffers(static_cast<GLsizei>(bufs.size()), bufs.data());
+  if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+    throw std::runtime_error("Renderer: incomplete framebuffer");
+  checkGl("ensureTarget");
+  t.w = w;
+  t.h = h;
+}
+
+void deleteTarget(Target& t) {
+  if (!t.fbo) return;
+  glDeleteFramebuffers(1, &t.fbo);
+  glDeleteRenderbuffers(static_cast<GLsizei>(t.colour.size()), t.colour.data());
+  glDeleteRenderbuffers(1, &t.zbuffer);
+}
+
+// Links a program from its stages (geometry optional) and looks its uniforms up.
+Program link(const std::string& vs_src, const char* gs_src, const char* fs_src) {
+  Program p;
+  const GLuint vs = compile(GL_VERTEX_SHADER, vs_src.c_str());
+  const GLuint gs = gs_src ? compile(GL_GEOMETRY_SHADER, gs_src) : 0;
+  const GLuint fs = compile(GL_FRAGMENT_SHADER, fs_src);
+  p.id = glCreateProgram();
+  glAttachShader(p.id, vs);
+  if (gs) glAttachShader(p.id, gs);
+  glAttachShader(p.id, fs);
+  glLinkProgram(p.id);
+  glDeleteShader(vs);
+  if (gs) glDeleteShader(gs);
+  glDeleteShader(fs);
+  GLint ok = 0;
+  glGetProgramiv(p.id, GL_LINK_STATUS, &ok);
+  if (!ok) throw std::runtime_error("Renderer: shader program link failed");
+  p.u_M_to_C = glGetUniformLocation(p.id, "u_M_to_C");
+  p.u_N_to_C = glGetUniformLocation(p.id, "u_N_to_C");
+  p.u_proj = glGetUniformLocation(p.id, "u_proj");
+  p.u_tex = glGetUniformLocation(p.id, "u_tex");
+  p.u_has_tex = glGetUniformLocation(p.id, "u_has_tex");
+  p.u_kd = glGetUniformLocation(p.id, "u_kd");
+  p.u_to_light_C = glGetUniformLocation(p.id, "u_to_light_C");
+  p.u_ambient = glGetUniformLocation(p.id, "u_ambient");
+  p.u_directional = glGetUniformLocation(p.id, "u_directional");
+  return p;
+}
+
+// The vertex shader with its outputs named for a fragment shader (no geometry stage between).
+std::string vertexShaderWithoutGeometryStage() {
+  std::string s = shaders::kVertexShader;
+  for (std::size_t at = s.find("g_"); at != std::string::npos; at = s.find("g_", at + 2))
+    s.replace(at, 2, "v_");
+  return s;
 }
 
 }  // namespace
@@ -58,59 +154,26 @@ struct Renderer::Gpu {
     Eigen::Vector3d centre_M = Eigen::Vector3d::Zero();  ///< bounding sphere, model frame
     double radius_M = 0.0;
   };
-  GLuint program = 0;
-  GLint u_M_to_C = -1, u_N_to_C = -1, u_proj = -1, u_tex = -1, u_has_tex = -1, u_kd = -1,
-        u_to_light_C = -1, u_ambient = -1, u_directional = -1;
+  Program combined, shading, plane;
+  Target all_target{{GL_R32F, GL_R32F, GL_RGBA32F}, true};  ///< combined: intensity, depth, plane
+  Target intensity_target{{GL_R32F}, true};                 ///< shading, at k x resolution
+  Target plane_target{{GL_R32F, GL_RGBA32F}, false};        ///< plane pass: depth, plane
+  cv::Mat fine_intensity;  ///< read-back buffer of the supersampled pass, reused
+  std::vector<const Part*> visible;
   std::vector<Part> parts;
   std::vector<Eigen::Matrix4d> M_to_W;  ///< per object, scale included
   std::vector<GLuint> textures;
-  GLuint fbo = 0, rb_intensity = 0, rb_depth_out = 0, rb_plane = 0, rb_zbuffer = 0;
-  int fbo_w = 0, fbo_h = 0;
   int max_size = 0;
   bool reverse_z = false;
   PFNGLCLIPCONTROLPROC clip_control = nullptr;  ///< not exported by libOSMesa: looked up
   Lighting lighting;
   float background = 0.0f;
-
-  void ensureFramebuffer(int w, int h) {
-    if (w == fbo_w && h == fbo_h) return;
-    if (w > max_size || h > max_size)
-      throw std::runtime_error("Renderer: framebuffer " + std::to_string(w) + "x" +
-                               std::to_string(h) + " exceeds GL limit " + std::to_string(max_size));
-    if (!fbo) {
-      glGenFramebuffers(1, &fbo);
-      glGenRenderbuffers(1, &rb_intensity);
-      glGenRenderbuffers(1, &rb_depth_out);
-      glGenRenderbuffers(1, &rb_plane);
-      glGenRenderbuffers(1, &rb_zbuffer);
-    }
-    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
-    glBindRenderbuffer(GL_RENDERBUFFER, rb_intensity);
-    glRenderbufferStorage(GL_RENDERBUFFER, GL_R32F, w, h);
-    glBindRenderbuffer(GL_RENDERBUFFER, rb_depth_out);
-    glRenderbufferStorage(GL_RENDERBUFFER, GL_R32F, w, h);
-    glBindRenderbuffer(GL_RENDERBUFFER, rb_plane);
-    glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA32F, w, h);
-    glBindRenderbuffer(GL_RENDERBUFFER, rb_zbuffer);
-    glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT32F, w, h);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, rb_intensity);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_RENDERBUFFER, rb_depth_out);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT2, GL_RENDERBUFFER, rb_plane);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, rb_zbuffer);
-    const GLenum bufs[3] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2};
-    glDrawBuffers(3, bufs);
-    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
-      throw std::runtime_error("Renderer: incomplete framebuffer");
-    checkGl("ensureFramebuffer");
-    fbo_w = w;
-    fbo_h = h;
-  }
 };
 
 struct Renderer::UndistortMap {
   int width = 0, height = 0;  ///< of the undistorted (virtual pinhole) image
   core::Vec4 F = core::Vec4::Zero();
-  cv::Mat map;                ///< CV_32FC2 per output pixel: position in the virtual image, NaN = none
+  cv::Mat map;  ///< CV_32FC2 per output pixel: position in the virtual image, NaN = none
 };
 
 Renderer::Renderer(std::shared_ptr<GlContext> context, const Scene& scene,
@@ -133,29 +196,10 @@ Renderer::Renderer(std::shared_ptr<GlContext> context, const Scene& scene,
   glGetIntegerv(GL_MAX_VIEWPORT_DIMS, max_vp);
   g.max_size = std::min({max_rb, max_vp[0], max_vp[1]});
 
-  const GLuint vs = compile(GL_VERTEX_SHADER, shaders::kVertexShader);
-  const GLuint gs = compile(GL_GEOMETRY_SHADER, shaders::kGeometryShader);
-  const GLuint fs = compile(GL_FRAGMENT_SHADER, shaders::kFragmentShader);
-  g.program = glCreateProgram();
-  glAttachShader(g.program, vs);
-  glAttachShader(g.program, gs);
-  glAttachShader(g.program, fs);
-  glLinkProgram(g.program);
-  glDeleteShader(vs);
-  glDeleteShader(gs);
-  glDeleteShader(fs);
-  GLint ok = 0;
-  glGetProgramiv(g.program, GL_LINK_STATUS, &ok);
-  if (!ok) throw std::runtime_error("Renderer: shader program link failed");
-  g.u_M_to_C = glGetUniformLocation(g.program, "u_M_to_C");
-  g.u_N_to_C = glGetUniformLocation(g.program, "u_N_to_C");
-  g.u_proj = glGetUniformLocation(g.program, "u_proj");
-  g.u_tex = glGetUniformLocation(g.program, "u_tex");
-  g.u_has_tex = glGetUniformLocation(g.program, "u_has_tex");
-  g.u_kd = glGetUniformLocation(g.program, "u_kd");
-  g.u_to_light_C = glGetUniformLocation(g.program, "u_to_light_C");
-  g.u_ambient = glGetUniformLocation(g.program, "u_ambient");
-  g.u_directional = glGetUniformLocation(g.program, "u_directional");
+  g.combined = link(shaders::kVertexShader, shaders::kGeometryShader, shaders::kFragmentShader);
+  g.shading = link(vertexShaderWithoutGeometryStage(), nullptr, shaders::kShadingFragmentShader);
+  g.plane =
+      link(shaders::kVertexShader, shaders::kPlaneGeometryShader, shaders::kPlaneFragmentShader);
 
   // Textures: sRGB storage so that sampling and mipmapping happen on linear values.
   const bool aniso = context_->hasExtension("GL_EXT_texture_filter_anisotropic") ||
@@ -218,7 +262,8 @@ Renderer::Renderer(std::shared_ptr<GlContext> context, const Scene& scene,
       const Material& mat = obj.model.materials.at(static_cast<size_t>(p.material));
       part.kd = mat.diffuse;
       // A texture without texture coordinates cannot be mapped: use the plain colour.
-      if (mat.texture >= 0 && !p.uvs.empty()) part.texture = g.textures.at(static_cast<size_t>(mat.texture));
+      if (mat.texture >= 0 && !p.uvs.empty())
+        part.texture = g.textures.at(static_cast<size_t>(mat.texture));
       glGenVertexArrays(1, &part.vao);
       glBindVertexArray(part.vao);
       glGenBuffers(1, &part.vbo);
@@ -255,15 +300,14 @@ Renderer::~Renderer() {
     glDeleteBuffers(1, &p.vbo);
     glDeleteBuffers(1, &p.ebo);
   }
-  if (!g.textures.empty()) glDeleteTextures(static_cast<GLsizei>(g.textures.size()), g.textures.data());
-  if (g.fbo) {
-    glDeleteFramebuffers(1, &g.fbo);
-    glDeleteRenderbuffers(1, &g.rb_intensity);
-    glDeleteRenderbuffers(1, &g.rb_depth_out);
-    glDeleteRenderbuffers(1, &g.rb_plane);
-    glDeleteRenderbuffers(1, &g.rb_zbuffer);
-  }
-  glDeleteProgram(g.program);
+  if (!g.textures.empty())
+    glDeleteTextures(static_cast<GLsizei>(g.textures.size()), g.textures.data());
+  deleteTarget(g.all_target);
+  deleteTarget(g.intensity_target);
+  deleteTarget(g.plane_target);
+  glDeleteProgram(g.combined.id);
+  glDeleteProgram(g.shading.id);
+  glDeleteProgram(g.plane.id);
 }
 
 namespace {
@@ -298,7 +342,8 @@ inline float planeDepth(const cv::Vec4f& plane, float z_sample, double xn, doubl
   const double den = plane[0] * xn + plane[1] * yn + plane[2];
   const double z = plane[3] / den;
   // Edge-on (|n . r| tiny) or inconsistent (wrong side): trust the interpolated value.
-  if (!(std::abs(den) > 1e-6) || !(z > 0.0) || std::abs(z - z_sample) > 0.5 * z_sample) return z_sample;
+  if (!(std::abs(den) > 1e-6) || !(z > 0.0) || std::abs(z - z_sample) > 0.5 * z_sample)
+    return z_sample;
   return static_cast<float>(z);
 }
 
@@ -316,16 +361,8 @@ Renderer::Samples Renderer::renderSamples(const core::Pose& T_CtoW, int width, i
   if (!(F.allFinite() && F[0] > 0.0 && F[1] > 0.0))
     throw std::invalid_argument("Renderer: intrinsics must be finite with fx, fy > 0");
   const int k = options_.supersampling;
-  const int W = width * k, H = height * k;
-  // A k-times finer grid over the same image area: output pixel u spans [u - 0.5, u + 0.5], so
-  // fine pixel i has its centre at u = (i + 0.5) / k - 0.5, i.e. u_fine = k (u + 0.5) - 0.5.
-  const core::Vec4 Fk(k * F[0], k * F[1], k * (F[2] + 0.5) - 0.5, k * (F[3] + 0.5) - 0.5);
-
   context_->makeCurrent();
   Gpu& g = *gpu_;
-  g.ensureFramebuffer(W, H);
-  glBindFramebuffer(GL_FRAMEBUFFER, g.fbo);
-  glViewport(0, 0, W, H);
   glDisable(GL_CULL_FACE);
   glDisable(GL_BLEND);
   glEnable(GL_DEPTH_TEST);
@@ -335,110 +372,157 @@ Renderer::Samples Renderer::renderSamples(const core::Pose& T_CtoW, int width, i
   } else {
     glDepthFunc(GL_LESS);
   }
-  const float clear_i[4] = {g.background, 0, 0, 0};
-  const float clear_0[4] = {0, 0, 0, 0};  // depth 0 = no surface, turned into +inf below
-  glClearBufferfv(GL_COLOR, 0, clear_i);
-  glClearBufferfv(GL_COLOR, 1, clear_0);
-  glClearBufferfv(GL_COLOR, 2, clear_0);
-  const float clear_depth = g.reverse_z ? 0.0f : 1.0f;
-  glClearBufferfv(GL_DEPTH, 0, &clear_depth);
-
-  glUseProgram(g.program);
-  const Eigen::Matrix4d P_d = projection(W, H, Fk, options_.near_m, g.reverse_z);
-  const Eigen::Matrix4f P = P_d.cast<float>();
-  // The four side planes of the view pyramid in the camera frame (Gribb & Hartmann: clip-space
-  // -w <= x, y <= w is row3 +- row0, row3 +- row1 of P), normalised so that a . [c; 1] is a
-  // distance. Their intersection lies in front of the camera; near and far are left to GL (a
-  // part beyond them is drawn and clipped: conservative).
-  Eigen::Matrix<double, 4, 4> planes;
-  planes.row(0) = P_d.row(3) + P_d.row(0);
-  planes.row(1) = P_d.row(3) - P_d.row(0);
-  planes.row(2) = P_d.row(3) + P_d.row(1);
-  planes.row(3) = P_d.row(3) - P_d.row(1);
-  for (int i = 0; i < 4; ++i) planes.row(i) /= planes.row(i).head<3>().norm();
-  stats_ = RenderStats{};
-  glUniformMatrix4fv(g.u_proj, 1, GL_FALSE, P.data());  // Eigen is column-major like GL
   const core::Pose T_WtoC = T_CtoW.inverse();
-  const Eigen::Vector3f to_light_C = (T_WtoC.R() * -g.lighting.direction_inW).cast<float>();
-  glUniform3fv(g.u_to_light_C, 1, to_light_C.data());
-  glUniform1f(g.u_ambient, static_cast<float>(g.lighting.ambient));
-  glUniform1f(g.u_directional, static_cast<float>(g.lighting.directional));
-  glUniform1i(g.u_tex, 0);
-  glActiveTexture(GL_TEXTURE0);
   const Eigen::Matrix4d T_WtoC_m = T_WtoC.matrix();
-  size_t last_object = static_cast<size_t>(-1), last_tested = static_cast<size_t>(-1);
-  Eigen::Matrix4d M_to_C = Eigen::Matrix4d::Identity();
-  double scale_C = 1.0;
-  for (const Gpu::Part& p : g.parts) {
-    if (options_.frustum_culling) {
-      if (p.object != last_tested) {
-        M_to_C = T_WtoC_m * g.M_to_W[p.object];
-        scale_C = M_to_C.topLeftCorner<3, 3>().colwise().norm().maxCoeff();  // R diag(s): max s
-        last_tested = p.object;
+
+  // Frustum culling, once for all passes: the four side planes of the view pyramid in the camera
+  // frame (Gribb & Hartmann: clip-space -w <= x, y <= w is row3 +- row0, row3 +- row1 of P),
+  // normalised so that a . [c; 1] is a distance. They do not depend on k (the finer grid covers
+  // the same image area). Their intersection lies in front of the camera; near and far are left
+  // to GL (a part beyond them is drawn and clipped: conservative).
+  stats_ = RenderStats{};
+  g.visible.clear();
+  {
+    const Eigen::Matrix4d P_d = projection(width, height, F, options_.near_m, g.reverse_z);
+    Eigen::Matrix<double, 4, 4> planes;
+    planes.row(0) = P_d.row(3) + P_d.row(0);
+    planes.row(1) = P_d.row(3) - P_d.row(0);
+    planes.row(2) = P_d.row(3) + P_d.row(1);
+    planes.row(3) = P_d.row(3) - P_d.row(1);
+    for (int i = 0; i < 4; ++i) planes.row(i) /= planes.row(i).head<3>().norm();
+    size_t last_tested = static_cast<size_t>(-1);
+    Eigen::Matrix4d M_to_C = Eigen::Matrix4d::Identity();
+    double scale_C = 1.0;
+    for (const Gpu::Part& p : g.parts) {
+      if (options_.frustum_culling) {
+        if (p.object != last_tested) {
+          M_to_C = T_WtoC_m * g.M_to_W[p.object];
+          scale_C = M_to_C.topLeftCorner<3, 3>().colwise().norm().maxCoeff();  // R diag(s): max s
+          last_tested = p.object;
+        }
+        const Eigen::Vector4d c_C = M_to_C * p.centre_M.homogeneous();
+        const double r = p.radius_M * scale_C;
+        if (((planes * c_C).array() < -r).any()) {
+          ++stats_.parts_culled;
+          continue;
+        }
       }
-      const Eigen::Vector4d c_C = M_to_C * p.centre_M.homogeneous();
-      const double r = p.radius_M * scale_C;
-      if (((planes * c_C).array() < -r).any()) {
-        ++stats_.parts_culled;
-        continue;
-      }
+      ++stats_.parts_drawn;
+      stats_.triangles_drawn += static_cast<std::size_t>(p.count / 3);
+      g.visible.push_back(&p);
     }
-    ++stats_.parts_drawn;
-    stats_.triangles_drawn += static_cast<std::size_t>(p.count / 3);
-    if (p.object != last_object) {
-      M_to_C = T_WtoC_m * g.M_to_W[p.object];
-      const Eigen::Matrix3f N_to_C =
-          M_to_C.topLeftCorner<3, 3>().inverse().transpose().cast<float>();
-      const Eigen::Matrix4f M_to_C_f = M_to_C.cast<float>();
-      glUniformMatrix4fv(g.u_M_to_C, 1, GL_FALSE, M_to_C_f.data());
-      glUniformMatrix3fv(g.u_N_to_C, 1, GL_FALSE, N_to_C.data());
-      last_object = p.object;
-    }
-    glUniform3fv(g.u_kd, 1, p.kd.data());
-    glUniform1i(g.u_has_tex, p.texture ? 1 : 0);
-    glBindTexture(GL_TEXTURE_2D, p.texture);
-    glBindVertexArray(p.vao);
-    glDrawElements(GL_TRIANGLES, p.count, GL_UNSIGNED_INT, nullptr);
   }
-  glBindVertexArray(0);
 
-  Samples fine;
-  fine.intensity.create(H, W, CV_32FC1);
-  fine.depth.create(H, W, CV_32FC1);
-  fine.plane.create(H, W, CV_32FC4);
-  glPixelStorei(GL_PACK_ALIGNMENT, 4);
-  glReadBuffer(GL_COLOR_ATTACHMENT0);
-  glReadPixels(0, 0, W, H, GL_RED, GL_FLOAT, fine.intensity.data);
-  glReadBuffer(GL_COLOR_ATTACHMENT1);
-  glReadPixels(0, 0, W, H, GL_RED, GL_FLOAT, fine.depth.data);
-  glReadBuffer(GL_COLOR_ATTACHMENT2);
-  glReadPixels(0, 0, W, H, GL_RGBA, GL_FLOAT, fine.plane.data);
-  checkGl("render");
-  fine.depth.setTo(kInf, fine.depth <= 0.0f);
-  if (k == 1) return fine;
+  // One pass of program `prog` into target `t` (already sized) for a w x h image with
+  // intrinsics Fp.
+  auto pass = [&](const Program& prog, Target& t, int w, int h, const core::Vec4& Fp) {
+    glBindFramebuffer(GL_FRAMEBUFFER, t.fbo);
+    glViewport(0, 0, w, h);
+    const float clear_i[4] = {g.background, 0, 0, 0};
+    const float clear_0[4] = {0, 0, 0, 0};  // depth 0 = no surface, turned into +inf below
+    for (size_t i = 0; i < t.colour.size(); ++i)
+      glClearBufferfv(GL_COLOR, static_cast<GLint>(i),
+                      (i == 0 && t.intensity_first) ? clear_i : clear_0);
+    const float clear_depth = g.reverse_z ? 0.0f : 1.0f;
+    glClearBufferfv(GL_DEPTH, 0, &clear_depth);
+    glUseProgram(prog.id);
+    const Eigen::Matrix4f P = projection(w, h, Fp, options_.near_m, g.reverse_z).cast<float>();
+    glUniformMatrix4fv(prog.u_proj, 1, GL_FALSE, P.data());  // Eigen is column-major like GL
+    const Eigen::Vector3f to_light_C = (T_WtoC.R() * -g.lighting.direction_inW).cast<float>();
+    glUniform3fv(prog.u_to_light_C, 1, to_light_C.data());
+    glUniform1f(prog.u_ambient, static_cast<float>(g.lighting.ambient));
+    glUniform1f(prog.u_directional, static_cast<float>(g.lighting.directional));
+    glUniform1i(prog.u_tex, 0);
+    glActiveTexture(GL_TEXTURE0);
+    size_t last_object = static_cast<size_t>(-1);
+    for (const Gpu::Part* p : g.visible) {
+      if (p->object != last_object) {
+        const Eigen::Matrix4d M_to_C = T_WtoC_m * g.M_to_W[p->object];
+        const Eigen::Matrix3f N_to_C =
+            M_to_C.topLeftCorner<3, 3>().inverse().transpose().cast<float>();
+        const Eigen::Matrix4f M_to_C_f = M_to_C.cast<float>();
+        glUniformMatrix4fv(prog.u_M_to_C, 1, GL_FALSE, M_to_C_f.data());
+        glUniformMatrix3fv(prog.u_N_to_C, 1, GL_FALSE, N_to_C.data());
+        last_object = p->object;
+      }
+      glUniform3fv(prog.u_kd, 1, p->kd.data());
+      glUniform1i(prog.u_has_tex, p->texture ? 1 : 0);
+      glBindTexture(GL_TEXTURE_2D, p->texture);
+      glBindVertexArray(p->vao);
+      glDrawElements(GL_TRIANGLES, p->count, GL_UNSIGNED_INT, nullptr);
+    }
+    glBindVertexArray(0);
+  };
+  auto read = [](GLenum attachment, GLenum format, cv::Mat& m) {
+    glReadBuffer(attachment);
+    glReadPixels(0, 0, m.cols, m.rows, format, GL_FLOAT, m.data);
+  };
 
-  // k x k box average of intensity; depth from the plane of the representative sample, evaluated
-  // on the ray of the output pixel centre.
   Samples out;
-  out.intensity.create(height, width, CV_32FC1);
   out.depth.create(height, width, CV_32FC1);
   out.plane.create(height, width, CV_32FC4);
-  const double inv_n = 1.0 / (k * k);
-  for (int y = 0; y < height; ++y) {
-    const double yn = (y - F[3]) / F[1];
-    for (int x = 0; x < width; ++x) {
-      double sum = 0.0;
-      for (int dy = 0; dy < k; ++dy) {
-        const float* pi = fine.intensity.ptr<float>(y * k + dy) + x * k;
-        for (int dx = 0; dx < k; ++dx) sum += pi[dx];
+  glPixelStorei(GL_PACK_ALIGNMENT, 4);
+  if (k == 1) {
+    // One pass gives everything.
+    ensureTarget(g.all_target, width, height, g.max_size);
+    pass(g.combined, g.all_target, width, height, F);
+    out.intensity.create(height, width, CV_32FC1);
+    read(GL_COLOR_ATTACHMENT0, GL_RED, out.intensity);
+    read(GL_COLOR_ATTACHMENT1, GL_RED, out.depth);
+    read(GL_COLOR_ATTACHMENT2, GL_RGBA, out.plane);
+  } else if (!options_.separate_depth_pass) {
+    // All of it at k x k samples; the representative sample (k/2, k/2) gives the pixel its plane,
+    // evaluated on the ray of the output pixel centre.
+    const int W = width * k, H = height * k;
+    const core::Vec4 Fk(k * F[0], k * F[1], k * (F[2] + 0.5) - 0.5, k * (F[3] + 0.5) - 0.5);
+    ensureTarget(g.all_target, W, H, g.max_size);
+    pass(g.combined, g.all_target, W, H, Fk);
+    cv::Mat fine_depth(H, W, CV_32FC1), fine_plane(H, W, CV_32FC4);
+    g.fine_intensity.create(H, W, CV_32FC1);
+    read(GL_COLOR_ATTACHMENT0, GL_RED, g.fine_intensity);
+    read(GL_COLOR_ATTACHMENT1, GL_RED, fine_depth);
+    read(GL_COLOR_ATTACHMENT2, GL_RGBA, fine_plane);
+    fine_depth.setTo(kInf, fine_depth <= 0.0f);
+    out.intensity.create(height, width, CV_32FC1);
+    const double inv_n = 1.0 / (k * k);
+    for (int y = 0; y < height; ++y) {
+      const double yn = (y - F[3]) / F[1];
+      for (int x = 0; x < width; ++x) {
+        double sum = 0.0;
+        for (int dy = 0; dy < k; ++dy) {
+          const float* pi = g.fine_intensity.ptr<float>(y * k + dy) + x * k;
+          for (int dx = 0; dx < k; ++dx) sum += pi[dx];
+        }
+        out.intensity.at<float>(y, x) = static_cast<float>(sum * inv_n);
+        const int ry = y * k + k / 2, rx = x * k + k / 2;
+        const cv::Vec4f& pl = fine_plane.at<cv::Vec4f>(ry, rx);
+        out.plane.at<cv::Vec4f>(y, x) = pl;
+        out.depth.at<float>(y, x) =
+            planeDepth(pl, fine_depth.at<float>(ry, rx), (x - F[2]) / F[0], yn);
       }
-      out.intensity.at<float>(y, x) = static_cast<float>(sum * inv_n);
-      const int ry = y * k + k / 2, rx = x * k + k / 2;
-      const cv::Vec4f& pl = fine.plane.at<cv::Vec4f>(ry, rx);
-      out.plane.at<cv::Vec4f>(y, x) = pl;
-      out.depth.at<float>(y, x) = planeDepth(pl, fine.depth.at<float>(ry, rx), (x - F[2]) / F[0], yn);
     }
+  } else {
+    // Intensity needs the k x k samples; depth and plane are taken at the output pixel centre,
+    // so they come from a second, light pass at output resolution (the geometry stage that
+    // computes planes runs there only, and k^2 fewer plane and depth samples are written and
+    // read back). A k-times finer grid over the same image area: output pixel u spans
+    // [u - 0.5, u + 0.5], so fine pixel i has its centre at u = (i + 0.5) / k - 0.5, i.e.
+    // u_fine = k (u + 0.5) - 0.5.
+    const int W = width * k, H = height * k;
+    const core::Vec4 Fk(k * F[0], k * F[1], k * (F[2] + 0.5) - 0.5, k * (F[3] + 0.5) - 0.5);
+    ensureTarget(g.intensity_target, W, H, g.max_size);
+    pass(g.shading, g.intensity_target, W, H, Fk);
+    g.fine_intensity.create(H, W, CV_32FC1);
+    read(GL_COLOR_ATTACHMENT0, GL_RED, g.fine_intensity);
+    ensureTarget(g.plane_target, width, height, g.max_size);
+    pass(g.plane, g.plane_target, width, height, F);
+    read(GL_COLOR_ATTACHMENT0, GL_RED, out.depth);
+    read(GL_COLOR_ATTACHMENT1, GL_RGBA, out.plane);
+    // k x k box average (an integer factor: INTER_AREA is the exact box filter).
+    cv::resize(g.fine_intensity, out.intensity, cv::Size(width, height), 0, 0, cv::INTER_AREA);
   }
+  checkGl("render");
+  out.depth.setTo(kInf, out.depth <= 0.0f);
   return out;
 }
 

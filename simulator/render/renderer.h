@@ -18,8 +18,8 @@
 // surfaces at depth edges.
 //
 // Anti-aliasing: supersampling by an integer factor k (render at k x resolution, k x k box
-// average of intensity; the depth representative is sample (k/2, k/2), the one at the pixel
-// centre for odd k).
+// average of intensity). Depth and plane are those of the surface at the output pixel centre,
+// from a second pass at output resolution (RendererOptions::separate_depth_pass).
 #include <map>
 #include <memory>
 #include <opencv2/core.hpp>
@@ -34,10 +34,10 @@
 namespace esvio::render {
 
 struct RendererOptions {
-  int supersampling = 2;          ///< k: render k x k samples per output pixel (1 = off)
-  double near_m = 0.01;           ///< near clipping distance [m]; there is no far plane
-  int max_virtual_size = 4096;    ///< cap on the undistorted image side [px]; beyond, its focal
-                                  ///< length shrinks so that it still covers the field of view
+  int supersampling = 2;        ///< k: render k x k samples per output pixel (1 = off)
+  double near_m = 0.01;         ///< near clipping distance [m]; there is no far plane
+  int max_virtual_size = 4096;  ///< cap on the undistorted image side [px]; beyond, its focal
+                                ///< length shrinks so that it still covers the field of view
   /// Anisotropic texture filtering (used when the driver offers it). Off by default: on llvmpipe
   /// it costs ~10x per frame in grazing views (the street's road), and supersampling already
   /// anti-aliases; trilinear mipmapping is always on.
@@ -46,6 +46,12 @@ struct RendererOptions {
   /// change (a part outside the pyramid has no fragment in it; tested bit for bit); scenes of
   /// many small meshes render faster (bench_render, BM_RenderManyMeshes).
   bool frustum_culling = true;
+  /// With supersampling k > 1: depth and plane come from a second pass at output resolution, at
+  /// the pixel centre, and only intensity is rendered at k x k samples (bench_render: 1.3-1.5x
+  /// faster per render). false: one pass writes all three at k x k samples and the sample
+  /// (k/2, k/2) gives the pixel its depth (for even k a quarter pixel off centre). That was the
+  /// only path before 2026-12-23; bench_render keeps it as the baseline.
+  bool separate_depth_pass = true;
   /// Empty when valid, else "field: reason".
   std::string validate() const;
 };
@@ -94,8 +100,9 @@ class Renderer {
   RendererOptions options_;
   std::unique_ptr<Gpu> gpu_;
   RenderStats stats_;
-  std::map<std::tuple<int, int, int, double, double, double, double, double, double, double, double>,
-           std::unique_ptr<UndistortMap>>
+  std::map<
+      std::tuple<int, int, int, double, double, double, double, double, double, double, double>,
+      std::unique_ptr<UndistortMap>>
       maps_;
 };
 

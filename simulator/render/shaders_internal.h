@@ -1,8 +1,15 @@
 #pragma once
 // The renderer's GLSL programs (OpenGL 3.3 core), private to renderer.cpp: a vertex shader that
 // takes model-to-camera in the camera frame, a geometry shader that gives every fragment its
-// triangle's plane (exact depth at any sample, for supersampling and depth edges) and a fragment
-// shader writing intensity, depth and the plane to three colour attachments.
+// triangle's plane (exact depth at any sample, for supersampling and depth edges) and fragment
+// shaders writing intensity, depth and the plane to colour attachments.
+//
+// Three programs are linked from them (renderer.cpp says when each is used):
+//   combined: vertex + geometry + kFragmentShader, intensity, depth and plane in one pass;
+//   shading:  vertex (outputs renamed g_ -> v_, no geometry stage) + kShadingFragmentShader,
+//             intensity only, for the supersampled pass;
+//   plane:    vertex + kPlaneGeometryShader + kPlaneFragmentShader, depth and plane only, for the
+//             pass at output resolution.
 
 namespace esvio::render::shaders {
 
@@ -91,6 +98,68 @@ void main() {
   if (dot(n, -v_posC) < 0.0) n = -n;
   float shade = u_ambient + u_directional * max(dot(n, u_to_light_C), 0.0);
   o_intensity = clamp(dot(albedo * shade, vec3(0.2126, 0.7152, 0.0722)), 0.0, 1.0);
+  o_depth = v_posC.z;
+  o_plane = v_plane;
+}
+)";
+
+// The intensity of kFragmentShader alone (same inputs, same arithmetic, so the same value at the
+// same sample): the supersampled pass needs nothing else.
+inline constexpr const char* kShadingFragmentShader = R"(#version 330 core
+in vec3 v_posC;
+in vec3 v_nrmC;
+in vec2 v_uv;
+in vec3 v_col;
+uniform sampler2D u_tex;
+uniform int u_has_tex;
+uniform vec3 u_kd;
+uniform vec3 u_to_light_C;
+uniform float u_ambient;
+uniform float u_directional;
+layout(location = 0) out float o_intensity;
+void main() {
+  vec3 albedo = u_kd * v_col;
+  if (u_has_tex != 0) albedo *= texture(u_tex, v_uv).rgb;
+  vec3 n = v_nrmC;
+  if (dot(n, n) < 1e-12) n = cross(dFdx(v_posC), dFdy(v_posC));
+  n = normalize(n);
+  if (dot(n, -v_posC) < 0.0) n = -n;
+  float shade = u_ambient + u_directional * max(dot(n, u_to_light_C), 0.0);
+  o_intensity = clamp(dot(albedo * shade, vec3(0.2126, 0.7152, 0.0722)), 0.0, 1.0);
+}
+)";
+
+// kGeometryShader reduced to what depth needs: the position and the triangle's plane.
+inline constexpr const char* kPlaneGeometryShader = R"(#version 330 core
+layout(triangles) in;
+layout(triangle_strip, max_vertices = 3) out;
+in vec3 g_posC[];
+out vec3 v_posC;
+flat out vec4 v_plane;
+void main() {
+  vec3 n = cross(g_posC[1] - g_posC[0], g_posC[2] - g_posC[0]);
+  float len = length(n);
+  vec4 plane = vec4(0.0);
+  if (len > 0.0) {
+    n /= len;
+    plane = vec4(n, dot(n, (g_posC[0] + g_posC[1] + g_posC[2]) / 3.0));
+  }
+  for (int i = 0; i < 3; ++i) {
+    gl_Position = gl_in[i].gl_Position;
+    v_posC = g_posC[i];
+    v_plane = plane;
+    EmitVertex();
+  }
+  EndPrimitive();
+}
+)";
+
+inline constexpr const char* kPlaneFragmentShader = R"(#version 330 core
+in vec3 v_posC;
+flat in vec4 v_plane;
+layout(location = 0) out float o_depth;
+layout(location = 1) out vec4 o_plane;
+void main() {
   o_depth = v_posC.z;
   o_plane = v_plane;
 }

@@ -4,9 +4,9 @@
 #include <algorithm>
 #include <cmath>
 #include <exception>
-#include <thread>
 #include <limits>
 #include <stdexcept>
+#include <thread>
 
 namespace esvio::sim {
 
@@ -25,6 +25,7 @@ SimulationOptions baselineOptions(SimulationOptions o) {
   o.sampling.max_pixel_motion = 0.5;
   o.sampling.max_log_change = 0.5;
   o.render.supersampling = 2;
+  o.render.separate_depth_pass = false;
   return o;
 }
 
@@ -59,8 +60,9 @@ void precomputeRays(const core::CameraModel& cam, cv::Mat* xn, cv::Mat* J) {
     for (int x = 0; x < w; ++x) {
       const size_t i = static_cast<size_t>(y) * w + x;
       ok[i] = cam.undistort(core::Vec2(x, y), &n[i]) && n[i].allFinite();
-      xn->at<cv::Vec2f>(y, x) = ok[i] ? cv::Vec2f(static_cast<float>(n[i].x()), static_cast<float>(n[i].y()))
-                                      : cv::Vec2f(nan, nan);
+      xn->at<cv::Vec2f>(y, x) =
+          ok[i] ? cv::Vec2f(static_cast<float>(n[i].x()), static_cast<float>(n[i].y()))
+                : cv::Vec2f(nan, nan);
     }
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
@@ -136,7 +138,8 @@ Simulation::Simulation(const SimulationOptions& options, const render::Scene& sc
         const bool ok = cam.undistort(core::Vec2(gx * kFlowStride, gy * kFlowStride), &xn);
         const float nan = std::numeric_limits<float>::quiet_NaN();
         grid_xy_[i].at<cv::Vec2f>(gy, gx) =
-            ok ? cv::Vec2f(static_cast<float>(xn.x()), static_cast<float>(xn.y())) : cv::Vec2f(nan, nan);
+            ok ? cv::Vec2f(static_cast<float>(xn.x()), static_cast<float>(xn.y()))
+               : cv::Vec2f(nan, nan);
       }
     noise_[i] = std::make_unique<NoiseInjector>(cam.width(), cam.height(), nz);
     last_[i] = renderer_->render(cameraPose(i, t_), cam);
@@ -154,7 +157,8 @@ core::Pose Simulation::cameraPose(int i, double tau) const {
   return traj_.pose(tau) * opt_.rig.cam[i].T_CtoI;
 }
 
-double Simulation::maxPixelSpeed(double tau, const std::array<render::RenderResult, 2>& last) const {
+double Simulation::maxPixelSpeed(double tau,
+                                 const std::array<render::RenderResult, 2>& last) const {
   // Motion field of a static point at normalised (x, y) and depth Z under the camera twist
   // (v, w), both in the camera frame (the interaction matrix of image-based visual servoing):
   //   x' = (x vz - vx) / Z + x y wx - (1 + x^2) wy + y wz
@@ -181,8 +185,10 @@ double Simulation::maxPixelSpeed(double tau, const std::array<render::RenderResu
         if (!std::isfinite(x)) continue;
         const double Z = z ? std::max(static_cast<double>(z[gx * kFlowStride]), 0.02) : 1e3;
         const double inv_z = std::isfinite(Z) ? 1.0 / Z : 0.0;
-        const double xd = (x * v.z() - v.x()) * inv_z + x * y * w.x() - (1 + x * x) * w.y() + y * w.z();
-        const double yd = (y * v.z() - v.y()) * inv_z + (1 + y * y) * w.x() - x * y * w.y() - x * w.z();
+        const double xd =
+            (x * v.z() - v.x()) * inv_z + x * y * w.x() - (1 + x * x) * w.y() + y * w.z();
+        const double yd =
+            (y * v.z() - v.y()) * inv_z + (1 + y * y) * w.x() - x * y * w.y() - x * w.z();
         best = std::max(best, xd * xd + yd * yd);
       }
     }
@@ -254,9 +260,8 @@ bool Simulation::next(SimPacket* packet) {
       displacementField(i, t_, t1, last_[i].depth, &d0);
       displacementField(i, t1, t_, r[i].depth, &d1);
       d1 = -d1;
-      gen_[i]->stepWarped(log_last_[i], d0, L1, d1, r[i].intensity,
-                          opt_.sampling.max_pixel_motion, kMaxWarpSamples, t1 - td,
-                          &packet->events[i]);
+      gen_[i]->stepWarped(log_last_[i], d0, L1, d1, r[i].intensity, opt_.sampling.max_pixel_motion,
+                          kMaxWarpSamples, t1 - td, &packet->events[i]);
       log_last_[i] = L1;
     } else {
       const cv::Mat L_before = gen_[i]->logIntensity().clone();

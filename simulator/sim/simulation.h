@@ -16,8 +16,8 @@
 //  kMotionCompensated  renders are mc_render_pixel_motion (default 4 px) apart; in between, each
 //                      pixel's log intensity is predicted by warping both renders along the motion
 //                      field (depth of each render + the known trajectory), sampled every
-//                      sampling.max_pixel_motion of that pixel's own image motion and linear in time
-//                      between those samples (EventGenerator::stepWarped). Static scenes under
+//                      sampling.max_pixel_motion of that pixel's own image motion and linear in
+//                      time between those samples (EventGenerator::stepWarped). Static scenes under
 //                      static lighting change intensity only through motion, so the log-change
 //                      bound of the sampler is not applied to renders in this mode.
 //
@@ -50,8 +50,8 @@ struct SimulationOptions {
   /// kMotionCompensated: largest image motion [px] between two renders (the adaptive sampler's
   /// pixel-motion bound for renders; sampling.max_pixel_motion is then the warped-sample spacing).
   double mc_render_pixel_motion = 4.0;
-  double t_start = 0.0;   ///< s, IMU clock; must lie in the trajectory's range
-  double duration = 10.0; ///< s
+  double t_start = 0.0;    ///< s, IMU clock; must lie in the trajectory's range
+  double duration = 10.0;  ///< s
   EventGeneratorOptions events;
   NoiseOptions noise;
   AdaptiveSamplingOptions sampling;
@@ -67,16 +67,16 @@ struct SimulationOptions {
 };
 
 /// Today's (pre-issue-12) code path, kept as the baseline of the benchmarks and the fidelity
-/// report: linear interpolation, renders every 0.5 px, supersampling 2.
+/// report: linear interpolation, renders every 0.5 px, supersampling 2 in a single render pass.
 SimulationOptions baselineOptions(SimulationOptions options);
 
 /// One render interval of the stream.
 struct SimPacket {
-  double t_begin = 0.0, t_end = 0.0;       ///< IMU clock, (t_begin, t_end]
-  std::array<core::EventArray, 2> events;  ///< left, right; camera clock, sorted
+  double t_begin = 0.0, t_end = 0.0;           ///< IMU clock, (t_begin, t_end]
+  std::array<core::EventArray, 2> events;      ///< left, right; camera clock, sorted
   std::array<std::vector<uint8_t>, 2> labels;  ///< one EventLabel per event
-  std::vector<core::ImuSample> imu;        ///< stamps in (t_begin, t_end]
-  std::vector<ImuBias> imu_bias;           ///< ground-truth bias per IMU sample
+  std::vector<core::ImuSample> imu;            ///< stamps in (t_begin, t_end]
+  std::vector<ImuBias> imu_bias;               ///< ground-truth bias per IMU sample
   /// The renders at t_end (linear intensity, depth), for previews and ground truth.
   std::array<render::RenderResult, 2> render;
 };
