@@ -191,6 +191,12 @@ void dsecH5(const fs::path&, const uint8_t* d, std::size_t n) {
   const int width = 1 + (in.u8() % 2 ? 639 : in.u8());
   const int height = 1 + (in.u8() % 2 ? 479 : in.u8());
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // HDF5 prints nothing, the reader words errors
+  // Every file open callocs HDF5's metadata cache (over 512 KiB) from its free lists, whose
+  // default limits hand such blocks back to malloc on close: under ASan each then came from a
+  // fresh mmap, and zeroing its page faults was most of this target's time (perf: 200 instead
+  // of ~1000 executions/s). No limits: the block is reused, still zeroed on every open.
+  static const bool unlimited = H5set_free_list_limits(-1, -1, -1, -1, -1, -1) >= 0;
+  (void)unlimited;
   const std::vector<uint8_t> image = buildImage(in);
   if (image.empty()) return;
   io::DsecEventReader r("fuzz.h5", image.data(), image.size(), width, height);
