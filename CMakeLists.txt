@@ -58,6 +58,10 @@ find_package(EXPAT REQUIRED)
 if(NOT TARGET flatbuffers::flatc)
   message(FATAL_ERROR "flatc not found: apt-get install flatbuffers-compiler")
 endif()
+# ROS1 bags (estimator/io/rosbag_reader): Debian's librosbag-storage-dev, found by
+# cmake/FindRosbagStorage.cmake.
+list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+find_package(RosbagStorage REQUIRED)
 
 # Warnings on for our own targets only (third-party headers are SYSTEM includes).
 function(esvio_warnings target)
@@ -127,5 +131,5 @@ configure_package_config_file(cmake/VoxelESVIOConfig.cmake.in
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/VoxelESVIOConfigVersion.cmake
   COMPATIBILITY SameMajorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/VoxelESVIOConfig.cmake
-  ${CMAKE_CURRENT_BINARY_DIR}/VoxelESVIOConfigVersion.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/VoxelESVIOConfigVersion.cmake cmake/FindRosbagStorage.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/VoxelESVIO)

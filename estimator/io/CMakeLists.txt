@@ -19,7 +19,8 @@ endforeach()
 esvio_library(NAME io
   SOURCES ${ESVIO_IO_SOURCES} ${ESVIO_AEDAT4_GENERATED}
   DEPS VoxelESVIO::core
-  PRIVATE_DEPS yaml-cpp hdf5::hdf5 PkgConfig::LZ4 zstd::libzstd_shared EXPAT::EXPAT)
+  PRIVATE_DEPS yaml-cpp hdf5::hdf5 PkgConfig::LZ4 zstd::libzstd_shared EXPAT::EXPAT
+               RosbagStorage::RosbagStorage)
 # The generated headers are private to aedat4.cpp (not installed); flatbuffers itself is
 # header-only for generated code and the verifier.
 target_include_directories(esvio_io PRIVATE $<BUILD_INTERFACE:${ESVIO_AEDAT4_GENERATED_DIR}>)

@@ -319,6 +319,74 @@ TEST(EsvioConvert, SameInputsGiveIdenticalFiles) {
   EXPECT_EQ(io::readMetaYaml((dir / "a" / "meta.yaml").string()).at("events_left.events"), "3000");
 }
 
+// A ROS1 bag written by python3-rosbag (tests/io/write_test_bag.py; its docstring defines every
+// stamp and pixel): stereo events, IMU and ground truth from one file, read back through the
+// dataset contract.
+TEST(EsvioConvert, RosbagStereoImuAndGroundTruthFromOneBag) {
+  if (std::system("/usr/bin/python3 -c 'import rosbag, genpy' 2>/dev/null") != 0)
+    GTEST_SKIP() << "python3-rosbag not installed (tools/install_deps.sh)";
+  const fs::path dir = test::scratchDir();
+  const std::string bag = (dir / "rec.bag").string();
+  ASSERT_EQ(std::system(("/usr/bin/python3 " +
+                         quote((test::sourceDir() / "tests/io/write_test_bag.py").string()) + " " +
+                         quote(bag) + " --compression lz4")
+                            .c_str()),
+            0);
+  const std::string calib = writeCalib(dir, 346, 260);
+  const fs::path ds = dir / "ds";
+  // Without topics: refused, with the bag's topics of the type asked for.
+  ToolResult r = convert({"--bag", bag, "--calib", calib, "--out", ds.string(), "--quiet"}, dir);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.err,
+            "esvio_convert: error: " + bag +
+                ": a ROS bag: name its event topic with --left-topic (it has /davis/left/events "
+                "(dvs_msgs/EventArray), /davis/right/events (dvs_msgs/EventArray), "
+                "/prophesee/events (prophesee_event_msgs/EventArray))\n");
+  EXPECT_FALSE(fs::exists(ds));
+  r = convert({"--bag", bag, "--left-topic", "/davis/left/events", "--right-topic",
+               "/davis/right/events", "--imu-topic", "/davis/left/imu", "--groundtruth-topic",
+               "/gt/pose", "--calib", calib, "--out", ds.string(), "--quiet"},
+              dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // Origin: the earliest stamp, the left camera's and the IMU's first (T0 floored to the us).
+  const int64_t t0_us = 1500000000123456LL;
+  const auto meta = io::readMetaYaml((ds / "meta.yaml").string());
+  EXPECT_EQ(meta.at("clock.origin_us"), std::to_string(t0_us));
+  EXPECT_EQ(meta.at("events_left.events"), "10000");
+  EXPECT_EQ(meta.at("events_right.events"), "10000");
+  EXPECT_EQ(meta.at("events_left.format"), "ROS bag dvs_msgs/EventArray");
+  EXPECT_EQ(meta.at("events_right.topic"), "/davis/right/events");
+  EXPECT_EQ(meta.at("imu.samples"), "200");
+  EXPECT_EQ(meta.at("imu.topic"), "/davis/left/imu");
+  EXPECT_EQ(meta.at("groundtruth.poses"), "20");
+  const io::DatasetPaths p = io::DatasetPaths::fromDirectory(ds.string());
+  // Event k of camera c at T0 + 10 us k + 3 us c (T0's 789 ns truncated): stored (us - origin).
+  for (int c = 0; c < 2; ++c) {
+    io::DsecEventReader er(c == 0 ? p.events_left : p.events_right, 346, 260);
+    ASSERT_EQ(er.size(), 10000u);
+    EXPECT_EQ(er.tFirst(), static_cast<double>(3 * c) / 1e6);
+    EXPECT_EQ(er.tLast(), static_cast<double>(10 * 9999 + 3 * c) / 1e6);
+    core::EventArray b;
+    ASSERT_TRUE(er.next(b, 20000));
+    EXPECT_EQ(b.x[4321], (7 * 4321 + c) % 346);
+    EXPECT_EQ(b.y[4321], (3 * 4321) % 260);
+    EXPECT_EQ(b.p[4320], 1);
+    EXPECT_EQ(b.p[4321], -1);
+  }
+  std::vector<core::ImuSample> imu;
+  io::ImuCsvReader ir(p.imu);
+  for (core::ImuSample m; ir.next(&m);) imu.push_back(m);
+  ASSERT_EQ(imu.size(), 200u);
+  EXPECT_EQ(imu[137].t, 0.137);
+  EXPECT_EQ(imu[137].w.x(), 0.137);
+  EXPECT_EQ(imu[137].a.z(), 9.81 + 0.137);
+  const core::Trajectory gt = io::readTrajectory(p.groundtruth);
+  ASSERT_EQ(gt.size(), 20u);
+  EXPECT_NEAR(gt[7].t, 0.070000789, 1e-6);  // poses keep their nanoseconds
+  EXPECT_NEAR(gt[7].T.p.x(), 0.7, 1e-9);
+  checkOpensInEstimator(ds, 200);
+}
+
 TEST(EsvioConvert, BadInputsGiveOneLineAndWriteNothing) {
   const fs::path dir = test::scratchDir();
   const std::string calib = writeCalib(dir, 320, 240);

@@ -3,7 +3,7 @@
 # binary fuzz_<target>, e.g.
 #   build/fuzz/tests/fuzz/fuzz_tum -runs=1000000 tests/fuzz/corpus/tum
 set(ESVIO_FUZZ_IO_TARGETS tum esim_csv imu_csv rpg_events calibration ros_calibration meta_yaml
-    gt_features dsec_h5 prophesee_raw aedat4)
+    gt_features dsec_h5 prophesee_raw aedat4 ros_messages)
 set(ESVIO_FUZZ_PIPELINE_TARGETS pipeline_config)
 set(ESVIO_FUZZ_SIM_TARGETS scene_yaml)
 esvio_test(NAME test_fuzz_corpus

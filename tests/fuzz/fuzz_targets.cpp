@@ -110,7 +110,8 @@ const std::vector<Target>& ioTargets() {
                                         {"gt_features", &gtFeatures},
                                         {"dsec_h5", &dsecH5},
                                         {"prophesee_raw", &propheseeRaw},
-                                        {"aedat4", &aedat4}};
+                                        {"aedat4", &aedat4},
+                                        {"ros_messages", &rosMessages}};
   return t;
 }
 

@@ -21,7 +21,7 @@ struct Target {
 /// The io readers' targets (fuzz_targets.cpp, needs only the io library): tum, esim_csv,
 /// imu_csv, rpg_events, calibration, ros_calibration, meta_yaml, gt_features, dsec_h5
 /// (fuzz_targets_h5.cpp),
-/// prophesee_raw, aedat4 (fuzz_targets_event_files.cpp).
+/// prophesee_raw, aedat4, ros_messages (fuzz_targets_event_files.cpp).
 const std::vector<Target>& ioTargets();
 /// The DSEC events reader on an HDF5 file image built in memory from the input's description.
 void dsecH5(const std::filesystem::path& dir, const uint8_t* data, std::size_t size);
@@ -29,6 +29,8 @@ void dsecH5(const std::filesystem::path& dir, const uint8_t* data, std::size_t s
 /// Prophesee RAW (EVT 2.0 / 3.0) and AEDAT 4.0 (events, then IMU).
 void propheseeRaw(const std::filesystem::path& dir, const uint8_t* data, std::size_t size);
 void aedat4(const std::filesystem::path& dir, const uint8_t* data, std::size_t size);
+/// The ROS1 message decoders of the bag reader: first byte the type, then the message bytes.
+void rosMessages(const std::filesystem::path& dir, const uint8_t* data, std::size_t size);
 /// The simulator's scene YAML (fuzz_targets_sim.cpp): scene_yaml.
 const std::vector<Target>& simTargets();
 /// The pipeline readers' (fuzz_targets_pipeline.cpp): pipeline_config.

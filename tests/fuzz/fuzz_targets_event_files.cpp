@@ -15,6 +15,7 @@
 #include "estimator/io/aedat4.h"
 #include "estimator/io/input_error.h"
 #include "estimator/io/prophesee_raw.h"
+#include "estimator/io/ros_messages.h"
 #include "tests/fuzz/fuzz_targets.h"
 
 namespace esvio::fuzz {
@@ -66,6 +67,28 @@ void aedat4(const std::filesystem::path&, const uint8_t* d, std::size_t n) {
   io::Aedat4ImuReader imu("fuzz.aedat4", d, n, o);
   std::vector<core::ImuSample> s;
   while (imu.next(100, &s) > 0) {
+  }
+}
+
+// The ROS1 message decoders of the bag reader (ros_messages.h): the first byte picks the type
+// (dvs / Prophesee event array, Imu, PoseStamped), the rest is the message. librosbag itself is
+// not fuzzed (not this project's code); these decoders are what turns a bag's bytes into events.
+void rosMessages(const std::filesystem::path&, const uint8_t* d, std::size_t n) {
+  if (n == 0) return;
+  const uint8_t kind = d[0] % 4;
+  try {
+    if (kind < 2) {
+      core::EventArray out;
+      io::ros::decodeEventArray(
+          kind == 0 ? io::ros::EventArrayType::kDvs : io::ros::EventArrayType::kProphesee, d + 1,
+          n - 1, &out);
+    } else if (kind == 2) {
+      io::ros::decodeImu(d + 1, n - 1);
+    } else {
+      io::ros::decodePoseStamped(d + 1, n - 1);
+    }
+  } catch (const io::ros::MessageError& e) {
+    throw io::InputError("fuzz.msg", "", e.what());  // the reader's way to report it
   }
 }
 

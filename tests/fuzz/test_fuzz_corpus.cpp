@@ -41,9 +41,8 @@ TEST(FuzzCorpus, DsecH5PlausibleSeedsReadWithoutError) {
   for (const char* name : {"valid.bin", "chunked_deflate.bin"}) {
     std::ifstream in(corpus / name, std::ios::binary);
     const std::string bytes((std::istreambuf_iterator<char>(in)), {});
-    EXPECT_NO_THROW(esvio::fuzz::dsecH5(esvio::test::scratchDir(),
-                                        reinterpret_cast<const uint8_t*>(bytes.data()),
-                                        bytes.size()))
+    EXPECT_NO_THROW(esvio::fuzz::dsecH5(
+        esvio::test::scratchDir(), reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size()))
         << name;
   }
 }
@@ -52,7 +51,7 @@ TEST(FuzzCorpus, DsecH5PlausibleSeedsReadWithoutError) {
 // inputs the fuzzers found (crash-*) are bad files and may end in an InputError.
 TEST(FuzzCorpus, EventFileSeedsReadWithoutError) {
   const fs::path corpus = esvio::test::sourceDir() / "tests" / "fuzz" / "corpus";
-  for (const char* target : {"prophesee_raw", "aedat4"}) {
+  for (const char* target : {"prophesee_raw", "aedat4", "ros_messages"}) {
     for (const auto& e : fs::directory_iterator(corpus / target)) {
       if (e.path().filename().string().rfind("crash-", 0) == 0) continue;
       std::ifstream in(e.path(), std::ios::binary);
@@ -60,6 +59,9 @@ TEST(FuzzCorpus, EventFileSeedsReadWithoutError) {
       const auto* d = reinterpret_cast<const uint8_t*>(bytes.data());
       if (std::string(target) == "aedat4") {
         EXPECT_NO_THROW(esvio::fuzz::aedat4(esvio::test::scratchDir(), d, bytes.size()))
+            << e.path();
+      } else if (std::string(target) == "ros_messages") {
+        EXPECT_NO_THROW(esvio::fuzz::rosMessages(esvio::test::scratchDir(), d, bytes.size()))
             << e.path();
       } else {
         EXPECT_NO_THROW(esvio::fuzz::propheseeRaw(esvio::test::scratchDir(), d, bytes.size()))

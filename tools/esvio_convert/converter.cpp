@@ -12,6 +12,7 @@
 #include "estimator/io/dataset.h"
 #include "estimator/io/imu_csv.h"
 #include "estimator/io/input_error.h"
+#include "estimator/io/rosbag_reader.h"
 #include "estimator/io/trajectory_io.h"
 #include "tools/esvio_convert/event_source.h"
 
@@ -75,8 +76,8 @@ io::TrajectoryFormat groundTruthFormat(const std::string& path) {
 }  // namespace
 
 std::string ConvertOptions::validate() const {
-  if (left.empty()) return "left: required";
-  if (right.empty()) return "right: required";
+  if (left.empty()) return "left: required (an event file, or --bag)";
+  if (right.empty()) return "right: required (an event file, or --bag)";
   if (calib.empty()) return "calib: required";
   if (out.empty()) return "out: required";
   if (batch_events == 0) return "batch_events: must be positive";
@@ -116,7 +117,8 @@ ConvertResult convertRecording(const ConvertOptions& opt, const ConvertProgress&
   const std::string* files[2] = {&opt.left, &opt.right};
   for (int i = 0; i < 2; ++i) {
     const int w = rig.cam[i].model.width(), h = rig.cam[i].model.height();
-    cams[i].src = EventSource::open(*files[i], w, h);
+    cams[i].src = EventSource::open(*files[i], w, h, i == 0 ? opt.left_topic : opt.right_topic,
+                                    i == 0 ? "--left-topic" : "--right-topic");
     StreamSummary& s = res.cam[i];
     s.file = *files[i];
     s.format = cams[i].src->formatDetail();
@@ -132,7 +134,7 @@ ConvertResult convertRecording(const ConvertOptions& opt, const ConvertProgress&
   std::unique_ptr<ImuSource> imu;
   std::vector<core::ImuSample> imu_batch;
   if (!opt.imu.empty()) {
-    imu = ImuSource::open(opt.imu);
+    imu = ImuSource::open(opt.imu, opt.imu_topic);
     if (imu->next(kImuBatch, &imu_batch) == 0)
       throw io::InputError(opt.imu, "", "holds no IMU samples");
     res.have_imu = true;
@@ -142,12 +144,21 @@ ConvertResult convertRecording(const ConvertOptions& opt, const ConvertProgress&
   }
   core::Trajectory gt;
   if (!opt.groundtruth.empty()) {
-    const io::TrajectoryFormat gt_format = groundTruthFormat(opt.groundtruth);
-    gt = io::readTrajectory(opt.groundtruth, gt_format);  // its errors name a missing file
+    if (io::isRosbag(opt.groundtruth)) {
+      if (opt.groundtruth_topic.empty())
+        throw io::InputError(opt.groundtruth, "",
+                             "a ROS bag: name its geometry_msgs/PoseStamped topic with "
+                             "--groundtruth-topic");
+      gt = io::readRosbagPoses(opt.groundtruth, opt.groundtruth_topic);
+      res.groundtruth.format = "rosbag geometry_msgs/PoseStamped " + opt.groundtruth_topic;
+    } else {
+      const io::TrajectoryFormat gt_format = groundTruthFormat(opt.groundtruth);
+      gt = io::readTrajectory(opt.groundtruth, gt_format);  // its errors name a missing file
+      res.groundtruth.format = gt_format == io::TrajectoryFormat::kEsimCsv ? "esim_csv" : "tum";
+    }
     if (gt.empty()) throw io::InputError(opt.groundtruth, "", "no poses");
     res.have_groundtruth = true;
     res.groundtruth.file = opt.groundtruth;
-    res.groundtruth.format = gt_format == io::TrajectoryFormat::kEsimCsv ? "esim_csv" : "tum";
     res.groundtruth.source_first = gt.front().t;
     res.groundtruth.source_last = gt.back().t;
   }
@@ -283,8 +294,8 @@ ConvertResult convertRecording(const ConvertOptions& opt, const ConvertProgress&
                                   : "earliest first stamp of the event and IMU streams, floored "
                                     "to the microsecond");
   meta["clock.rule"] = std::string(
-      "stored time = source time - origin_s; events and AEDAT IMU stamps in whole "
-      "microseconds: (us - origin_us) / 1e6");
+      "stored time = source time - origin_s; events and AEDAT / ROS bag IMU stamps in whole "
+      "microseconds (a bag's nanoseconds truncated): (us - origin_us) / 1e6");
   meta["clock.timeshift_cam_imu_s"] = rig.timeshift_cam_imu;
   meta["clock.timeshift_note"] =
       std::string("calib.yaml's timeshift_cam_imu is kept there, not applied to the stamps");
@@ -300,6 +311,8 @@ ConvertResult convertRecording(const ConvertOptions& opt, const ConvertProgress&
   for (int i = 0; i < 2; ++i) {
     const std::string key = i == 0 ? "events_left" : "events_right";
     put(key, res.cam[i], "events");
+    if (cams[i].src->format() == EventFormat::kRosbag)
+      meta[key + ".topic"] = i == 0 ? opt.left_topic : opt.right_topic;
     meta[key + ".file_sensor_size"] = std::vector<double>{
         static_cast<double>(res.cam[i].file_width), static_cast<double>(res.cam[i].file_height)};
     meta[key + ".calib_sensor_size"] =
@@ -309,9 +322,12 @@ ConvertResult convertRecording(const ConvertOptions& opt, const ConvertProgress&
   }
   if (res.have_imu) {
     put("imu", res.imu, "samples");
+    if (imu->format() == ImuFormat::kRosbag) meta["imu.topic"] = opt.imu_topic;
     meta["imu.units"] = std::string(
         imu->format() == ImuFormat::kAedat4
             ? "AEDAT 4.0: g -> m/s^2 (x 9.81), deg/s -> rad/s, the IMU chip's axes as recorded"
+        : imu->format() == ImuFormat::kRosbag
+            ? "sensor_msgs/Imu angular_velocity [rad/s] and linear_acceleration [m/s^2] as given"
             : "imu.csv as given (rad/s, m/s^2)");
   } else {
     meta["imu.file"] = std::string("");

@@ -37,10 +37,14 @@ namespace esvio::tools::convert {
 struct ConvertOptions {
   std::string left, right;  ///< event files (event_source.h formats)
   std::string imu;          ///< imu.csv or AEDAT 4.0; empty: no imu.csv (esvio_run needs one)
-  std::string groundtruth;  ///< TUM or ESIM CSV (trajectory_io.h); may be empty
+  std::string groundtruth;  ///< TUM or ESIM CSV (trajectory_io.h) or a bag; may be empty
   std::string calib;        ///< any format calibration_io.h reads
-  std::string out;          ///< dataset directory to create
-  bool overwrite = false;   ///< replace an existing out
+  /// Topics of the inputs that are ROS bags (rosbag_reader.h): events (dvs_msgs/EventArray or
+  /// prophesee_event_msgs/EventArray), sensor_msgs/Imu, geometry_msgs/PoseStamped. Ignored for
+  /// other files; required for a bag.
+  std::string left_topic, right_topic, imu_topic, groundtruth_topic;
+  std::string out;         ///< dataset directory to create
+  bool overwrite = false;  ///< replace an existing out
   /// Time origin in seconds (rounded to the microsecond); unset: the earliest first stamp of
   /// the event and IMU streams, floored to the microsecond.
   std::optional<double> time_origin;

@@ -10,6 +10,8 @@
 #include "estimator/io/imu_csv.h"
 #include "estimator/io/input_error.h"
 #include "estimator/io/prophesee_raw.h"
+#include "estimator/io/ros_messages.h"
+#include "estimator/io/rosbag_reader.h"
 #include "estimator/io/rpg_events.h"
 
 namespace esvio::tools::convert {
@@ -35,6 +37,23 @@ std::string head(const std::string& path, std::size_t n) {
 }
 
 bool isAedat4(const std::string& h) { return h.rfind(kAedatMagic, 0) == 0; }
+bool isBag(const std::string& h) { return h.rfind("#ROSBAG V2.0\n", 0) == 0; }
+
+// "a ROS bag needs ...; its topics of type ...: a, b" for a bag given without a topic.
+[[noreturn]] void needTopic(const std::string& path, const std::string& flag,
+                            const std::string& what, bool (*wanted)(const std::string&)) {
+  std::string list;
+  for (const io::RosbagTopic& t : io::rosbagTopics(path))
+    if (wanted(t.datatype)) list += (list.empty() ? "" : ", ") + t.topic + " (" + t.datatype + ")";
+  throw io::InputError(path, "",
+                       "a ROS bag: name its " + what + " topic with " + flag + " (" +
+                           (list.empty() ? "it has none" : "it has " + list) + ")");
+}
+bool isEventArray(const std::string& datatype) {
+  io::ros::EventArrayType t;
+  return io::ros::eventArrayType(datatype, &t);
+}
+bool isImu(const std::string& datatype) { return datatype == "sensor_msgs/Imu"; }
 bool isHdf5(const std::string& h) {
   return h.size() >= 8 && std::memcmp(h.data(), kHdf5Magic, 8) == 0;
 }
@@ -102,6 +121,35 @@ class RpgSource : public EventSource {
   io::RpgEventReader r_;
 };
 
+class BagSource : public EventSource {
+ public:
+  BagSource(const std::string& path, const std::string& topic) : r_(path, topic) {
+    format_ = EventFormat::kRosbag;
+    detail_ = "ROS bag " + r_.datatype();
+    width_ = r_.width();
+    height_ = r_.height();
+    path_ = path;
+  }
+  std::size_t next(std::size_t n, core::EventArray* out) override { return r_.next(n, out); }
+
+ private:
+  io::RosbagEventReader r_;
+};
+
+class BagImuSource : public ImuSource {
+ public:
+  BagImuSource(const std::string& path, const std::string& topic) : r_(path, topic) {
+    format_ = ImuFormat::kRosbag;
+    path_ = path;
+  }
+  std::size_t next(std::size_t n, std::vector<core::ImuSample>* out) override {
+    return r_.next(n, out);
+  }
+
+ private:
+  io::RosbagImuReader r_;
+};
+
 class ImuCsvSource : public ImuSource {
  public:
   explicit ImuCsvSource(const std::string& path) : r_(path) {
@@ -145,27 +193,44 @@ std::string toString(EventFormat f) {
       return "dsec_h5";
     case EventFormat::kRpgText:
       return "rpg_text";
+    case EventFormat::kRosbag:
+      return "rosbag";
   }
   return "?";
 }
 
-std::string toString(ImuFormat f) { return f == ImuFormat::kAedat4 ? "aedat4" : "imu_csv"; }
+std::string toString(ImuFormat f) {
+  switch (f) {
+    case ImuFormat::kAedat4:
+      return "aedat4";
+    case ImuFormat::kRosbag:
+      return "rosbag";
+    case ImuFormat::kImuCsv:
+      return "imu_csv";
+  }
+  return "?";
+}
 
 EventFormat detectEventFormat(const std::string& path) {
   const std::string h = head(path, 16);
   if (isAedat4(h)) return EventFormat::kAedat4;
   if (isHdf5(h)) return EventFormat::kDsecH5;
+  if (isBag(h)) return EventFormat::kRosbag;
   if (!h.empty() && h[0] == '%') return EventFormat::kPropheseeRaw;
   if (fs::path(path).extension() == ".txt") return EventFormat::kRpgText;
   throw io::InputError(path, "byte 0",
                        "unknown event file format (expected a Prophesee RAW '%' header, the "
-                       "AEDAT 4.0 magic '#!AER-DAT4.0', an HDF5 file in the DSEC layout, or rpg "
-                       "text events 't x y p' in a .txt file; ROS bags are not supported)");
+                       "AEDAT 4.0 magic '#!AER-DAT4.0', an HDF5 file in the DSEC layout, a ROS bag "
+                       "'#ROSBAG V2.0', or rpg text events 't x y p' in a .txt file)");
 }
 
 std::unique_ptr<EventSource> EventSource::open(const std::string& path, int calib_width,
-                                               int calib_height) {
+                                               int calib_height, const std::string& topic,
+                                               const std::string& topic_flag) {
   switch (detectEventFormat(path)) {
+    case EventFormat::kRosbag:
+      if (topic.empty()) needTopic(path, topic_flag, "event", isEventArray);
+      return std::make_unique<BagSource>(path, topic);
     case EventFormat::kPropheseeRaw:
       return std::make_unique<RawSource>(path);
     case EventFormat::kAedat4:
@@ -183,9 +248,13 @@ std::unique_ptr<EventSource> EventSource::open(const std::string& path, int cali
   throw std::logic_error("EventSource::open: unhandled format");
 }
 
-std::unique_ptr<ImuSource> ImuSource::open(const std::string& path) {
+std::unique_ptr<ImuSource> ImuSource::open(const std::string& path, const std::string& topic) {
   const std::string h = head(path, 16);
   if (isAedat4(h)) return std::make_unique<AedatImuSource>(path);
+  if (isBag(h)) {
+    if (topic.empty()) needTopic(path, "--imu-topic", "IMU", isImu);
+    return std::make_unique<BagImuSource>(path, topic);
+  }
   if (isHdf5(h) || (!h.empty() && h[0] == '%'))
     throw io::InputError(path, "byte 0",
                          "not an IMU file (an event file?): expected imu.csv (header "

@@ -17,7 +17,8 @@ namespace {
 constexpr const char* kFooter = R"(
 Event files (--left, --right; the format is told by the content, rpg text by '.txt'):
   Prophesee RAW EVT 2.0 / EVT 3.0 ('%' header), AEDAT 4.0 (its first event stream), DSEC-layout
-  h5 (/events/{t,x,y,p}), rpg text 't x y p' (.txt, optional 'width height' first line).
+  h5 (/events/{t,x,y,p}), rpg text 't x y p' (.txt, optional 'width height' first line), a ROS1
+  bag (see below).
   The same file may be given as left and right when there is no stereo pair.
 IMU (--imu): imu.csv of the dataset contract (t,wx,wy,wz,ax,ay,az; s, rad/s, m/s^2) or an AEDAT 4.0
   file's IMU stream (converted to rad/s and m/s^2, chip axes). Without --imu no imu.csv is written
@@ -28,7 +29,13 @@ Calibration (--calib): Kalibr camchain, a ROS camera_info pair (<name>_left.yaml
 Clock: one origin (default: the earliest event / IMU stamp, floored to the microsecond) is
   subtracted from every stream; meta.yaml records it and each stream's first / last stamp before
   and after. All inputs must share one clock.
-Not supported: ROS bags (rosbag), VECtor's HDF5 event files, EVT 2.1.
+ROS1 bags (--bag, or a bag as any of the files above): events from dvs_msgs/EventArray or
+  prophesee_event_msgs/EventArray topics, IMU from sensor_msgs/Imu, ground truth from
+  geometry_msgs/PoseStamped; each stream's topic is named (--left-topic ...). A bag given without
+  a topic is refused with the list of its topics of that type. Example (rpg stereo / ESVO):
+    esvio_convert --bag rpg_reader.bag --left-topic /davis/left/events --right-topic
+      /davis/right/events --imu-topic /davis/left/imu --calib camchain.yaml --out DIR
+Not supported: VECtor's HDF5 event files, EVT 2.1.
 Output: written to OUT.partial and renamed to OUT when complete; an existing OUT is refused
   unless --overwrite.
 )";
@@ -42,9 +49,19 @@ int main(int argc, char** argv) {
   std::string compression = "gzip";
   std::optional<double> time_origin;
   bool quiet = false;
-  app.add_option("--left", opt.left, "left camera's event file")->required();
-  app.add_option("--right", opt.right, "right camera's event file (may be the left one)")
-      ->required();
+  std::string bag;
+  app.add_option("--left", opt.left, "left camera's event file");
+  app.add_option("--right", opt.right, "right camera's event file (may be the left one)");
+  app.add_option("--bag", bag,
+                 "a ROS1 bag holding the streams: --left, --right and --imu default to it, and "
+                 "--groundtruth too when --groundtruth-topic is given");
+  app.add_option("--left-topic", opt.left_topic,
+                 "left events' topic in a bag (dvs_msgs/EventArray or "
+                 "prophesee_event_msgs/EventArray)");
+  app.add_option("--right-topic", opt.right_topic, "right events' topic in a bag");
+  app.add_option("--imu-topic", opt.imu_topic, "sensor_msgs/Imu topic in a bag");
+  app.add_option("--groundtruth-topic", opt.groundtruth_topic,
+                 "geometry_msgs/PoseStamped topic in a bag (taken as T_ItoG, as recorded)");
   app.add_option("--imu", opt.imu, "imu.csv or an AEDAT 4.0 file with an IMU stream");
   app.add_option("--groundtruth", opt.groundtruth, "TUM (T_ItoG) or ESIM CSV ground truth");
   app.add_option("--calib", opt.calib,
@@ -67,6 +84,12 @@ int main(int argc, char** argv) {
   return tools::runCli(app, argc, argv, {.tool = "esvio_convert"}, [&] {
     tools::ProgressLine line;
     opt.time_origin = time_origin;
+    if (!bag.empty()) {
+      if (opt.left.empty()) opt.left = bag;
+      if (opt.right.empty()) opt.right = bag;
+      if (opt.imu.empty()) opt.imu = bag;
+      if (opt.groundtruth.empty() && !opt.groundtruth_topic.empty()) opt.groundtruth = bag;
+    }
     opt.compression = io::parseH5Compression(compression, "--compression");
     if (const std::string e = opt.validate(); !e.empty()) {
       const std::string field = e.substr(0, e.find(':'));
