@@ -1,7 +1,7 @@
 # esvio_convert: real recordings (Prophesee RAW, AEDAT 4.0, rpg text, DSEC h5 events; imu.csv or
 # AEDAT IMU; TUM / ESIM ground truth; any calibration estimator/io reads) -> the dataset directory.
 # Uses estimator/io only (never the simulator).
-add_library(esvio_convert_lib STATIC event_source.cpp converter.cpp)
+add_library(esvio_convert_lib STATIC converter.cpp)
 target_link_libraries(esvio_convert_lib PUBLIC VoxelESVIO::io)
 target_include_directories(esvio_convert_lib PUBLIC ${PROJECT_SOURCE_DIR})
 esvio_warnings(esvio_convert_lib)

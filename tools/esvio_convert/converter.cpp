@@ -10,11 +10,11 @@
 
 #include "estimator/io/calibration_io.h"
 #include "estimator/io/dataset.h"
+#include "estimator/io/event_source.h"
 #include "estimator/io/imu_csv.h"
 #include "estimator/io/input_error.h"
 #include "estimator/io/rosbag_reader.h"
 #include "estimator/io/trajectory_io.h"
-#include "tools/esvio_convert/event_source.h"
 
 namespace esvio::tools::convert {
 
@@ -53,7 +53,7 @@ struct PartialDir {
 // An event source with its first batch already read (the time origin needs every stream's first
 // stamp before anything is written).
 struct Camera {
-  std::unique_ptr<EventSource> src;
+  std::unique_ptr<io::EventSource> src;
   core::EventArray batch;
   bool pending = false;
 };
@@ -117,8 +117,8 @@ ConvertResult convertRecording(const ConvertOptions& opt, const ConvertProgress&
   const std::string* files[2] = {&opt.left, &opt.right};
   for (int i = 0; i < 2; ++i) {
     const int w = rig.cam[i].model.width(), h = rig.cam[i].model.height();
-    cams[i].src = EventSource::open(*files[i], w, h, i == 0 ? opt.left_topic : opt.right_topic,
-                                    i == 0 ? "--left-topic" : "--right-topic");
+    cams[i].src = io::EventSource::open(*files[i], w, h, i == 0 ? opt.left_topic : opt.right_topic,
+                                        i == 0 ? "--left-topic" : "--right-topic");
     StreamSummary& s = res.cam[i];
     s.file = *files[i];
     s.format = cams[i].src->formatDetail();
@@ -131,15 +131,15 @@ ConvertResult convertRecording(const ConvertOptions& opt, const ConvertProgress&
     cams[i].pending = true;
     s.source_first = cams[i].batch.t.front();
   }
-  std::unique_ptr<ImuSource> imu;
+  std::unique_ptr<io::ImuSource> imu;
   std::vector<core::ImuSample> imu_batch;
   if (!opt.imu.empty()) {
-    imu = ImuSource::open(opt.imu, opt.imu_topic);
+    imu = io::ImuSource::open(opt.imu, opt.imu_topic);
     if (imu->next(kImuBatch, &imu_batch) == 0)
       throw io::InputError(opt.imu, "", "holds no IMU samples");
     res.have_imu = true;
     res.imu.file = opt.imu;
-    res.imu.format = toString(imu->format());
+    res.imu.format = io::toString(imu->format());
     res.imu.source_first = imu_batch.front().t;
   }
   core::Trajectory gt;
@@ -311,7 +311,7 @@ ConvertResult convertRecording(const ConvertOptions& opt, const ConvertProgress&
   for (int i = 0; i < 2; ++i) {
     const std::string key = i == 0 ? "events_left" : "events_right";
     put(key, res.cam[i], "events");
-    if (cams[i].src->format() == EventFormat::kRosbag)
+    if (cams[i].src->format() == io::EventFormat::kRosbag)
       meta[key + ".topic"] = i == 0 ? opt.left_topic : opt.right_topic;
     meta[key + ".file_sensor_size"] = std::vector<double>{
         static_cast<double>(res.cam[i].file_width), static_cast<double>(res.cam[i].file_height)};
@@ -322,11 +322,11 @@ ConvertResult convertRecording(const ConvertOptions& opt, const ConvertProgress&
   }
   if (res.have_imu) {
     put("imu", res.imu, "samples");
-    if (imu->format() == ImuFormat::kRosbag) meta["imu.topic"] = opt.imu_topic;
+    if (imu->format() == io::ImuFormat::kRosbag) meta["imu.topic"] = opt.imu_topic;
     meta["imu.units"] = std::string(
-        imu->format() == ImuFormat::kAedat4
+        imu->format() == io::ImuFormat::kAedat4
             ? "AEDAT 4.0: g -> m/s^2 (x 9.81), deg/s -> rad/s, the IMU chip's axes as recorded"
-        : imu->format() == ImuFormat::kRosbag
+        : imu->format() == io::ImuFormat::kRosbag
             ? "sensor_msgs/Imu angular_velocity [rad/s] and linear_acceleration [m/s^2] as given"
             : "imu.csv as given (rad/s, m/s^2)");
   } else {

@@ -35,7 +35,7 @@
 namespace esvio::tools::convert {
 
 struct ConvertOptions {
-  std::string left, right;  ///< event files (event_source.h formats)
+  std::string left, right;  ///< event files (estimator/io/event_source.h formats)
   std::string imu;          ///< imu.csv or AEDAT 4.0; empty: no imu.csv (esvio_run needs one)
   std::string groundtruth;  ///< TUM or ESIM CSV (trajectory_io.h) or a bag; may be empty
   std::string calib;        ///< any format calibration_io.h reads

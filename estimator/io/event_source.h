@@ -11,8 +11,7 @@
 //
 // The IMU side (imu.csv, an AEDAT 4.0 file's IMU stream, a bag's sensor_msgs/Imu topic) is
 // ImuSource, dispatched the same way.
-// These live in the tool, not in estimator/io, while estimator/io is being split (issue 17); they
-// use only the public io readers.
+// Used by esvio_convert and esvio_noise_report (any event file in, whatever its format).
 #include <cstddef>
 #include <memory>
 #include <string>
@@ -21,7 +20,7 @@
 #include "estimator/core/events.h"
 #include "estimator/core/imu.h"
 
-namespace esvio::tools::convert {
+namespace esvio::io {
 
 enum class EventFormat { kPropheseeRaw, kAedat4, kDsecH5, kRpgText, kRosbag };
 std::string toString(EventFormat f);
@@ -86,4 +85,4 @@ class ImuSource {
   ImuFormat format_ = ImuFormat::kImuCsv;
 };
 
-}  // namespace esvio::tools::convert
+}  // namespace esvio::io

@@ -1,4 +1,4 @@
-#include "tools/esvio_convert/event_source.h"
+#include "estimator/io/event_source.h"
 
 #include <cstring>
 #include <filesystem>
@@ -14,7 +14,7 @@
 #include "estimator/io/rosbag_reader.h"
 #include "estimator/io/rpg_events.h"
 
-namespace esvio::tools::convert {
+namespace esvio::io {
 
 namespace fs = std::filesystem;
 
@@ -26,10 +26,10 @@ constexpr unsigned char kHdf5Magic[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, 
 // The first bytes of the file (fewer if it is shorter). InputError if it cannot be read.
 std::string head(const std::string& path, std::size_t n) {
   std::error_code ec;
-  if (!fs::exists(path, ec)) throw io::InputError(path, "", "no such file");
-  if (!fs::is_regular_file(path, ec)) throw io::InputError(path, "", "not a regular file");
+  if (!fs::exists(path, ec)) throw InputError(path, "", "no such file");
+  if (!fs::is_regular_file(path, ec)) throw InputError(path, "", "not a regular file");
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw io::InputError(path, "", "cannot open for reading");
+  if (!in) throw InputError(path, "", "cannot open for reading");
   std::string s(n, '\0');
   in.read(s.data(), static_cast<std::streamsize>(n));
   s.resize(static_cast<std::size_t>(in.gcount()));
@@ -43,15 +43,15 @@ bool isBag(const std::string& h) { return h.rfind("#ROSBAG V2.0\n", 0) == 0; }
 [[noreturn]] void needTopic(const std::string& path, const std::string& flag,
                             const std::string& what, bool (*wanted)(const std::string&)) {
   std::string list;
-  for (const io::RosbagTopic& t : io::rosbagTopics(path))
+  for (const RosbagTopic& t : rosbagTopics(path))
     if (wanted(t.datatype)) list += (list.empty() ? "" : ", ") + t.topic + " (" + t.datatype + ")";
-  throw io::InputError(path, "",
-                       "a ROS bag: name its " + what + " topic with " + flag + " (" +
-                           (list.empty() ? "it has none" : "it has " + list) + ")");
+  throw InputError(path, "",
+                   "a ROS bag: name its " + what + " topic with " + flag + " (" +
+                       (list.empty() ? "it has none" : "it has " + list) + ")");
 }
 bool isEventArray(const std::string& datatype) {
-  io::ros::EventArrayType t;
-  return io::ros::eventArrayType(datatype, &t);
+  ros::EventArrayType t;
+  return ros::eventArrayType(datatype, &t);
 }
 bool isImu(const std::string& datatype) { return datatype == "sensor_msgs/Imu"; }
 bool isHdf5(const std::string& h) {
@@ -62,7 +62,7 @@ class RawSource : public EventSource {
  public:
   explicit RawSource(const std::string& path) : r_(path) {
     format_ = EventFormat::kPropheseeRaw;
-    detail_ = io::toString(r_.format());
+    detail_ = toString(r_.format());
     width_ = r_.width();
     height_ = r_.height();
     path_ = path;
@@ -70,14 +70,14 @@ class RawSource : public EventSource {
   std::size_t next(std::size_t n, core::EventArray* out) override { return r_.next(n, out); }
 
  private:
-  io::PropheseeRawReader r_;
+  PropheseeRawReader r_;
 };
 
 class AedatSource : public EventSource {
  public:
   explicit AedatSource(const std::string& path) : r_(path) {
     format_ = EventFormat::kAedat4;
-    detail_ = std::string("AEDAT 4.0 (") + io::toString(r_.file().compression()) + ")";
+    detail_ = std::string("AEDAT 4.0 (") + toString(r_.file().compression()) + ")";
     width_ = r_.width();
     height_ = r_.height();
     path_ = path;
@@ -85,7 +85,7 @@ class AedatSource : public EventSource {
   std::size_t next(std::size_t n, core::EventArray* out) override { return r_.next(n, out); }
 
  private:
-  io::Aedat4EventReader r_;
+  Aedat4EventReader r_;
 };
 
 class DsecSource : public EventSource {
@@ -103,12 +103,12 @@ class DsecSource : public EventSource {
   }
 
  private:
-  io::DsecEventReader r_;
+  DsecEventReader r_;
 };
 
 class RpgSource : public EventSource {
  public:
-  RpgSource(const std::string& path, const io::RpgEventsOptions& o) : r_(path, o) {
+  RpgSource(const std::string& path, const RpgEventsOptions& o) : r_(path, o) {
     format_ = EventFormat::kRpgText;
     detail_ = "rpg text";
     width_ = r_.width();
@@ -118,7 +118,7 @@ class RpgSource : public EventSource {
   std::size_t next(std::size_t n, core::EventArray* out) override { return r_.next(n, out); }
 
  private:
-  io::RpgEventReader r_;
+  RpgEventReader r_;
 };
 
 class BagSource : public EventSource {
@@ -133,7 +133,7 @@ class BagSource : public EventSource {
   std::size_t next(std::size_t n, core::EventArray* out) override { return r_.next(n, out); }
 
  private:
-  io::RosbagEventReader r_;
+  RosbagEventReader r_;
 };
 
 class BagImuSource : public ImuSource {
@@ -147,7 +147,7 @@ class BagImuSource : public ImuSource {
   }
 
  private:
-  io::RosbagImuReader r_;
+  RosbagImuReader r_;
 };
 
 class ImuCsvSource : public ImuSource {
@@ -164,7 +164,7 @@ class ImuCsvSource : public ImuSource {
   }
 
  private:
-  io::ImuCsvReader r_;
+  ImuCsvReader r_;
 };
 
 class AedatImuSource : public ImuSource {
@@ -178,7 +178,7 @@ class AedatImuSource : public ImuSource {
   }
 
  private:
-  io::Aedat4ImuReader r_;
+  Aedat4ImuReader r_;
 };
 
 }  // namespace
@@ -218,10 +218,10 @@ EventFormat detectEventFormat(const std::string& path) {
   if (isBag(h)) return EventFormat::kRosbag;
   if (!h.empty() && h[0] == '%') return EventFormat::kPropheseeRaw;
   if (fs::path(path).extension() == ".txt") return EventFormat::kRpgText;
-  throw io::InputError(path, "byte 0",
-                       "unknown event file format (expected a Prophesee RAW '%' header, the "
-                       "AEDAT 4.0 magic '#!AER-DAT4.0', an HDF5 file in the DSEC layout, a ROS bag "
-                       "'#ROSBAG V2.0', or rpg text events 't x y p' in a .txt file)");
+  throw InputError(path, "byte 0",
+                   "unknown event file format (expected a Prophesee RAW '%' header, the "
+                   "AEDAT 4.0 magic '#!AER-DAT4.0', an HDF5 file in the DSEC layout, a ROS bag "
+                   "'#ROSBAG V2.0', or rpg text events 't x y p' in a .txt file)");
 }
 
 std::unique_ptr<EventSource> EventSource::open(const std::string& path, int calib_width,
@@ -239,7 +239,7 @@ std::unique_ptr<EventSource> EventSource::open(const std::string& path, int cali
       return std::make_unique<DsecSource>(path, calib_width, calib_height);
     case EventFormat::kRpgText: {
       // Without a size line the file takes the calibration's; with one, they must agree.
-      io::RpgEventsOptions o;
+      RpgEventsOptions o;
       o.width = calib_width;
       o.height = calib_height;
       return std::make_unique<RpgSource>(path, o);
@@ -256,10 +256,10 @@ std::unique_ptr<ImuSource> ImuSource::open(const std::string& path, const std::s
     return std::make_unique<BagImuSource>(path, topic);
   }
   if (isHdf5(h) || (!h.empty() && h[0] == '%'))
-    throw io::InputError(path, "byte 0",
-                         "not an IMU file (an event file?): expected imu.csv (header "
-                         "t,wx,wy,wz,ax,ay,az) or an AEDAT 4.0 file with an IMU stream");
+    throw InputError(path, "byte 0",
+                     "not an IMU file (an event file?): expected imu.csv (header "
+                     "t,wx,wy,wz,ax,ay,az) or an AEDAT 4.0 file with an IMU stream");
   return std::make_unique<ImuCsvSource>(path);
 }
 
-}  // namespace esvio::tools::convert
+}  // namespace esvio::io
