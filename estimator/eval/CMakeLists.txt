@@ -6,6 +6,7 @@
 # still used and exported as VoxelESVIO::eval.
 esvio_library(NAME eval_lib
   SOURCES statistics.cpp association.cpp alignment.cpp ate.cpp rpe.cpp evaluator.cpp
+          event_statistics.cpp
   DEPS VoxelESVIO::core)
 set_target_properties(esvio_eval_lib PROPERTIES EXPORT_NAME eval)
 add_library(VoxelESVIO::eval ALIAS esvio_eval_lib)

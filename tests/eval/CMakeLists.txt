@@ -3,7 +3,7 @@ find_package(nlohmann_json 3 REQUIRED)
 
 esvio_test(NAME test_eval
   SOURCES test_association.cpp test_ate_alignment.cpp test_rpe.cpp test_real_data.cpp
-          test_examples.cpp test_tool.cpp
+          test_examples.cpp test_tool.cpp test_event_statistics.cpp
   DEPS VoxelESVIO::eval VoxelESVIO::io nlohmann_json::nlohmann_json)
 # test_tool runs the built esvio_eval binary (ESVIO_EVAL_TOOL; without tools it skips).
 if(TARGET esvio_eval)
