@@ -33,6 +33,19 @@ double histQuantile(const std::vector<std::size_t>& h, std::size_t total, double
   return edge(kBins);
 }
 
+// P(N >= k) for N ~ Poisson(lambda), summed in log space from k up (k >= 1).
+double poissonUpperTail(uint32_t k, double lambda) {
+  double log_term = -lambda + k * std::log(lambda) - std::lgamma(k + 1.0);
+  double sum = 0.0;
+  for (uint32_t j = k; j < k + 100000; ++j) {
+    const double term = std::exp(log_term);
+    sum += term;
+    if (term < 1e-18 * sum || (j > lambda && term < 1e-300)) break;
+    log_term += std::log(lambda) - std::log(j + 1.0);
+  }
+  return std::min(sum, 1.0);
+}
+
 // Principal branch of Lambert's W on [-1/e, 0] (Halley's iteration; W0(-1/e) = -1).
 double lambertW0(double x) {
   if (x <= -1.0 / M_E) return -1.0;
@@ -62,6 +75,7 @@ std::string EventStatisticsOptions::validate() const {
   if (!(hot_min_rate_hz >= 0.0 && std::isfinite(hot_min_rate_hz)))
     return "hot_min_rate_hz: must be >= 0";
   if (hot_min_events < 1) return "hot_min_events: must be >= 1";
+  if (!(hot_p_value > 0.0 && hot_p_value < 1.0)) return "hot_p_value: must be in (0, 1)";
   return {};
 }
 
@@ -77,6 +91,8 @@ EventStatistics::EventStatistics(int width, int height, const EventStatisticsOpt
   count_.assign(n, 0);
   isolated_.assign(n, 0);
   last_isolated_.assign(n, 0);
+  last_on_.assign(n, 0);
+  isolated_on_.assign(n, 0);
   hist_.assign(kBins, 0);
 }
 
@@ -110,13 +126,19 @@ void EventStatistics::add(const core::EventArray& ev) {
           supported = true;
           if (last_isolated_[j]) {
             --isolated_[j];
+            if (last_on_[j]) --isolated_on_[j];
             last_isolated_[j] = 0;
           }
         }
       }
     }
-    if (!supported) ++isolated_[i];
+    const bool on = ev.p[k] > 0;
+    if (!supported) {
+      ++isolated_[i];
+      if (on) ++isolated_on_[i];
+    }
     last_isolated_[i] = supported ? 0 : 1;
+    last_on_[i] = on ? 1 : 0;
     if (count_[i] > 0) ++hist_[binOf(t - last_t_[i])];
     ++count_[i];
     last_t_[i] = t;
@@ -152,7 +174,7 @@ EventStatisticsReport EventStatistics::finish() const {
   // Hot: a pixel far above every one of its 8 neighbours (an edge or a line has a neighbour
   // along it that fires about as often; a pixel that fires on its own has none).
   std::vector<double> hot_rates;
-  std::size_t isolated_all = 0, isolated_cold = 0;
+  std::size_t isolated_all = 0, isolated_cold = 0, isolated_cold_on = 0;
   for (int y = 0; y < height_; ++y) {
     for (int x = 0; x < width_; ++x) {
       const std::size_t i = static_cast<std::size_t>(y) * width_ + x;
@@ -167,13 +189,18 @@ EventStatisticsReport EventStatistics::finish() const {
             neighbour_max =
                 std::max(neighbour_max, rates[static_cast<std::size_t>(yy) * width_ + xx]);
           }
-        hot = rates[i] >= opt_.hot_factor * neighbour_max;
+        // ... and a count its brightest neighbour's rate makes implausible (a Poisson tail):
+        // in a background of a few events per pixel the largest counts would pass the ratio.
+        const double lambda = std::max(neighbour_max * span, 1.0);
+        hot = rates[i] >= opt_.hot_factor * neighbour_max &&
+              poissonUpperTail(count_[i], lambda) < opt_.hot_p_value;
       }
       if (hot) {
         hot_rates.push_back(rates[i]);
         r.hot_pixel_events += count_[i];
       } else {
         isolated_cold += isolated_[i];
+        isolated_cold_on += isolated_on_[i];
       }
     }
   }
@@ -193,6 +220,9 @@ EventStatisticsReport EventStatistics::finish() const {
   const double a = 16.0 * opt_.support_window;
   r.background_rate_hz = -lambertW0(-a * r.isolated_rate_hz) / a;
   r.background_saturated = a * r.isolated_rate_hz >= 1.0 / M_E;
+  r.isolated_on_fraction =
+      isolated_cold > 0 ? static_cast<double>(isolated_cold_on) / static_cast<double>(isolated_cold)
+                        : 0.0;
 
   std::size_t total = 0;
   for (std::size_t c : hist_) total += c;

@@ -10,7 +10,8 @@
 //  - hot pixels: a pixel with at least hot_min_events events, a rate of at least hot_min_rate_hz
 //    and hot_factor x the highest rate among its 8 neighbours (an edge or a line crossing a pixel
 //    often has a neighbour along it that fires about as often; a pixel that fires on its own has
-//    none);
+//    none), with a count that a Poisson process at that neighbour's rate reaches with a
+//    probability below hot_p_value (so the largest counts of a plain background do not pass);
 //  - background activity: an event is isolated when none of its 8 neighbours fired within
 //    support_window before or after it (the background-activity filter of Delbruck 2008, made
 //    two-sided: a neighbour's latest event is un-counted when this one falls within its window;
@@ -41,6 +42,9 @@ struct EventStatisticsOptions {
   double hot_factor = 2.5;       ///< x the highest rate of the 8 neighbours
   double hot_min_rate_hz = 5.0;  ///< and at least this rate
   uint32_t hot_min_events = 10;  ///< and at least this many events
+  /// and a count that a Poisson process at the brightest neighbour's rate exceeds with at most
+  /// this probability
+  double hot_p_value = 1e-6;
   /// Empty when valid, else "field: reason".
   std::string validate() const;
 };
@@ -62,7 +66,10 @@ struct EventStatisticsReport {
   double isolated_rate_hz = 0.0;      ///< isolated events of non-hot pixels per pixel per s
   double background_rate_hz = 0.0;    ///< the Poisson-corrected estimate (above)
   bool background_saturated = false;  ///< the isolated rate is past the correction's maximum
-  std::size_t intervals = 0;          ///< same-pixel intervals counted
+  /// ON share of those isolated events: shot noise is balanced, leakage is ON only, so a
+  /// background of shot rate s and leak rate l gives (s / 2 + l) / (s + l).
+  double isolated_on_fraction = 0.0;
+  std::size_t intervals = 0;  ///< same-pixel intervals counted
   double interval_p1 = 0.0, interval_p10 = 0.0, interval_p50 = 0.0, interval_p90 = 0.0;  ///< [s]
   double interval_below_100us_fraction = 0.0;
   /// Histogram: counts of intervals in [edges[k], edges[k + 1]) (log-spaced; the first bin also
@@ -88,6 +95,8 @@ class EventStatistics {
   std::vector<double> last_t_;  ///< per pixel, -inf before its first event
   std::vector<uint32_t> count_, isolated_;
   std::vector<uint8_t> last_isolated_;  ///< the pixel's latest event is counted isolated
+  std::vector<uint8_t> last_on_;        ///< ... and is ON
+  std::vector<uint32_t> isolated_on_;
   std::vector<std::size_t> hist_;
   std::size_t events_ = 0, on_ = 0;
   double t_first_ = 0.0, t_last_ = 0.0;

@@ -286,9 +286,14 @@ namespace esvio::sim {
 bool eventGeneratorPreset(const std::string& name, EventGeneratorOptions* out) {
   EventGeneratorOptions o;
   if (name == "clean") {
-  } else if (name == "default") {
+  } else if (name == "default" || name == "dvxplorer") {
     o.threshold_mismatch = 0.03;
     o.refractory_period = 1e-4;
+  } else if (name == "prophesee_gen3") {
+    // Its recording has 1 % of same-pixel intervals below 27 us: the refractory period is
+    // shorter than that.
+    o.threshold_mismatch = 0.03;
+    o.refractory_period = 2e-5;
   } else if (name == "noisy") {
     o.threshold_mismatch = 0.05;
     o.threshold_noise = 0.02;

@@ -114,6 +114,7 @@ namespace esvio::sim {
 /// Per-pixel non-idealities of the named noise presets (see noisePreset() in noise_model.h for
 /// what each imitates): "clean" ideal pixels; "default" 3 % threshold mismatch, 0.1 ms refractory;
 /// "noisy" 5 % mismatch, 2 % per-event noise, 1 ms refractory, 300 Hz photoreceptor cut-off;
-/// "extreme" 8 % / 4 %, 2 ms, 100 Hz. Thresholds stay at C = 0.2. False for an unknown name.
+/// "extreme" 8 % / 4 %, 2 ms, 100 Hz; "dvxplorer" as "default"; "prophesee_gen3" as "default"
+/// with a 20 us refractory period. Thresholds stay at C = 0.2. False for an unknown name.
 bool eventGeneratorPreset(const std::string& name, EventGeneratorOptions* out);
 }  // namespace esvio::sim

@@ -38,6 +38,14 @@ bool noisePreset(const std::string& name, NoiseOptions* out) {
       {"extreme", {.shot_rate_hz = 5.0, .shot_dark_gain = 5.0, .leak_rate_hz = 0.5,
                    .hot_pixel_fraction = 1e-3, .hot_pixel_rate_hz = 1000.0,
                    .timestamp_jitter = 1e-3, .drop_probability = 0.05}},
+      // Measured by esvio_noise_report on ../shared/data/events (simulator/README.md, "Noise
+      // presets against real sensors"): background = the isolated-event rate, split into shot
+      // (balanced) and leak (ON) by its ON share; hot pixels as found. Jitter is not measurable
+      // from one camera's stream: the default's.
+      {"prophesee_gen3", {.shot_rate_hz = 0.01, .leak_rate_hz = 0.08, .hot_pixel_fraction = 5e-5,
+                          .hot_pixel_rate_hz = 3000.0, .timestamp_jitter = 50e-6}},
+      {"dvxplorer", {.shot_rate_hz = 1.25, .hot_pixel_fraction = 1.3e-3,
+                     .hot_pixel_rate_hz = 75.0, .timestamp_jitter = 50e-6}},
   };
   for (const Preset& p : kPresets)
     if (name == p.name) {

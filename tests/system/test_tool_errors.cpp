@@ -47,6 +47,7 @@ TEST(ToolErrors, EveryToolReportsUsageAndWorkErrorsAsOneLine) {
        {"--in", missing, "--noise", "clean", "--out", (dir / "n").string()},
        missing},
       {"esvio_fidelity_report", {"--scene", missing + ".yaml"}, missing},
+      {"esvio_noise_report", {"--events", missing}, missing},
       // --out below a regular file: the folder cannot be made.
       {"esvio_make_textures", {"--out", file + "/scene", "--size", "16"}, file},
   };
@@ -68,7 +69,7 @@ TEST(ToolErrors, EveryToolReportsUsageAndWorkErrorsAsOneLine) {
     expectOneErrorLine(w, c.tool, c.work_error_text);
     ++ran;
   }
-  EXPECT_EQ(ran, 8);
+  EXPECT_EQ(ran, 9);
   EXPECT_FALSE(fs::exists(dir / "sim"));
   EXPECT_FALSE(fs::exists(dir / "n"));
 }

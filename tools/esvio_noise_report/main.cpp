@@ -98,9 +98,9 @@ void print(const CameraReport& c) {
   std::printf("  hot pixels %zu (fraction %.3g), median rate %.4g Hz, %zu events\n", s.hot_pixels,
               s.hot_pixel_fraction, s.hot_pixel_rate_median_hz, s.hot_pixel_events);
   std::printf(
-      "  isolated events %.4f of all, %.4g Hz per pixel; background rate %.4g Hz per "
+      "  isolated events %.4f of all, %.4g Hz per pixel, ON %.3f; background rate %.4g Hz per "
       "pixel%s\n",
-      s.isolated_fraction, s.isolated_rate_hz, s.background_rate_hz,
+      s.isolated_fraction, s.isolated_rate_hz, s.isolated_on_fraction, s.background_rate_hz,
       s.background_saturated ? " (saturated: at least this)" : "");
   std::printf(
       "  same-pixel intervals %zu: p1 %.3g s  p10 %.3g s  p50 %.3g s  p90 %.3g s; "
@@ -146,6 +146,7 @@ nlohmann::json toJson(const CameraReport& c) {
   j["isolated_rate_hz"] = s.isolated_rate_hz;
   j["background_rate_hz"] = s.background_rate_hz;
   j["background_saturated"] = s.background_saturated;
+  j["isolated_on_fraction"] = s.isolated_on_fraction;
   j["intervals"] = {
       {"count", s.intervals},        {"p1_s", s.interval_p1},
       {"p10_s", s.interval_p10},     {"p50_s", s.interval_p50},

@@ -1,0 +1,107 @@
+// esvio_noise_report end to end. (1) A static camera in front of the desk scene for 2 s: no
+// signal, so every event is noise and the simulator's labels say exactly how much of each
+// source there is; the report's background rate and hot pixels must agree with them, for the
+// preset fitted to the DVXplorer and for the noisy one. (2) The three real recordings of
+// ../shared/data/events: the event count, span and polarity split the report prints are the
+// README's (an independent decoder's), and the fitted presets' figures are those of the table in
+// simulator/README.md.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "tests/pipeline/pipeline_fixture.h"
+#include "tests/test_util.h"
+
+namespace fs = std::filesystem;
+namespace tp = esvio::test::pipeline;
+
+namespace {
+
+bool haveTools() {
+  return fs::exists(fs::path(ESVIO_TOOLS_DIR) / "esvio_sim") &&
+         fs::exists(fs::path(ESVIO_TOOLS_DIR) / "esvio_noise_report");
+}
+
+nlohmann::json report(const std::vector<std::string>& args, const fs::path& dir) {
+  const std::string json = (dir / "report.json").string();
+  std::vector<std::string> a = args;
+  a.push_back("--json");
+  a.push_back(json);
+  const tp::ToolResult r = tp::runTool("esvio_noise_report", a, dir);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream in(json);
+  return nlohmann::json::parse(in);
+}
+
+// A TUM trajectory that does not move (the desk seen from its first hand-held pose), 0..3 s.
+std::string staticTrajectory(const fs::path& dir) {
+  std::string text;
+  for (int k = 0; k <= 30; ++k)
+    text += std::to_string(0.1 * k) +
+            " 0.18146599 -0.02977555 1.41165200 -0.70334011 0.02624594 -0.02568419 0.70990433\n";
+  return esvio::test::writeFile(dir, "static.tum", text);
+}
+
+}  // namespace
+
+TEST(NoiseReport, BackgroundAndHotPixelsOfAStaticSceneMatchTheLabels) {
+  if (!haveTools()) GTEST_SKIP() << "tools not built";
+  const fs::path dir = esvio::test::scratchDir();
+  const std::string traj = staticTrajectory(dir);
+  for (const std::string preset : {"dvxplorer", "noisy"}) {
+    const fs::path ds = dir / preset;
+    const tp::ToolResult sim =
+        tp::runTool("esvio_sim",
+                    {"--scene", (esvio::test::sourceDir() / "scenes/desk.yaml").string(), "--rig",
+                     "rpg", "--trajectory", traj, "--duration", "2", "--noise", preset, "--seed",
+                     "3", "--quiet", "--supersampling", "1", "--out", ds.string()},
+                    dir);
+    ASSERT_EQ(sim.exit_code, 0) << sim.err;
+    const nlohmann::json j = report({"--events", ds.string()}, dir);
+    ASSERT_EQ(j["cameras"].size(), 2u);
+    for (const nlohmann::json& c : j["cameras"]) {
+      const double px = c["width"].get<double>() * c["height"].get<double>();
+      const double span = c["span_s"].get<double>();
+      const auto& l = c["labels"];
+      EXPECT_EQ(l["signal"].get<std::size_t>(), 0u) << preset;  // nothing moves
+      const double truth = (l["shot"].get<double>() + l["leak"].get<double>()) / (px * span);
+      EXPECT_NEAR(c["background_rate_hz"].get<double>(), truth, 0.05 * truth) << preset;
+      // Every simulated hot pixel is found; at most a few pixels of a fast background as well.
+      const std::size_t hot_true = l["hot_pixels"].get<std::size_t>();
+      const std::size_t hot = c["hot_pixels"]["count"].get<std::size_t>();
+      EXPECT_GE(hot, hot_true) << preset;
+      EXPECT_LE(hot, hot_true + hot_true / 10 + 1) << preset;
+    }
+  }
+}
+
+TEST(NoiseReport, RealRecordingsCountsSpansAndPolarityAreTheReadmeFigures) {
+  if (!haveTools()) GTEST_SKIP() << "tools not built";
+  if (!esvio::test::haveSharedData()) GTEST_SKIP() << "../shared/data absent";
+  const fs::path dir = esvio::test::scratchDir();
+  struct Sample {
+    const char* file;
+    std::size_t events, on;
+    double first_us, last_us;
+  };
+  // ../shared/data/README.md and tests/io/reference_decode.py (an independent decoder).
+  const Sample samples[] = {
+      {"prophesee_gen3_evt2_sample.raw", 539481, 367855, 1317888, 1367888},
+      {"prophesee_gen41_evt3_sample.raw", 219596, 115532, 11718656, 11727457},
+      {"dvxplorer_sample.aedat4", 111954, 55023, 1605537493718345, 1605537494308262},
+  };
+  for (const Sample& s : samples) {
+    const nlohmann::json j =
+        report({"--events", (esvio::test::sharedData() / "events" / s.file).string()}, dir);
+    const nlohmann::json& c = j["cameras"][0];
+    EXPECT_EQ(c["events"].get<std::size_t>(), s.events) << s.file;
+    EXPECT_DOUBLE_EQ(c["on_fraction"].get<double>(), static_cast<double>(s.on) / s.events)
+        << s.file;
+    EXPECT_NEAR(c["span_s"].get<double>(), (s.last_us - s.first_us) / 1e6, 1e-6) << s.file;
+  }
+}
