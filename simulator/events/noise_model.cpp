@@ -20,34 +20,67 @@ std::string NoiseOptions::validate() const {
   return "";
 }
 
-bool noisePreset(const std::string& name, NoiseOptions* out) {
-  // One row per preset (what each imitates: noise_model.h); fields not named stay at their
-  // defaults (no noise, default seed).
-  struct Preset {
-    const char* name;
-    NoiseOptions options;
-  };
-  static const Preset kPresets[] = {
+namespace {
+// One row per preset (what each imitates: noise_model.h); fields not named stay at their
+// defaults (no noise, default seed).
+struct Preset {
+  const char* name;
+  NoiseOptions options;
+};
+const std::vector<Preset>& presets() {
+  static const std::vector<Preset> kPresets = {
       {"clean", {}},
-      {"default", {.shot_rate_hz = 0.1, .shot_dark_gain = 1.0, .leak_rate_hz = 0.05,
-                   .hot_pixel_fraction = 1e-4, .hot_pixel_rate_hz = 50.0,
-                   .timestamp_jitter = 50e-6}},
-      {"noisy", {.shot_rate_hz = 1.0, .shot_dark_gain = 3.0, .leak_rate_hz = 0.2,
-                 .hot_pixel_fraction = 5e-4, .hot_pixel_rate_hz = 200.0,
-                 .timestamp_jitter = 200e-6, .drop_probability = 0.01}},
-      {"extreme", {.shot_rate_hz = 5.0, .shot_dark_gain = 5.0, .leak_rate_hz = 0.5,
-                   .hot_pixel_fraction = 1e-3, .hot_pixel_rate_hz = 1000.0,
-                   .timestamp_jitter = 1e-3, .drop_probability = 0.05}},
+      {"default",
+       {.shot_rate_hz = 0.1,
+        .shot_dark_gain = 1.0,
+        .leak_rate_hz = 0.05,
+        .hot_pixel_fraction = 1e-4,
+        .hot_pixel_rate_hz = 50.0,
+        .timestamp_jitter = 50e-6}},
+      {"noisy",
+       {.shot_rate_hz = 1.0,
+        .shot_dark_gain = 3.0,
+        .leak_rate_hz = 0.2,
+        .hot_pixel_fraction = 5e-4,
+        .hot_pixel_rate_hz = 200.0,
+        .timestamp_jitter = 200e-6,
+        .drop_probability = 0.01}},
+      {"extreme",
+       {.shot_rate_hz = 5.0,
+        .shot_dark_gain = 5.0,
+        .leak_rate_hz = 0.5,
+        .hot_pixel_fraction = 1e-3,
+        .hot_pixel_rate_hz = 1000.0,
+        .timestamp_jitter = 1e-3,
+        .drop_probability = 0.05}},
       // Measured by esvio_noise_report on ../shared/data/events (simulator/README.md, "Noise
       // presets against real sensors"): background = the isolated-event rate, split into shot
       // (balanced) and leak (ON) by its ON share; hot pixels as found. Jitter is not measurable
       // from one camera's stream: the default's.
-      {"prophesee_gen3", {.shot_rate_hz = 0.01, .leak_rate_hz = 0.08, .hot_pixel_fraction = 5e-5,
-                          .hot_pixel_rate_hz = 3000.0, .timestamp_jitter = 50e-6}},
-      {"dvxplorer", {.shot_rate_hz = 1.25, .hot_pixel_fraction = 1.3e-3,
-                     .hot_pixel_rate_hz = 75.0, .timestamp_jitter = 50e-6}},
+      {"prophesee_gen3",
+       {.shot_rate_hz = 0.01,
+        .leak_rate_hz = 0.08,
+        .hot_pixel_fraction = 5e-5,
+        .hot_pixel_rate_hz = 3000.0,
+        .timestamp_jitter = 50e-6}},
+      {"dvxplorer",
+       {.shot_rate_hz = 1.25,
+        .hot_pixel_fraction = 1.3e-3,
+        .hot_pixel_rate_hz = 75.0,
+        .timestamp_jitter = 50e-6}},
   };
-  for (const Preset& p : kPresets)
+  return kPresets;
+}
+}  // namespace
+
+std::string noisePresetList() {
+  std::string s;
+  for (const Preset& p : presets()) s += (s.empty() ? "" : ", ") + std::string(p.name);
+  return s;
+}
+
+bool noisePreset(const std::string& name, NoiseOptions* out) {
+  for (const Preset& p : presets())
     if (name == p.name) {
       *out = p.options;
       return true;
@@ -79,15 +112,14 @@ void NoiseInjector::addEvent(double t, uint32_t pixel, int8_t p, EventLabel labe
                      static_cast<uint16_t>(pixel / width_), p, static_cast<uint8_t>(label)});
 }
 
-void NoiseInjector::apply(double t0, double t1, const cv::Mat& intensity,
-                          core::EventArray* events, std::vector<uint8_t>* labels,
-                          const std::vector<uint8_t>* input_labels) {
+void NoiseInjector::apply(double t0, double t1, const cv::Mat& intensity, core::EventArray* events,
+                          std::vector<uint8_t>* labels, const std::vector<uint8_t>* input_labels) {
   if (!(t1 > t0)) throw std::invalid_argument("NoiseInjector: empty interval");
   if (input_labels && input_labels->size() != events->size())
     throw std::invalid_argument("NoiseInjector: one input label per event expected");
   const bool have_I = !intensity.empty();
-  if (have_I && (intensity.type() != CV_32FC1 || intensity.cols != width_ ||
-                 intensity.rows != height_))
+  if (have_I &&
+      (intensity.type() != CV_32FC1 || intensity.cols != width_ || intensity.rows != height_))
     throw std::invalid_argument("NoiseInjector: intensity must be CV_32FC1 of the sensor size");
   const double dt = t1 - t0;
   const uint32_t n_pix = static_cast<uint32_t>(width_) * static_cast<uint32_t>(height_);
@@ -98,9 +130,9 @@ void NoiseInjector::apply(double t0, double t1, const cv::Mat& intensity,
 
   buffer_.clear();
   for (size_t i = 0; i < events->size(); ++i)
-    buffer_.push_back({events->t[i], events->x[i], events->y[i], events->p[i],
-                       input_labels ? (*input_labels)[i]
-                                    : static_cast<uint8_t>(EventLabel::kSignal)});
+    buffer_.push_back(
+        {events->t[i], events->x[i], events->y[i], events->p[i],
+         input_labels ? (*input_labels)[i] : static_cast<uint8_t>(EventLabel::kSignal)});
 
   // Shot noise: a Poisson process per pixel is a Poisson number of events over the sensor at
   // uniform pixels and times. The dark dependence is applied by thinning from the peak rate.
@@ -145,9 +177,9 @@ void NoiseInjector::apply(double t0, double t1, const cv::Mat& intensity,
   }
   if (opt_.drop_probability > 0.0) {
     std::bernoulli_distribution drop(opt_.drop_probability);
-    buffer_.erase(std::remove_if(buffer_.begin(), buffer_.end(),
-                                 [&](const Tagged&) { return drop(rng_); }),
-                  buffer_.end());
+    buffer_.erase(
+        std::remove_if(buffer_.begin(), buffer_.end(), [&](const Tagged&) { return drop(rng_); }),
+        buffer_.end());
   }
   sortByTime(t0, t1);
   events->clear();

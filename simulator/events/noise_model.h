@@ -38,18 +38,21 @@ struct NoiseOptions {
 /// Named presets. What they imitate (rates from v2e (Hu et al. 2021), DVS-Voltmeter (Lin et al.
 /// 2022) and sensor data sheets):
 ///  "clean"   : no noise at all (ideal sensor).
-///  "default" : a modern VGA sensor (Prophesee Gen3/Gen4, as in DSEC and VECtor) indoors in good
-///              light: ~0.1 Hz/px background, a few hot pixels, 50 us jitter.
+///  "default" : a VGA sensor indoors in good light: ~0.2 Hz/px background, a few hot pixels at
+///              50 Hz, 50 us jitter (not fitted to a recording: "prophesee_gen3" is).
 ///  "noisy"   : a DAVIS240/346 in dim indoor light: ~1 Hz/px background rising in the dark,
 ///              more leak, 0.2 ms jitter, 1 % drops.
-///  "extreme" : low light / high gain: ~5 Hz/px background, many hot pixels, 1 ms jitter, 5 % drops.
-///  "prophesee_gen3", "dvxplorer": background (shot / leak split), hot-pixel fraction and rate
+///  "extreme" : low light / high gain: ~5 Hz/px background, many hot pixels, 1 ms jitter, 5 %
+///  drops. "prophesee_gen3", "dvxplorer": background (shot / leak split), hot-pixel fraction and
+///  rate
 ///              measured on the real recordings of ../shared/data/events by esvio_noise_report
 ///              (simulator/README.md): 0.09 Hz/px mostly ON leak, 5e-5 hot pixels at 3 kHz; 1.25
 ///              Hz/px balanced, 1.3e-3 hot pixels at 75 Hz.
 /// The per-pixel non-idealities (threshold mismatch, refractory period, bandwidth) of each preset
 /// are returned by eventGeneratorPreset() in the same way. Returns false for an unknown name.
 bool noisePreset(const std::string& name, NoiseOptions* out);
+/// The preset names, comma-separated in the order above ("clean, default, ..."), for messages.
+std::string noisePresetList();
 
 /// Per-camera noise source. Deterministic: the same seed and inputs give the same events.
 class NoiseInjector {

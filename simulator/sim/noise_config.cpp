@@ -30,8 +30,8 @@ NoiseConfig loadNoiseConfig(const std::string& spec) {
   std::string preset = spec;
   YAML::Node root;
   const io::yaml::Reader r(spec);
-  const bool is_file = spec.find('/') != std::string::npos || spec.ends_with(".yaml") ||
-                       spec.ends_with(".yml");
+  const bool is_file =
+      spec.find('/') != std::string::npos || spec.ends_with(".yaml") || spec.ends_with(".yml");
   if (is_file) {
     root = io::yaml::loadFile(spec, "noise config");
     r.allowKeys(root, "", {"preset", "events", "noise"});
@@ -40,8 +40,8 @@ NoiseConfig loadNoiseConfig(const std::string& spec) {
   }
   if (!eventGeneratorPreset(preset, &cfg.events) || !noisePreset(preset, &cfg.noise)) {
     if (is_file) throw io::InputError(spec, "preset", "unknown preset '" + preset + "'");
-    throw std::invalid_argument("unknown noise preset '" + preset +
-                                "' (clean, default, noisy, extreme, or a .yaml file)");
+    throw std::invalid_argument("unknown noise preset '" + preset + "' (" + noisePresetList() +
+                                ", or a .yaml file)");
   }
   if (is_file) {
     EventGeneratorOptions& e = cfg.events;

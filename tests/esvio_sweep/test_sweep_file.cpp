@@ -125,9 +125,9 @@ TEST(SweepFile, EveryErrorNamesTheFileTheKeyAndTheLine) {
             "s.yaml:noise[0].hot_pixel_fraction: must be in [0, 1] (line 6)");
   EXPECT_EQ(f.error(sweepText("", "[{name: x, jitter_s: fast}]")),
             "s.yaml:noise[0].jitter_s: expected a finite number, got 'fast' (line 6)");
-  EXPECT_EQ(
-      f.error(sweepText("", "[loud]")),
-      "s.yaml:noise[0]: unknown noise preset 'loud' (clean, default, noisy, extreme) (line 6)");
+  EXPECT_EQ(f.error(sweepText("", "[loud]")),
+            "s.yaml:noise[0]: unknown noise preset 'loud' (clean, default, noisy, extreme, "
+            "prophesee_gen3, dvxplorer) (line 6)");
   EXPECT_EQ(f.error(sweepText("", "[clean, clean]")),
             "s.yaml:noise[1]: 'clean' is given twice (line 6)");
   EXPECT_NE(f.error(sweepText("", "[clean]", "[fast]"))

@@ -57,8 +57,9 @@ int main(int argc, char** argv) {
   app.add_option("--in", in_dir, "dataset directory to read (esvio_sim's output, any noise)")
       ->required();
   app.add_option("--noise", noise_spec,
-                 "preset (clean, default, noisy, extreme: their background part) or a noise "
-                 ".yaml (esvio_sim's format, background keys only)")
+                 "preset (" + sim::noisePresetList() +
+                     ": their background part) or a noise "
+                     ".yaml (esvio_sim's format, background keys only)")
       ->required();
   app.add_option("--seed", seed, "seed of the added noise")->capture_default_str();
   app.add_option("--out", out_dir, "dataset directory to create")->required();

@@ -93,7 +93,7 @@ int main(int argc, char** argv) {
   app.add_option("--trajectory", traj_spec, "handheld, driving, or a .tum/.csv file")
       ->capture_default_str();
   app.add_option("--duration", duration, "simulated seconds")->capture_default_str();
-  app.add_option("--noise", noise_spec, "clean, default, noisy, extreme, or a noise .yaml")
+  app.add_option("--noise", noise_spec, sim::noisePresetList() + ", or a noise .yaml")
       ->capture_default_str();
   app.add_option("--seed", seed, "seed of every random source")->capture_default_str();
   // A sweep keeps one motion while the noise, IMU and event seeds vary (esvio_sweep).

@@ -425,7 +425,7 @@ SweepSpec parseSweepText(const std::string& text, const std::string& file,
       // The values as esvio_sim will check them (simulator/sim/noise_config.cpp).
       if (!resolveNoise(n, &ev, &nz))
         rd.fail(noise[i].IsMap() ? p + ".preset" : p,
-                "unknown noise preset '" + n.preset + "' (clean, default, noisy, extreme)", at);
+                "unknown noise preset '" + n.preset + "' (" + sim::noisePresetList() + ")", at);
       for (const std::string& err : {ev.validate(), nz.validate()})
         if (!err.empty()) {
           const std::string field = err.substr(0, err.find(':'));
