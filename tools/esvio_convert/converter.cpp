@@ -145,10 +145,16 @@ ConvertResult convertRecording(const ConvertOptions& opt, const ConvertProgress&
   core::Trajectory gt;
   if (!opt.groundtruth.empty()) {
     if (io::isRosbag(opt.groundtruth)) {
-      if (opt.groundtruth_topic.empty())
+      if (opt.groundtruth_topic.empty()) {
+        std::string list;
+        for (const io::RosbagTopic& t : io::rosbagTopics(opt.groundtruth))
+          if (t.datatype == "geometry_msgs/PoseStamped")
+            list += (list.empty() ? "" : ", ") + t.topic;
         throw io::InputError(opt.groundtruth, "",
                              "a ROS bag: name its geometry_msgs/PoseStamped topic with "
-                             "--groundtruth-topic");
+                             "--groundtruth-topic (" +
+                                 (list.empty() ? "it has none" : "it has " + list) + ")");
+      }
       gt = io::readRosbagPoses(opt.groundtruth, opt.groundtruth_topic);
       res.groundtruth.format = "rosbag geometry_msgs/PoseStamped " + opt.groundtruth_topic;
     } else {
