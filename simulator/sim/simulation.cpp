@@ -235,11 +235,33 @@ float Simulation::displacementField(int i, double tau_from, double tau_to, const
   return std::sqrt(best);
 }
 
+double Simulation::intervalEnd(double t_from, const std::array<render::RenderResult, 2>& last,
+                               double log_rate) const {
+  const double dt = sampler_.nextInterval(log_rate, maxPixelSpeed(t_from, last));
+  const double t1 = t_from + dt;
+  return t1 > t_end_ - 0.25 * dt ? t_end_ : t1;  // no sliver at the end
+}
+
 bool Simulation::next(SimPacket* packet) {
   if (t_ >= t_end_) return false;
-  const double dt = sampler_.nextInterval(last_log_rate_, maxPixelSpeed(t_, last_));
-  double t1 = t_ + dt;
-  if (t1 > t_end_ - 0.25 * dt) t1 = t_end_;  // no sliver at the end
+  // With motion-compensated interpolation the next interval depends on the renders only (not on
+  // the events: no log-rate bound), so with two threads the renders of the next interval are
+  // made while this one's events are generated (render ahead), and each call's events run on the
+  // worker. Same renders, same event generator calls in the same order: the same stream.
+  const bool render_ahead =
+      opt_.threads > 1 && opt_.interpolation == Interpolation::kMotionCompensated;
+  std::array<render::RenderResult, 2> r;
+  double t1;
+  bool rendered = false;
+  if (have_ahead_) {
+    t1 = ahead_t_;
+    r = std::move(ahead_);
+    ahead_ = {};
+    have_ahead_ = false;
+    rendered = true;
+  } else {
+    t1 = intervalEnd(t_, last_, last_log_rate_);
+  }
   const double td = opt_.rig.timeshift_cam_imu;
 
   packet->t_begin = t_;
@@ -248,7 +270,6 @@ bool Simulation::next(SimPacket* packet) {
   // nothing but read-only options, so with threads = 2 camera 0's events are made on a worker
   // while camera 1 is rendered (the GL context stays on this thread); the output is the same
   // bit for bit whatever the thread count.
-  std::array<render::RenderResult, 2> r;
   std::array<double, 2> log_rate{0.0, 0.0};
   auto events = [&](int i) {
     packet->events[i].clear();
@@ -270,8 +291,36 @@ bool Simulation::next(SimPacket* packet) {
     }
     noise_[i]->apply(t_ - td, t1 - td, r[i].intensity, &packet->events[i], &packet->labels[i]);
   };
-  r[0] = renderer_->render(cameraPose(0, t1), opt_.rig.cam[0].model);
-  if (opt_.threads > 1) {
+  if (render_ahead) {
+    if (!rendered)
+      for (int i = 0; i < 2; ++i)
+        r[i] = renderer_->render(cameraPose(i, t1), opt_.rig.cam[i].model);
+    std::exception_ptr worker_error;
+    std::thread worker([&] {
+      try {
+        events(0);
+        events(1);
+      } catch (...) {
+        worker_error = std::current_exception();
+      }
+    });
+    try {
+      if (t1 < t_end_) {
+        // The worker reads r, last_ and log_last_ and writes only its generators, noise sources
+        // and log_last_: the next renders go to ahead_.
+        ahead_t_ = intervalEnd(t1, r, 0.0);
+        for (int i = 0; i < 2; ++i)
+          ahead_[i] = renderer_->render(cameraPose(i, ahead_t_), opt_.rig.cam[i].model);
+        have_ahead_ = true;
+      }
+    } catch (...) {
+      worker.join();
+      throw;
+    }
+    worker.join();
+    if (worker_error) std::rethrow_exception(worker_error);
+  } else if (opt_.threads > 1) {
+    r[0] = renderer_->render(cameraPose(0, t1), opt_.rig.cam[0].model);
     std::exception_ptr worker_error;
     std::thread worker([&] {
       try {
@@ -290,6 +339,7 @@ bool Simulation::next(SimPacket* packet) {
     worker.join();
     if (worker_error) std::rethrow_exception(worker_error);
   } else {
+    r[0] = renderer_->render(cameraPose(0, t1), opt_.rig.cam[0].model);
     events(0);
     r[1] = renderer_->render(cameraPose(1, t1), opt_.rig.cam[1].model);
     events(1);

@@ -57,8 +57,9 @@ struct SimulationOptions {
   AdaptiveSamplingOptions sampling;
   ImuSynthOptions imu;
   render::RendererOptions render;
-  /// 1 or 2: with 2, one camera's events are made while the other camera is rendered. The
-  /// output does not depend on it.
+  /// 1 or 2: with 2, one camera's events are made while the other camera is rendered (linear
+  /// interpolation), or both cameras' events while the next interval is rendered
+  /// (motion-compensated: render ahead). The output does not depend on it.
   int threads = 2;
   /// Seed of everything random; per-camera and per-source streams are derived from it.
   uint64_t seed = 1;
@@ -107,6 +108,10 @@ class Simulation {
 
  private:
   double maxPixelSpeed(double tau, const std::array<render::RenderResult, 2>& last) const;
+  /// End of the render interval that starts at t_from after the renders `last` (the adaptive
+  /// sampler's step, clipped to the end without a sliver).
+  double intervalEnd(double t_from, const std::array<render::RenderResult, 2>& last,
+                     double log_rate) const;
   /// Image displacement [px] of the surface seen at each pixel of camera i's render at tau_from
   /// (depth) to where it projects at tau_to (CV_32FC2; 0 where unknown). Returns the largest norm.
   float displacementField(int i, double tau_from, double tau_to, const cv::Mat& depth,
@@ -136,6 +141,10 @@ class Simulation {
   std::array<render::RenderResult, 2> last_;
   double t_ = 0.0, t_end_ = 0.0;
   double last_log_rate_ = 0.0;
+  /// Render ahead (motion-compensated, two threads): the next interval's end and renders.
+  std::array<render::RenderResult, 2> ahead_;
+  double ahead_t_ = 0.0;
+  bool have_ahead_ = false;
 };
 
 }  // namespace esvio::sim
