@@ -196,10 +196,12 @@ Renderer::Renderer(std::shared_ptr<GlContext> context, const Scene& scene,
   glGetIntegerv(GL_MAX_VIEWPORT_DIMS, max_vp);
   g.max_size = std::min({max_rb, max_vp[0], max_vp[1]});
 
-  g.combined = link(shaders::kVertexShader, shaders::kGeometryShader, shaders::kFragmentShader);
-  g.shading = link(vertexShaderWithoutGeometryStage(), nullptr, shaders::kShadingFragmentShader);
-  g.plane =
-      link(shaders::kVertexShader, shaders::kPlaneGeometryShader, shaders::kPlaneFragmentShader);
+  g.combined = link(shaders::kVertexShader, shaders::geometryShader(true).c_str(),
+                    shaders::fragmentShader(true, true).c_str());
+  g.shading = link(vertexShaderWithoutGeometryStage(), nullptr,
+                   shaders::fragmentShader(true, false).c_str());
+  g.plane = link(shaders::kVertexShader, shaders::geometryShader(false).c_str(),
+                 shaders::fragmentShader(false, true).c_str());
 
   // Textures: sRGB storage so that sampling and mipmapping happen on linear values.
   const bool aniso = context_->hasExtension("GL_EXT_texture_filter_anisotropic") ||
