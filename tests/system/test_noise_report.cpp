@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -104,4 +105,30 @@ TEST(NoiseReport, RealRecordingsCountsSpansAndPolarityAreTheReadmeFigures) {
         << s.file;
     EXPECT_NEAR(c["span_s"].get<double>(), (s.last_us - s.first_us) / 1e6, 1e-6) << s.file;
   }
+}
+
+// A bag topic (tests/io/write_test_bag.py: DVS event k is ON when k % 3 == 0, 10 us apart).
+TEST(NoiseReport, ReadsABagTopic) {
+  if (!haveTools()) GTEST_SKIP() << "tools not built";
+  if (std::system("/usr/bin/python3 -c 'import rosbag, genpy' 2>/dev/null") != 0)
+    GTEST_SKIP() << "python3-rosbag not installed (tools/install_deps.sh)";
+  const fs::path dir = esvio::test::scratchDir();
+  const std::string bag = (dir / "rec.bag").string();
+  ASSERT_EQ(
+      std::system(("/usr/bin/python3 " +
+                   tp::quote((esvio::test::sourceDir() / "tests/io/write_test_bag.py").string()) +
+                   " " + tp::quote(bag))
+                      .c_str()),
+      0);
+  const tp::ToolResult r = tp::runTool("esvio_noise_report", {"--events", bag}, dir);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("name its event topic with --topic"), std::string::npos) << r.err;
+  const nlohmann::json j = report({"--events", bag, "--topic", "/davis/right/events"}, dir);
+  const nlohmann::json& c = j["cameras"][0];
+  EXPECT_EQ(c["events"].get<std::size_t>(), 10000u);
+  EXPECT_EQ(c["width"].get<int>(), 346);
+  EXPECT_DOUBLE_EQ(c["on_fraction"].get<double>(), 3334.0 / 10000.0);
+  // Stamps near 1.5e9 s: a double resolves them to 0.24 us, and so the span.
+  EXPECT_NEAR(c["span_s"].get<double>(), 9999 * 10e-6, 3e-7);
+  EXPECT_EQ(c["format"].get<std::string>(), "ROS bag dvs_msgs/EventArray");
 }
