@@ -1,10 +1,11 @@
-// esvio_noise_report end to end. (1) A static camera in front of the desk scene for 2 s: no
+// esvio_noise_report end to end. (1) A static camera in front of the desk scene: no
 // signal, so every event is noise and the simulator's labels say exactly how much of each
 // source there is; the report's background rate and hot pixels must agree with them, for the
-// preset fitted to the DVXplorer and for the noisy one. (2) The three real recordings of
+// preset fitted to the DVXplorer and for the noisy one (1 s). (2) The three real recordings of
 // ../shared/data/events: the event count, span and polarity split the report prints are the
-// README's (an independent decoder's), and the fitted presets' figures are those of the table in
-// simulator/README.md.
+// README's (an independent decoder's). (3) The presets fitted to two of them (prophesee_gen3,
+// dvxplorer), simulated on the still scene, give the recordings' background rate, its ON share,
+// hot-pixel fraction and hot-pixel rate within a factor of 1.5 (issue 15's bound).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -59,7 +60,7 @@ TEST(NoiseReport, BackgroundAndHotPixelsOfAStaticSceneMatchTheLabels) {
     const tp::ToolResult sim =
         tp::runTool("esvio_sim",
                     {"--scene", (esvio::test::sourceDir() / "scenes/desk.yaml").string(), "--rig",
-                     "rpg", "--trajectory", traj, "--duration", "2", "--noise", preset, "--seed",
+                     "rpg", "--trajectory", traj, "--duration", "1", "--noise", preset, "--seed",
                      "3", "--quiet", "--supersampling", "1", "--out", ds.string()},
                     dir);
     ASSERT_EQ(sim.exit_code, 0) << sim.err;
@@ -131,4 +132,40 @@ TEST(NoiseReport, ReadsABagTopic) {
   // Stamps near 1.5e9 s: a double resolves them to 0.24 us, and so the span.
   EXPECT_NEAR(c["span_s"].get<double>(), 9999 * 10e-6, 3e-7);
   EXPECT_EQ(c["format"].get<std::string>(), "ROS bag dvs_msgs/EventArray");
+}
+
+TEST(NoiseReport, FittedPresetsMatchTheirSensorsWithinAFactorOf1p5) {
+  if (!haveTools()) GTEST_SKIP() << "tools not built";
+  if (!esvio::test::haveSharedData()) GTEST_SKIP() << "../shared/data absent";
+  const fs::path dir = esvio::test::scratchDir();
+  const std::string traj = staticTrajectory(dir);
+  const std::pair<const char*, const char*> pairs[] = {
+      {"prophesee_gen3", "prophesee_gen3_evt2_sample.raw"},
+      {"dvxplorer", "dvxplorer_sample.aedat4"}};
+  for (const auto& [preset, file] : pairs) {
+    const nlohmann::json real = report(
+        {"--events", (esvio::test::sharedData() / "events" / file).string()}, dir)["cameras"][0];
+    const fs::path ds = dir / preset;
+    const tp::ToolResult sim =
+        tp::runTool("esvio_sim",
+                    {"--scene", (esvio::test::sourceDir() / "scenes/desk.yaml").string(), "--rig",
+                     "rpg", "--trajectory", traj, "--duration", "2", "--noise", preset, "--seed",
+                     "1", "--quiet", "--supersampling", "1", "--out", ds.string()},
+                    dir);
+    ASSERT_EQ(sim.exit_code, 0) << sim.err;
+    const nlohmann::json simulated = report({"--events", ds.string()}, dir)["cameras"][0];
+    auto within = [&](double a, double b, const char* what) {
+      EXPECT_GT(a, 0.0) << preset << " " << what;
+      EXPECT_LE(std::max(a, b) / std::min(a, b), 1.5)
+          << preset << " " << what << ": " << a << " vs " << b;
+    };
+    within(simulated["background_rate_hz"].get<double>(), real["background_rate_hz"].get<double>(),
+           "background rate");
+    within(simulated["isolated_on_fraction"].get<double>(),
+           real["isolated_on_fraction"].get<double>(), "ON share of the background");
+    within(simulated["hot_pixels"]["fraction"].get<double>(),
+           real["hot_pixels"]["fraction"].get<double>(), "hot-pixel fraction");
+    within(simulated["hot_pixels"]["median_rate_hz"].get<double>(),
+           real["hot_pixels"]["median_rate_hz"].get<double>(), "hot-pixel rate");
+  }
 }
