@@ -5,11 +5,28 @@
 #include <memory>
 #include <stdexcept>
 
+#include "estimator/io/dataset.h"
 #include "estimator/io/h5_internal.h"
 
 namespace esvio::io {
 
 using namespace h5;  // the private HDF5 plumbing of h5_internal.h
+
+namespace {
+
+// Microseconds of any clock are below kMaxPlausibleSeconds (1e11 s = 1e17 us); beyond, the
+// value is not a time in this layout's unit, and sums of such values overflow int64.
+void requirePlausibleMicroseconds(const std::string& path, const char* where, int64_t us,
+                                  const char* what = nullptr) {
+  constexpr double kMaxUs = kMaxPlausibleSeconds * 1e6;
+  if (static_cast<double>(us) < kMaxUs && static_cast<double>(us) > -kMaxUs) return;
+  throw InputError(path, where,
+                   std::string(what ? what : "value") + " " + std::to_string(us) +
+                       " us is not a time of any clock (beyond 1e11 s; the layout stores "
+                       "microseconds)");
+}
+
+}  // namespace
 
 struct DsecEventReader::Impl {
   std::string path;
@@ -24,7 +41,12 @@ struct DsecEventReader::Impl {
   int64_t last_t_streamed = -1;           ///< t of event pos-1, for the order check across chunks
   uint64_t window_k = 0;                  ///< nextWindow() cursor
 
-  double toSeconds(int64_t t_rel) const { return static_cast<double>(t_offset + t_rel) / 1e6; }
+  // In double: the int64 sum overflows for a hostile file (t near INT64_MAX; fuzzing found it).
+  // Both terms below 2^53 us (every plausible stamp, checked at open) are exact as doubles, so
+  // their double sum is the int64 sum rounded once, as before.
+  double toSeconds(int64_t t_rel) const {
+    return (static_cast<double>(t_offset) + static_cast<double>(t_rel)) / 1e6;
+  }
 
   /// Checks entry ms of /ms_to_idx against t directly (two point reads).
   void spotCheckMs(std::size_t ms) const {
@@ -165,6 +187,7 @@ DsecEventReader::DsecEventReader(const std::string& path, const void* image, std
   if (off.length != 1) off.fail("must hold one value, has " + std::to_string(off.length));
   if (H5Dread(off.dset.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, &m.t_offset) < 0)
     off.fail("cannot read: " + hdf5Error());
+  requirePlausibleMicroseconds(path, "/t_offset", m.t_offset);
 
   for (const char* name : {"width", "height"}) {
     const auto v = readRootIntAttribute(f, name);
@@ -183,6 +206,7 @@ DsecEventReader::DsecEventReader(const std::string& path, const void* image, std
     if (m.t_last_us < m.t_first_us)
       m.t.fail("last event's t = " + num(m.t_last_us) + " us is before the first event's " +
                num(m.t_first_us) + " us");
+    requirePlausibleMicroseconds(path, "/events/t", m.t_last_us, "last event's t");
   }
 
   InDataset ms = openIntDataset(f, path, "/ms_to_idx");

@@ -2,7 +2,9 @@
 // brute force, streaming, the ms_to_idx definition, the atomic .partial rule, and one test per kind
 // of bad input file (each error must name the file and the dataset).
 #include <gtest/gtest.h>
+
 #include <hdf5.h>
+#include <limits>
 
 #include <algorithm>
 #include <cstdint>
@@ -360,6 +362,35 @@ TEST(DsecH5, ZeroEventsWithZeroMsToIdxEntriesReadAsEmpty) {
   const std::string path = writeRaw(dir, bad, "bad.h5");
   EXPECT_NE(errorOf(path).find("/ms_to_idx: entry 1 = 1 is outside [0, 0]"), std::string::npos)
       << errorOf(path);
+}
+
+// /t_offset and t that are not microseconds of any clock (fuzzing found t_offset = INT64_MAX with
+// t = 16: the int64 sum overflowed, undefined behaviour) are refused at open, naming the
+// dataset; a t near INT64_MAX in the middle of a file is converted without overflow and then
+// refused as out of order.
+TEST(DsecH5, ImplausibleOffsetsAndTimesAreRefusedWithoutOverflow) {
+  const auto dir = test::scratchDir();
+  RawFile f = validRaw(100);
+  f.t_offset = std::numeric_limits<int64_t>::max();
+  const std::string path = writeRaw(dir, f, "offset.h5");
+  const std::string e = errorOf(path);
+  EXPECT_EQ(e, path +
+                   ":/t_offset: value 9223372036854775807 us is not a time of any clock "
+                   "(beyond 1e11 s; the layout stores microseconds)");
+  RawFile g = validRaw(100);
+  g.t_type = H5T_STD_I64LE;
+  g.t.back() = std::numeric_limits<int64_t>::max() - 1;
+  g.ms_to_idx = msToIdxByDefinition(std::vector<int64_t>(g.t.begin(), g.t.end() - 1));
+  const std::string path_t = writeRaw(dir, g, "t.h5");
+  const std::string et = errorOf(path_t);
+  EXPECT_EQ(et, path_t +
+                    ":/events/t: last event's t 9223372036854775806 us is not a time of any "
+                    "clock (beyond 1e11 s; the layout stores microseconds)");
+  RawFile h = validRaw(100);
+  h.t_type = H5T_STD_I64LE;
+  h.t[50] = std::numeric_limits<int64_t>::max() - 1;
+  const std::string path_mid = writeRaw(dir, h, "mid.h5");
+  EXPECT_NE(errorOf(path_mid), "");
 }
 
 // ---- time windows and streaming ----------------------------------------------------------------
