@@ -16,7 +16,9 @@
 // every dataset, so files from other DSEC-style writers (int64 t, int8 p) read too.
 //
 // In memory, time is seconds as double: t = (t_offset + t_file) / 1e6, exact to the microsecond
-// (the integer is exact in a double below 2^53 us = 285 years, and the division rounds once).
+// (both terms are exact in a double below 2^53 us = 285 years, so their sum rounds once, and
+// the division once more). The reader refuses a /t_offset or a last t beyond 1e17 us (1e11 s,
+// kMaxPlausibleSeconds): not microseconds of any clock, and their int64 sum could overflow.
 //
 // Compression: none, gzip (built into HDF5) or Blosc (HDF5 filter 32001, what DSEC uses). Blosc is
 // a dynamically loaded filter plugin; on Debian it comes from hdf5-filter-plugin-blosc-serial,
