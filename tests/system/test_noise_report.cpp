@@ -142,7 +142,10 @@ TEST(NoiseReport, FittedPresetsMatchTheirSensorsWithinAFactorOf1p5) {
   const std::pair<const char*, const char*> pairs[] = {
       {"prophesee_gen3", "prophesee_gen3_evt2_sample.raw"},
       {"dvxplorer", "dvxplorer_sample.aedat4"}};
-  for (const auto& [preset, file] : pairs) {
+  for (const auto& pair : pairs) {
+    // Not a structured binding: clang 14 cannot capture those in the lambda below.
+    const char* preset = pair.first;
+    const char* file = pair.second;
     const nlohmann::json real = report(
         {"--events", (esvio::test::sharedData() / "events" / file).string()}, dir)["cameras"][0];
     const fs::path ds = dir / preset;
