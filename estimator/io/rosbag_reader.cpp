@@ -7,7 +7,6 @@
 #include <cstdio>
 #include <cstring>
 #include <map>
-#include <sstream>
 
 #include "estimator/io/input_error.h"
 #include "estimator/io/ros_messages.h"
@@ -68,15 +67,12 @@ class TopicCursor {
     }
   }
 
-  std::string listTopics() {
-    std::ostringstream s;
-    s << "its topics:";
-    rosbag::View all(bag_);
-    std::map<std::string, std::string> topics;
-    for (const rosbag::ConnectionInfo* c : all.getConnections()) topics[c->topic] = c->datatype;
-    if (topics.empty()) s << " none";
-    for (const auto& [t, type] : topics) s << ' ' << t << " (" << type << ')';
-    return s.str();
+  std::string listTopics() const {
+    std::string s = "its topics:";
+    const std::vector<RosbagTopic> topics = rosbagTopics(path_);
+    if (topics.empty()) s += " none";
+    for (const RosbagTopic& t : topics) s += " " + t.topic + " (" + t.datatype + ")";
+    return s;
   }
 
   const std::string& path() const { return path_; }

@@ -36,4 +36,15 @@ int runCli(CLI::App& app, int argc, char** argv, const CliOptions& options,
   }
 }
 
+std::string validationErrorAsFlag(const std::string& error,
+                                  const std::map<std::string, std::string>& renames) {
+  if (error.empty()) return error;
+  const std::string field = error.substr(0, error.find(':'));
+  const auto it = renames.find(field);
+  std::string flag = it != renames.end() ? it->second : field;
+  for (char& c : flag)
+    if (c == '_') c = '-';
+  return "--" + flag + error.substr(field.size());
+}
+
 }  // namespace esvio::tools

@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include <functional>
+#include <map>
 #include <string>
 
 namespace esvio::tools {
@@ -22,5 +23,11 @@ struct CliOptions {
 /// out of body() are each reported as one line "<tool>: error: <what>" on stderr (see above).
 int runCli(CLI::App& app, int argc, char** argv, const CliOptions& options,
            const std::function<int()>& body);
+
+/// An Options::validate() message "field_name: reason" as the flag a user typed:
+/// "--field-name: reason" (underscores to dashes; `renames` maps fields whose flag differs,
+/// e.g. {"batch_events", "batch"}). Empty stays empty.
+std::string validationErrorAsFlag(const std::string& error,
+                                  const std::map<std::string, std::string>& renames = {});
 
 }  // namespace esvio::tools

@@ -91,13 +91,8 @@ int main(int argc, char** argv) {
       if (opt.groundtruth.empty() && !opt.groundtruth_topic.empty()) opt.groundtruth = bag;
     }
     opt.compression = io::parseH5Compression(compression, "--compression");
-    if (const std::string e = opt.validate(); !e.empty()) {
-      const std::string field = e.substr(0, e.find(':'));
-      std::string flag = field == "batch_events" ? "batch" : field;
-      for (char& c : flag)
-        if (c == '_') c = '-';
-      throw std::invalid_argument("--" + flag + e.substr(field.size()));
-    }
+    if (const std::string e = opt.validate(); !e.empty())
+      throw std::invalid_argument(tools::validationErrorAsFlag(e, {{"batch_events", "batch"}}));
     // One line, redrawn at most twice a second: the stage, its count, and the events of both
     // cameras so far per wall second.
     std::size_t left_events = 0, right_events = 0;

@@ -184,13 +184,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--json", json_out, "also write the figures (and the interval histogram) here");
   return tools::runCli(app, argc, argv, {.tool = "esvio_noise_report"}, [&] {
-    if (const std::string e = o.validate(); !e.empty()) {
-      const std::string field = e.substr(0, e.find(':'));
-      std::string flag = field;
-      for (char& c : flag)
-        if (c == '_') c = '-';
-      throw std::invalid_argument("--" + flag + e.substr(field.size()));
-    }
+    if (const std::string e = o.validate(); !e.empty())
+      throw std::invalid_argument(tools::validationErrorAsFlag(e));
     std::vector<CameraReport> cams;
     if (fs::is_directory(events)) {
       const io::DatasetPaths p = io::DatasetPaths::fromDirectory(events);
