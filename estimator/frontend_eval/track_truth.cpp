@@ -86,8 +86,10 @@ void TrackEvaluator::addFrame(const TrackedFrame& f, const std::array<core::Pose
       it = landmark_.emplace(feat.id, lm).first;
     } else if (it->second.valid) {
       core::Vec2 uv;
-      if (rig_.cam[0].model.project(T_WtoC0 * it->second.p_inW, &uv))
+      if (rig_.cam[0].model.project(T_WtoC0 * it->second.p_inW, &uv)) {
         temporal_.push_back((uv - feat.uv[0]).norm());
+        temporal_age_.push_back(feat.age);
+      }
     }
     if (feat.has_right) {
       ++right_;
@@ -104,6 +106,14 @@ void TrackEvaluator::addFrame(const TrackedFrame& f, const std::array<core::Pose
 TrackQuality TrackEvaluator::summary() const {
   TrackQuality q;
   q.temporal_error = percentiles(temporal_);
+  std::array<std::vector<double>, kTemporalAgeBins.size() + 1> by_age;
+  for (std::size_t k = 0; k < temporal_.size(); ++k) {
+    std::size_t bin = 0;
+    while (bin < kTemporalAgeBins.size() && temporal_age_[k] > kTemporalAgeBins[bin]) ++bin;
+    by_age[bin].push_back(temporal_[k]);
+  }
+  for (std::size_t b = 0; b < by_age.size(); ++b)
+    q.temporal_by_age[b] = percentiles(std::move(by_age[b]));
   q.stereo_error = percentiles(stereo_);
   std::size_t good = 0;
   for (double e : stereo_) good += e <= opt_.stereo_tolerance;

@@ -106,6 +106,33 @@ TEST(TrackTruth, ScoresTemporalAndStereoErrorsExactly) {
   EXPECT_EQ(q.no_truth, 0u);
 }
 
+// One feature tracked 45 frames on a static camera, drifting 0.1 px per frame: at age a its
+// error is 0.1 (a - 1) px. Each age bin must hold exactly its ages and their mean error.
+TEST(TrackTruth, TemporalErrorIsSplitByAgeIntoTheDocumentedBins) {
+  const cv::Mat depth(kH, kW, CV_32FC1, cv::Scalar(kZ));
+  truth::TrackEvaluator ev(rig());
+  const core::Vec2 a(60, 40);
+  for (int age = 1; age <= 45; ++age) {
+    TrackedFrame f;
+    f.t = 0.1 * age;
+    f.features = {feature(1, age, a + core::Vec2(0.1 * (age - 1), 0))};
+    ev.addFrame(f, poses(core::Vec3::Zero()), depth);
+  }
+  const truth::TrackQuality q = ev.summary();
+  // Bins 2, 3-5, 6-10, 11-20, 21-40, > 40 (here 41-45).
+  const int lo[] = {2, 3, 6, 11, 21, 41}, hi[] = {2, 5, 10, 20, 40, 45};
+  ASSERT_EQ(q.temporal_by_age.size(), 6u);
+  std::size_t total = 0;
+  for (std::size_t b = 0; b < 6; ++b) {
+    const auto& e = q.temporal_by_age[b];
+    EXPECT_EQ(e.n, static_cast<std::size_t>(hi[b] - lo[b] + 1)) << "bin " << b;
+    EXPECT_NEAR(e.mean, 0.1 * ((lo[b] + hi[b]) / 2.0 - 1.0), 1e-9) << "bin " << b;
+    EXPECT_NEAR(e.max, 0.1 * (hi[b] - 1), 1e-9) << "bin " << b;
+    total += e.n;
+  }
+  EXPECT_EQ(total, q.temporal_error.n);
+}
+
 TEST(TrackTruth, FeaturesDetectedOnDepthEdgesAreCountedNotScored) {
   cv::Mat depth(kH, kW, CV_32FC1, cv::Scalar(kZ));
   depth(cv::Rect(100, 0, 100, kH)).setTo(4.0f);

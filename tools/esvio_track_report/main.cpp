@@ -103,6 +103,14 @@ std::string fmt(double v, int prec = 3) {
   return b;
 }
 
+/// "2", "3-5", ..., "> 40": the ages of bin b of TrackQuality::temporal_by_age.
+std::string ageBinName(std::size_t b) {
+  const auto& up = frontend::truth::kTemporalAgeBins;
+  if (b >= up.size()) return "> " + std::to_string(up.back());
+  const int lo = b == 0 ? 2 : up[b - 1] + 1;
+  return lo == up[b] ? std::to_string(lo) : std::to_string(lo) + "-" + std::to_string(up[b]);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -339,6 +347,13 @@ int main(int argc, char** argv) {
       row("temporal error p90 / max [px]",
           fmt(q.temporal_error.p90) + " / " + fmt(q.temporal_error.max));
       row("temporal samples", std::to_string(q.temporal_error.n));
+      for (std::size_t b = 0; b < q.temporal_by_age.size(); ++b) {
+        const auto& e = q.temporal_by_age[b];
+        const std::string name = "  temporal mean / p90, age " + ageBinName(b) + " [px]";
+        row(name.c_str(), e.n ? fmt(e.mean) + " / " + fmt(e.p90) + " (" + std::to_string(e.n) +
+                                    " samples)"
+                              : std::string("-"));
+      }
       row("stereo precision (<= 2 px)", fmt(q.stereo_precision));
       row("stereo error median / p90 / max [px]", fmt(q.stereo_error.p50) + " / " +
                                                       fmt(q.stereo_error.p90) + " / " +
@@ -392,6 +407,16 @@ int main(int argc, char** argv) {
                              {"p90", q.temporal_error.p90},
                              {"max", q.temporal_error.max},
                              {"n", q.temporal_error.n}};
+      nlohmann::json by_age = nlohmann::json::array();
+      for (std::size_t b = 0; b < q.temporal_by_age.size(); ++b) {
+        const auto& e = q.temporal_by_age[b];
+        by_age.push_back({{"ages", ageBinName(b)},
+                          {"mean", e.mean},
+                          {"median", e.p50},
+                          {"p90", e.p90},
+                          {"n", e.n}});
+      }
+      j["temporal_error_by_age"] = by_age;
       j["stereo"] = {{"precision", q.stereo_precision},
                      {"median_error", q.stereo_error.p50},
                      {"n", q.stereo_error.n},
