@@ -5,3 +5,7 @@ esvio_test(NAME test_simulation
 if(TARGET esvio_sim)
   add_dependencies(test_simulation esvio_sim)
 endif()
+# The front-end on fast vs reference events; the library lives with esvio_fidelity_report.
+if(TARGET esvio_track_fidelity)
+  esvio_test(NAME test_track_fidelity SOURCES test_track_fidelity.cpp DEPS esvio_track_fidelity)
+endif()

@@ -9,6 +9,7 @@
 #include <filesystem>
 
 #include "simulator/sim/fidelity.h"
+#include "tools/esvio_fidelity_report/track_fidelity.h"
 #include "simulator/sim/noise_config.h"
 #include "simulator/sim/rig_presets.h"
 #include "simulator/sim/trajectory_source.h"
@@ -34,6 +35,19 @@ void printRow(const char* name, const sim::RunRecord& run, const sim::RunRecord*
         "dt median %.3f ms  p90 %.3f ms\n",
         i, f[i].n_fast, f[i].n_ref, 100.0 * f[i].count_rel, f[i].map_corr, f[i].matched,
         1e3 * f[i].dt_median, 1e3 * f[i].dt_p90);
+}
+/// --track: the front-end's temporal error, track length and stereo precision on one run, and
+/// the difference of its temporal error to the reference's.
+void printTrackRow(const char* name, const frontend::truth::TrackQuality& q,
+                   const frontend::truth::TrackQuality* ref) {
+  std::printf(
+      "  track %-9s temporal mean %.3f p50 %.3f p90 %.3f px (%zu samples)  length mean %.2f "
+      "p50 %.0f  stereo precision %.3f ratio %.3f  features/frame %.1f  frames %zu",
+      name, q.temporal_error.mean, q.temporal_error.p50, q.temporal_error.p90, q.temporal_error.n,
+      q.track_length.mean, q.track_length.p50, q.stereo_precision, q.stereo_ratio,
+      q.features_per_frame, q.frames);
+  if (ref) std::printf("  temporal mean - reference %+.3f px", q.temporal_error.mean - ref->temporal_error.mean);
+  std::printf("\n");
 }
 }  // namespace
 
@@ -70,6 +84,13 @@ int main(int argc, char** argv) {
   app.add_option("--min-rate", min_rate, "fast run: renders per second at least")
       ->capture_default_str();
   app.add_flag("--baseline", baseline, "also run today's baseline path (linear, 0.5 px, ss2)");
+  bool track = false;
+  double frame_rate = 30.0;
+  app.add_flag("--track", track,
+               "also run the event front-end (defaults of esvio_track_report) on each run's signal "
+               "events and score it against ground truth (needs a few frames: --duration >= 0.3)");
+  app.add_option("--frame-rate", frame_rate, "--track: time-surface frames per second")
+      ->capture_default_str();
   const tools::CliOptions cli{.tool = "esvio_fidelity_report"};
   return tools::runCli(app, argc, argv, cli, [&] {
     sim::SimulationOptions opt;
@@ -99,13 +120,25 @@ int main(int argc, char** argv) {
     std::printf(
         "bounds (issue 12): count within 3 %%, map corr >= 0.95, dt median <= 0.2 ms, "
         "p90 <= 1 ms\n");
+    frontend::EventFrontendOptions fo;
+    fo.frame_rate = frame_rate;
+    fo.tracker = frontend::StereoTrackerOptions::forImageWidth(opt.rig.cam[0].model.width());
+    if (const std::string e = fo.validate(); !e.empty())
+      throw std::invalid_argument("--frame-rate: " + e);
     const sim::RunRecord ref = sim::runAndRecord(sim::denseReference(opt), scene, traj);
     printRow("reference", ref, nullptr, opt.rig, duration);
+    frontend::truth::TrackQuality q_ref;
+    if (track) {
+      q_ref = tools::trackRun(ref, opt.rig, scene, traj, fo);
+      printTrackRow("reference", q_ref, nullptr);
+    }
     const sim::RunRecord fast = sim::runAndRecord(opt, scene, traj);
     printRow(interpolation.c_str(), fast, &ref, opt.rig, duration);
+    if (track) printTrackRow(interpolation.c_str(), tools::trackRun(fast, opt.rig, scene, traj, fo), &q_ref);
     if (baseline) {
       const sim::RunRecord base = sim::runAndRecord(sim::baselineOptions(opt), scene, traj);
       printRow("baseline", base, &ref, opt.rig, duration);
+      if (track) printTrackRow("baseline", tools::trackRun(base, opt.rig, scene, traj, fo), &q_ref);
     }
     return 0;
   });
