@@ -20,6 +20,8 @@ std::string EventFrontendOptions::validate() const {
     return "events_per_frame: must be in 100..1e8, got " + std::to_string(events_per_frame);
   if (!(std::isfinite(max_frame_rate) && max_frame_rate >= 0.0 && max_frame_rate <= 1e5))
     return "max_frame_rate: must be in [0, 1e5] Hz (0 = no limit)";
+  if (!(std::isfinite(latency) && latency >= 0.0 && latency <= 1.0))
+    return "latency: must be in [0, 1] s";
   return "";
 }
 
@@ -49,18 +51,24 @@ TrackedFrame EventFrontend::makeFrame(double t) {
   ts_[1].render(t, &image_[1]);
   if (opt_.gyro_prediction && have_last_frame_ && gyro_.size() > 0) {
     core::Mat3 R_I1toI0;
-    if (gyro_.rotation(last_frame_t_ + timeshift_cam_imu_, t + timeshift_cam_imu_, &R_I1toI0)) {
+    // The rotation between the times the two frames' features describe (latency before each
+    // render), on the IMU clock.
+    const double ta = last_frame_t_ - opt_.latency + timeshift_cam_imu_;
+    const double tb = t - opt_.latency + timeshift_cam_imu_;
+    if (gyro_.rotation(ta, tb, &R_I1toI0)) {
       // x_C1 = R_ItoC R_I0toI1 R_CtoI x_C0 for a point at infinity.
       tracker_.setRotationPrior(R_C0toI_.transpose() * R_I1toI0.transpose() * R_C0toI_);
       ++gyro_frames_;
     } else {
       ++gyro_missing_frames_;
     }
-    gyro_.discardBefore(t + timeshift_cam_imu_);
+    gyro_.discardBefore(tb);
   }
   have_last_frame_ = true;
   last_frame_t_ = t;
-  return tracker_.track(t, image_[0], image_[1]);
+  TrackedFrame f = tracker_.track(t, image_[0], image_[1]);
+  f.t = t - opt_.latency;
+  return f;
 }
 
 std::vector<TrackedFrame> EventFrontend::process(const core::EventArray& left,

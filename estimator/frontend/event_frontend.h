@@ -36,6 +36,14 @@ struct EventFrontendOptions {
   double max_frame_rate = 200.0;
   /// Start the temporal KLT from the gyro's rotation prediction when gyro samples are fed.
   bool gyro_prediction = true;
+  /// Time-surface latency [s]: TrackedFrame::t = frame time - latency. A time-surface patch is
+  /// an edge's decaying trail, and the Shi-Tomasi corner and the KLT window sit inside it, so a
+  /// tracked feature shows where the scene was a few milliseconds before the frame, not at it.
+  /// esvio_track_report --truth-delay on office s2 (eta 25 ms): temporal error 1.586 px scored at
+  /// the frame time, 1.303 px at 6 ms before it (the minimum; 4.5 ms for eta 10 ms, 9 ms for eta
+  /// 50 ms). Stamping the frame at that time is what the filter needs (estimator/frontend/
+  /// README.md: ATE with and without). 0 = the frame time.
+  double latency = 0.006;
   /// Empty when valid, else "field: reason" (nested: "tracker.klt_window: ...").
   std::string validate() const;
 };

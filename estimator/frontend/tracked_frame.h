@@ -16,7 +16,9 @@ struct TrackedFeature {
 };
 
 struct TrackedFrame {
-  double t = 0.0;  ///< camera clock [s]
+  /// Camera clock [s]: the time the features describe. From EventFrontend, the frame (render)
+  /// time minus EventFrontendOptions::latency; from StereoTracker::track, the time it was given.
+  double t = 0.0;
   std::vector<TrackedFeature> features;
 };
 

@@ -246,6 +246,7 @@ void declareFrontend(Scope<frontend::EventFrontendOptions>& f) {
   f.integer("events_per_frame", &F::events_per_frame);
   f.number("max_frame_rate", &F::max_frame_rate);
   f.flag("gyro_prediction", &F::gyro_prediction);
+  f.number("latency", &F::latency);
   {
     using T = frontend::TimeSurfaceOptions;
     auto s = f.nest("time_surface", &F::time_surface, "TimeSurfaceOptions",

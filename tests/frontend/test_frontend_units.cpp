@@ -295,7 +295,9 @@ TEST(EventFrontend, EventCountFramesAreRateLimitedInABurst) {
     if (!b.empty())
       for (const auto& f : fe.process(b, b, b.t.back())) times.push_back(f.t);
     ASSERT_EQ(times.size(), expected.size()) << "cut " << cut;
-    for (size_t i = 0; i < times.size(); ++i) EXPECT_DOUBLE_EQ(times[i], expected[i]) << i;
+    // Frames are stamped latency before the render (EventFrontendOptions::latency).
+    for (size_t i = 0; i < times.size(); ++i)
+      EXPECT_DOUBLE_EQ(times[i], expected[i] - o.latency) << i;
     EXPECT_EQ(fe.framesDeferred(), 1) << "cut " << cut;
     EXPECT_EQ(fe.eventsAbsorbedByDeferral(), 2409) << "cut " << cut;
   }
@@ -343,8 +345,10 @@ TEST(EventFrontend, FrameClockIsTheFrontEndsFrameTimes) {
   ASSERT_EQ(times.size(), 29u);  // 0.0105 .. 0.2905
   FrameClock ref(100.0);
   ref.start(ev, none);
+  // Rendered at the clock's times, stamped latency before them.
+  ASSERT_GT(o.latency, 0.0);
   for (double t : times) {
-    EXPECT_EQ(t, ref.next());
+    EXPECT_EQ(t, ref.next() - o.latency);
     ref.advance();
   }
   EXPECT_EQ(fe.frameClock().next(), ref.next());
@@ -366,8 +370,8 @@ TEST(EventFrontend, FixedRateAndEventCountFrameTimes) {
     for (const auto& f : fe.process(a, a, 0.5)) times.push_back(f.t);
     for (const auto& f : fe.process(b, b, 0.999)) times.push_back(f.t);
     ASSERT_EQ(times.size(), 99u);  // 0.01 .. 0.99
-    EXPECT_NEAR(times.front(), 0.01, 1e-12);
-    EXPECT_NEAR(times.back(), 0.99, 1e-9);
+    EXPECT_NEAR(times.front(), 0.01 - o.latency, 1e-12);
+    EXPECT_NEAR(times.back(), 0.99 - o.latency, 1e-9);
     // The surface of the last frame (0.99): pixel (20, 20) last fired at 0.98 (event 980),
     // 255 e^-0.4 = 170.7.
     EXPECT_NEAR(fe.image(0).at<uint8_t>(20, 20), 171, 1);
@@ -383,13 +387,26 @@ TEST(EventFrontend, FixedRateAndEventCountFrameTimes) {
     for (const auto& f : fe.process(a, a, a.t.back())) times.push_back(f.t);
     for (const auto& f : fe.process(b, b, b.t.back())) times.push_back(f.t);
     ASSERT_EQ(times.size(), 3u);  // events 300, 600, 900
-    EXPECT_DOUBLE_EQ(times[0], ev.t[299]);
-    EXPECT_DOUBLE_EQ(times[1], ev.t[599]);
-    EXPECT_DOUBLE_EQ(times[2], ev.t[899]);
+    EXPECT_DOUBLE_EQ(times[0], ev.t[299] - o.latency);
+    EXPECT_DOUBLE_EQ(times[1], ev.t[599] - o.latency);
+    EXPECT_DOUBLE_EQ(times[2], ev.t[899] - o.latency);
+  }
+  {
+    // latency 0: the render times themselves.
+    EventFrontendOptions o;
+    o.frame_rate = 100.0;
+    o.latency = 0.0;
+    EventFrontend fe(rig, o);
+    const auto frames = fe.process(ev, ev, 0.999);
+    ASSERT_EQ(frames.size(), 99u);
+    EXPECT_NEAR(frames.front().t, 0.01, 1e-12);
   }
   EventFrontendOptions bad;
   bad.tracker.klt_levels = -1;
   EXPECT_EQ(bad.validate().rfind("tracker.klt_levels", 0), 0u);
+  bad = EventFrontendOptions{};
+  bad.latency = -0.001;
+  EXPECT_EQ(bad.validate().rfind("latency", 0), 0u);
 }
 
 // ---------------------------------------------------------------- gyro prediction

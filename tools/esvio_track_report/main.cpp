@@ -133,6 +133,11 @@ int main(int argc, char** argv) {
                  "start the temporal KLT at the gyro's rotation prediction (imu.csv)")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
+  double truth_delay = 0.0;
+  app.add_option("--truth-delay", truth_delay,
+                 "score each frame against the true image of the scene this many seconds before "
+                 "the frame time (a time surface shows where edges were over the last ~eta)")
+      ->capture_default_str();
   app.add_option("--truth-edge-radius", truth_opt.edge_radius,
                  "px around a feature that must be free of depth edges to score it")
       ->capture_default_str();
@@ -319,7 +324,8 @@ int main(int argc, char** argv) {
         }
         if (!renderer) continue;
         core::Pose T_ItoW;
-        if (!core::interpolateAt(gt, f.t + rig.timeshift_cam_imu, &T_ItoW)) continue;
+        if (!core::interpolateAt(gt, f.t - truth_delay + rig.timeshift_cam_imu, &T_ItoW))
+          continue;
         const std::array<core::Pose, 2> T_CtoW{T_ItoW * rig.cam[0].T_CtoI,
                                                T_ItoW * rig.cam[1].T_CtoI};
         eval.addFrame(f, T_CtoW, renderer->render(T_CtoW[0], rig.cam[0].model).depth);
