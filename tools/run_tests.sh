@@ -58,6 +58,9 @@ asan_skip_tests+=(EsvioSweep.CiSweepRunsResumesAndReports)
 # More seeds / a second motion of what MsckfSystem.HandheldAteWithPixelAndImuNoise runs (39 s and
 # 21 s under the sanitizers).
 asan_skip_tests+=(MsckfSystem.DrivingAteWithPixelAndImuNoise MsckfSystem.NeesOfPositionAndOrientationOverSeeds)
+# A 0.4 s dense-reference simulation (1079 renders) plus the front-end on both runs, 15 s in
+# Release; the simulator's fidelity path stays in (SimFidelity.*), the front-end in tests/frontend.
+asan_skip_tests+=(TrackFidelity.FastEventsTrackLikeTheDenseReference)
 asan_skip_regex() { local r="${1//./\\.}"; [[ $r == */\* ]] && r="${r%\*}.*"; printf '%s' "$r"; }
 asan_skip="^($(for t in "${asan_skip_tests[@]}"; do printf '%s|' "$(asan_skip_regex "$t")"; done))"
 asan_skip="${asan_skip%|)})\$"

@@ -100,6 +100,6 @@ TEST(CiSkipList, SanitizerSkipsExactlyTheNamedTests) {
   for (const auto& [name, base] : names)
     if (std::regex_search(name, skip)) by_pattern.insert(name);
   EXPECT_EQ(by_pattern, by_entries);
-  EXPECT_EQ(def.size() - 1, 16u);
-  EXPECT_EQ(by_pattern.size(), 16u);  // (ctest has 20: two of them run over 3 scenes each)
+  EXPECT_EQ(def.size() - 1, 17u);
+  EXPECT_EQ(by_pattern.size(), 17u);  // (ctest has 21: two of them run over 3 scenes each)
 }
