@@ -7,41 +7,15 @@
 #include <gtest/gtest.h>
 
 #include "simulator/sim/fidelity.h"
-#include "simulator/sim/noise_config.h"
-#include "simulator/sim/rig_presets.h"
-#include "simulator/sim/trajectory_source.h"
+#include "tests/simulation/fidelity_fixture.h"
 
 using namespace esvio;
 using namespace esvio::sim;
 
-namespace {
-// The rpg (DAVIS240) rig scaled to 120 x 90 (same field of view and distortion).
-core::RigCalibration halfRpgRig() {
-  core::RigCalibration rig;
-  rigPreset("rpg", &rig);
-  for (auto& c : rig.cam) {
-    const core::Vec4 F = c.model.intrinsics();
-    const double s = 0.5;
-    c.model = core::CameraModel(
-        120, 90, core::Vec4(F[0] * s, F[1] * s, (F[2] + 0.5) * s - 0.5, (F[3] + 0.5) * s - 0.5),
-        c.model.model(), c.model.distortion());
-  }
-  return rig;
-}
-}  // namespace
-
 TEST(SimFidelity, MotionCompensatedEventsMatchDenseReference) {
-  const render::Scene scene =
-      render::Scene::load(std::string(ESVIO_SOURCE_DIR) + "/scenes/desk.yaml");
-  SimulationOptions opt;
-  opt.rig = halfRpgRig();
-  const NoiseConfig noise = loadNoiseConfig("default");
-  opt.events = noise.events;
-  opt.noise = noise.noise;
-  opt.duration = 0.06;
-  opt.seed = 4;
-  const Se3Spline traj = makeTrajectory("handheld", motionRegionOf(scene), opt.rig, 0.7, 4);
-  opt.t_start = traj.t0() + 0.5;
+  const render::Scene scene = test::deskScene();
+  Se3Spline traj;
+  SimulationOptions opt = test::smallDeskRun(scene, 0.06, 4, 0.7, &traj);
   const SimulationOptions ref_opt = denseReference(opt);
   opt.interpolation = Interpolation::kMotionCompensated;
   opt.render.supersampling = ref_opt.render.supersampling;
