@@ -10,6 +10,7 @@
 #include <set>
 #include <sstream>
 
+#include "estimator/io/calibration_io.h"
 #include "estimator/io/imu_csv.h"
 #include "estimator/io/trajectory_io.h"
 #include "tests/pipeline/pipeline_fixture.h"
@@ -241,6 +242,26 @@ TEST(EsvioRunOutputs, FolderHoldsTrajectoryTimingMapAndSummary) {
   EXPECT_EQ(s["initialisation"]["method"], "groundtruth");
   EXPECT_EQ(s["faults"]["resets"], 0);
   EXPECT_EQ(s["map"]["enabled"], true);
+  // calibration: nothing estimated by default, so the dataset's rig comes back unchanged.
+  {
+    const core::RigCalibration rig = io::readRigCalibration((ds / "calib.yaml").string());
+    const nlohmann::json& c = s["calibration"];
+    EXPECT_EQ(c["estimated"]["extrinsics"], false);
+    EXPECT_EQ(c["estimated"]["intrinsics"], false);
+    EXPECT_EQ(c["estimated"]["time_offset"], false);
+    EXPECT_EQ(c["timeshift_cam_imu_s"].get<double>(), rig.timeshift_cam_imu);
+    EXPECT_FALSE(c.contains("timeshift_cam_imu_sigma_s"));
+    ASSERT_EQ(c["cameras"].size(), 2u);
+    for (int i = 0; i < 2; ++i) {
+      const auto& cj = c["cameras"][i];
+      for (int k = 0; k < 3; ++k)
+        EXPECT_EQ(cj["p_CinI"][k].get<double>(), rig.cam[i].T_CtoI.p[k]) << i << " " << k;
+      EXPECT_EQ(cj["q_CtoI_wxyz"][0].get<double>(), rig.cam[i].T_CtoI.q.w()) << i;
+      for (int k = 0; k < 4; ++k)
+        EXPECT_EQ(cj["intrinsics_fx_fy_cx_cy"][k].get<double>(), rig.cam[i].model.intrinsics()[k])
+            << i << " " << k;
+    }
+  }
   EXPECT_GT(s["features"]["left_per_frame"]["mean"].get<double>(), 20.0);
   for (const char* m : {"a_event_processing", "b_tracking", "c_msckf_odometry", "d_voxel_map"})
     for (const char* k : {"mean_ms", "median_ms", "p99_ms"})
@@ -277,6 +298,29 @@ TEST(EsvioRunOutputs, FolderHoldsTrajectoryTimingMapAndSummary) {
 // ground-truth init: the filter resets and starts again, exit 3. The same gap near the end with
 // auto init: no time to initialise again, the run ended on the fault, exit 1, outputs written
 // with the trajectory up to the gap. A malformed imu.csv: exit 1, nothing written.
+// With the time offset estimated online, summary.json carries the estimate and its standard
+// deviation. The room's clocks agree (timeshift 0), so the estimate must be within 3 sigma of 0
+// (plus 0.5 ms of pixel-noise bias) and the sigma far below the 10 ms prior.
+TEST(EsvioRunOutputs, SummaryReportsTheEstimatedTimeOffsetAndItsSigma) {
+  const auto dir = test::scratchDir();
+  const fs::path ds = gtRoom(dir, 3.0);
+  ASSERT_FALSE(ds.empty());
+  const fs::path out = dir / "run";
+  const tp::ToolResult r =
+      runGt(dir, ds, out, {"--init", "groundtruth", "--set", "msckf.state.calib_time_offset=true"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json c = readJson(out / "summary.json")["calibration"];
+  EXPECT_EQ(c["estimated"]["time_offset"], true);
+  EXPECT_EQ(c["estimated"]["extrinsics"], false);
+  ASSERT_TRUE(c.contains("timeshift_cam_imu_sigma_s"));
+  const double dt = c["timeshift_cam_imu_s"].get<double>();
+  const double sigma = c["timeshift_cam_imu_sigma_s"][0].get<double>();
+  std::printf("[outputs] time offset %.6f s, sigma %.6f s\n", dt, sigma);
+  EXPECT_GT(sigma, 0.0);
+  EXPECT_LT(sigma, 0.002);
+  EXPECT_LT(std::abs(dt), 3.0 * sigma + 5e-4);
+}
+
 TEST(EsvioRunOutputs, ExitStatusSaysCompleteWithFaultsOrFailed) {
   const auto dir = test::scratchDir();
   const fs::path ds = gtRoom(dir, 3.0);

@@ -277,6 +277,44 @@ nlohmann::json faultsJson(const nlohmann::json& msckf, const nlohmann::json& inp
   return j;
 }
 
+namespace {
+/// The rig as the filter ended (estimated or fixed), which parts were estimated online, and the
+/// standard deviation of each estimated part (square root of P's diagonal; rotations in rad).
+nlohmann::json calibrationJson(const msckf::State& x, bool initialized) {
+  const msckf::StateOptions& o = x.options();
+  auto sigma = [&](const msckf::Block& b) {
+    std::vector<double> v;
+    if (!initialized || !b.active()) return v;
+    for (int k = 0; k < b.dim; ++k) v.push_back(std::sqrt(std::max(0.0, x.P(b.offset + k, b.offset + k))));
+    return v;
+  };
+  nlohmann::json j;
+  j["estimated"] = {{"extrinsics", o.calib_extrinsics},
+                    {"intrinsics", o.calib_intrinsics},
+                    {"time_offset", o.calib_time_offset}};
+  j["timeshift_cam_imu_s"] = x.dt_cam_imu;
+  if (o.calib_time_offset) j["timeshift_cam_imu_sigma_s"] = sigma(x.time_offset);
+  nlohmann::json cams = nlohmann::json::array();
+  for (int i = 0; i < 2; ++i) {
+    const msckf::CameraState& c = x.cam[i];
+    const core::Quat q = c.T_CtoI.q;
+    nlohmann::json cj = {{"p_CinI", {c.T_CtoI.p.x(), c.T_CtoI.p.y(), c.T_CtoI.p.z()}},
+                         {"q_CtoI_wxyz", {q.w(), q.x(), q.y(), q.z()}},
+                         {"intrinsics_fx_fy_cx_cy",
+                          {c.model.intrinsics()[0], c.model.intrinsics()[1],
+                           c.model.intrinsics()[2], c.model.intrinsics()[3]}},
+                         {"distortion",
+                          {c.model.distortion()[0], c.model.distortion()[1],
+                           c.model.distortion()[2], c.model.distortion()[3]}}};
+    if (o.calib_extrinsics) cj["extrinsics_sigma_rot_rad_pos_m"] = sigma(c.extrinsics);
+    if (o.calib_intrinsics) cj["intrinsics_sigma"] = sigma(c.intrinsics);
+    cams.push_back(cj);
+  }
+  j["cameras"] = cams;
+  return j;
+}
+}  // namespace
+
 nlohmann::json summaryJson(const SummaryInputs& in) {
   const pipeline::Odometry& odo = *in.odometry;
   const pipeline::PipelineOptions& opt = *in.options;
@@ -327,6 +365,7 @@ nlohmann::json summaryJson(const SummaryInputs& in) {
     map["management"] = opt.msckf.map_points.management.enabled ? "voxel_aware" : "none";
   }
   j["map"] = map;
+  j["calibration"] = calibrationJson(odo.filter().state(), odo.filter().initialized());
   j["initialisation"] = {{"mode", pipeline::toString(opt.init)},
                          {"initialized", st.initialized},
                          {"method", opt.init == pipeline::InitMode::kGroundTruth
