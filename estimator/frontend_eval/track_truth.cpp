@@ -18,6 +18,19 @@ std::string TruthOptions::validate() const {
   return "";
 }
 
+std::size_t temporalAgeBin(int age) {
+  std::size_t bin = 0;
+  while (bin < kTemporalAgeBins.size() && age > kTemporalAgeBins[bin]) ++bin;
+  return bin;
+}
+
+std::string temporalAgeBinName(std::size_t bin) {
+  const auto& up = kTemporalAgeBins;
+  if (bin >= up.size()) return "> " + std::to_string(up.back());
+  const int lo = bin == 0 ? 2 : up[bin - 1] + 1;
+  return lo == up[bin] ? std::to_string(lo) : std::to_string(lo) + "-" + std::to_string(up[bin]);
+}
+
 Percentiles percentiles(std::vector<double> v) {
   Percentiles p;
   p.n = v.size();
@@ -88,7 +101,7 @@ void TrackEvaluator::addFrame(const TrackedFrame& f, const std::array<core::Pose
       core::Vec2 uv;
       if (rig_.cam[0].model.project(T_WtoC0 * it->second.p_inW, &uv)) {
         temporal_.push_back((uv - feat.uv[0]).norm());
-        temporal_age_.push_back(feat.age);
+        temporal_by_age_[temporalAgeBin(feat.age)].push_back(temporal_.back());
       }
     }
     if (feat.has_right) {
@@ -106,14 +119,8 @@ void TrackEvaluator::addFrame(const TrackedFrame& f, const std::array<core::Pose
 TrackQuality TrackEvaluator::summary() const {
   TrackQuality q;
   q.temporal_error = percentiles(temporal_);
-  std::array<std::vector<double>, kTemporalAgeBins.size() + 1> by_age;
-  for (std::size_t k = 0; k < temporal_.size(); ++k) {
-    std::size_t bin = 0;
-    while (bin < kTemporalAgeBins.size() && temporal_age_[k] > kTemporalAgeBins[bin]) ++bin;
-    by_age[bin].push_back(temporal_[k]);
-  }
-  for (std::size_t b = 0; b < by_age.size(); ++b)
-    q.temporal_by_age[b] = percentiles(std::move(by_age[b]));
+  for (std::size_t b = 0; b < kTemporalAgeBinCount; ++b)
+    q.temporal_by_age[b] = percentiles(temporal_by_age_[b]);
   q.stereo_error = percentiles(stereo_);
   std::size_t good = 0;
   for (double e : stereo_) good += e <= opt_.stereo_tolerance;

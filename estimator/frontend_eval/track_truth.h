@@ -51,11 +51,16 @@ Percentiles percentiles(std::vector<double> v);
 /// 11-20, 21-40, > 40 frames. An error that grows with age is drift (frame-to-frame KLT on a
 /// changing time surface); one that is already there at age 2 is per-frame error.
 inline constexpr std::array<int, 5> kTemporalAgeBins = {2, 5, 10, 20, 40};
+inline constexpr std::size_t kTemporalAgeBinCount = kTemporalAgeBins.size() + 1;
+
+/// The bin of a sample of this age (age >= 2), and its name: "2", "3-5", ..., "> 40".
+std::size_t temporalAgeBin(int age);
+std::string temporalAgeBinName(std::size_t bin);
 
 struct TrackQuality {
   Percentiles temporal_error;      ///< px, all (feature, frame) samples with age > 1
   /// The same samples split by the feature's age (kTemporalAgeBins; the last bin is open).
-  std::array<Percentiles, kTemporalAgeBins.size() + 1> temporal_by_age;
+  std::array<Percentiles, kTemporalAgeBinCount> temporal_by_age;
   Percentiles stereo_error;        ///< px, all right matches with ground truth
   double stereo_precision = 0.0;   ///< fraction of stereo_error.n within stereo_tolerance
   double stereo_ratio = 0.0;       ///< right matches / features
@@ -98,7 +103,7 @@ class TrackEvaluator {
   std::map<uint64_t, Landmark> landmark_;
   std::map<uint64_t, int> length_;
   std::vector<double> temporal_, stereo_;
-  std::vector<int> temporal_age_;  ///< age of each temporal_ sample
+  std::array<std::vector<double>, kTemporalAgeBinCount> temporal_by_age_;  ///< temporal_ by bin
   std::size_t frames_ = 0, features_ = 0, right_ = 0, no_truth_ = 0;
 };
 

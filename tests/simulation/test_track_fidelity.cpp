@@ -28,12 +28,12 @@ TEST(TrackFidelity, FastEventsTrackLikeTheDenseReference) {
   fo.tracker = frontend::StereoTrackerOptions::forImageWidth(opt.rig.cam[0].model.width());
   const auto q_ref = tools::trackRun(ref, opt.rig, scene, traj, fo);
   const auto q_fast = tools::trackRun(fast, opt.rig, scene, traj, fo);
-  std::printf("reference: %zu renders, temporal mean %.3f px (%zu), length %.2f, stereo %.3f\n"
-              "fast:      %zu renders, temporal mean %.3f px (%zu), length %.2f, stereo %.3f\n",
-              ref.renders, q_ref.temporal_error.mean, q_ref.temporal_error.n,
-              q_ref.track_length.mean, q_ref.stereo_precision, fast.renders,
-              q_fast.temporal_error.mean, q_fast.temporal_error.n, q_fast.track_length.mean,
-              q_fast.stereo_precision);
+  std::printf(
+      "reference: %zu renders, temporal mean %.3f px (%zu), length %.2f, stereo %.3f\n"
+      "fast:      %zu renders, temporal mean %.3f px (%zu), length %.2f, stereo %.3f\n",
+      ref.renders, q_ref.temporal_error.mean, q_ref.temporal_error.n, q_ref.track_length.mean,
+      q_ref.stereo_precision, fast.renders, q_fast.temporal_error.mean, q_fast.temporal_error.n,
+      q_fast.track_length.mean, q_fast.stereo_precision);
   // 0.4 s at 30 Hz from the first event: 12 frames.
   EXPECT_EQ(q_ref.frames, 12u);
   EXPECT_EQ(q_fast.frames, 12u);

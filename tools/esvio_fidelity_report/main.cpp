@@ -9,11 +9,11 @@
 #include <filesystem>
 
 #include "simulator/sim/fidelity.h"
-#include "tools/esvio_fidelity_report/track_fidelity.h"
 #include "simulator/sim/noise_config.h"
 #include "simulator/sim/rig_presets.h"
 #include "simulator/sim/trajectory_source.h"
 #include "tools/common/cli.h"
+#include "tools/esvio_fidelity_report/track_fidelity.h"
 
 using namespace esvio;
 
@@ -46,7 +46,9 @@ void printTrackRow(const char* name, const frontend::truth::TrackQuality& q,
       name, q.temporal_error.mean, q.temporal_error.p50, q.temporal_error.p90, q.temporal_error.n,
       q.track_length.mean, q.track_length.p50, q.stereo_precision, q.stereo_ratio,
       q.features_per_frame, q.frames);
-  if (ref) std::printf("  temporal mean - reference %+.3f px", q.temporal_error.mean - ref->temporal_error.mean);
+  if (ref)
+    std::printf("  temporal mean - reference %+.3f px",
+                q.temporal_error.mean - ref->temporal_error.mean);
   std::printf("\n");
 }
 }  // namespace
@@ -134,7 +136,8 @@ int main(int argc, char** argv) {
     }
     const sim::RunRecord fast = sim::runAndRecord(opt, scene, traj);
     printRow(interpolation.c_str(), fast, &ref, opt.rig, duration);
-    if (track) printTrackRow(interpolation.c_str(), tools::trackRun(fast, opt.rig, scene, traj, fo), &q_ref);
+    if (track)
+      printTrackRow(interpolation.c_str(), tools::trackRun(fast, opt.rig, scene, traj, fo), &q_ref);
     if (baseline) {
       const sim::RunRecord base = sim::runAndRecord(sim::baselineOptions(opt), scene, traj);
       printRow("baseline", base, &ref, opt.rig, duration);

@@ -285,7 +285,8 @@ nlohmann::json calibrationJson(const msckf::State& x, bool initialized) {
   auto sigma = [&](const msckf::Block& b) {
     std::vector<double> v;
     if (!initialized || !b.active()) return v;
-    for (int k = 0; k < b.dim; ++k) v.push_back(std::sqrt(std::max(0.0, x.P(b.offset + k, b.offset + k))));
+    for (int k = 0; k < b.dim; ++k)
+      v.push_back(std::sqrt(std::max(0.0, x.P(b.offset + k, b.offset + k))));
     return v;
   };
   nlohmann::json j;

@@ -103,14 +103,6 @@ std::string fmt(double v, int prec = 3) {
   return b;
 }
 
-/// "2", "3-5", ..., "> 40": the ages of bin b of TrackQuality::temporal_by_age.
-std::string ageBinName(std::size_t b) {
-  const auto& up = frontend::truth::kTemporalAgeBins;
-  if (b >= up.size()) return "> " + std::to_string(up.back());
-  const int lo = b == 0 ? 2 : up[b - 1] + 1;
-  return lo == up[b] ? std::to_string(lo) : std::to_string(lo) + "-" + std::to_string(up[b]);
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -355,7 +347,7 @@ int main(int argc, char** argv) {
       row("temporal samples", std::to_string(q.temporal_error.n));
       for (std::size_t b = 0; b < q.temporal_by_age.size(); ++b) {
         const auto& e = q.temporal_by_age[b];
-        const std::string name = "  temporal mean / p90, age " + ageBinName(b) + " [px]";
+        const std::string name = "  temporal mean / p90, age " + frontend::truth::temporalAgeBinName(b) + " [px]";
         row(name.c_str(), e.n ? fmt(e.mean) + " / " + fmt(e.p90) + " (" + std::to_string(e.n) +
                                     " samples)"
                               : std::string("-"));
@@ -416,7 +408,7 @@ int main(int argc, char** argv) {
       nlohmann::json by_age = nlohmann::json::array();
       for (std::size_t b = 0; b < q.temporal_by_age.size(); ++b) {
         const auto& e = q.temporal_by_age[b];
-        by_age.push_back({{"ages", ageBinName(b)},
+        by_age.push_back({{"ages", frontend::truth::temporalAgeBinName(b)},
                           {"mean", e.mean},
                           {"median", e.p50},
                           {"p90", e.p90},
