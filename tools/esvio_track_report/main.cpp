@@ -128,7 +128,7 @@ int main(int argc, char** argv) {
   double truth_delay = 0.0;
   app.add_option("--truth-delay", truth_delay,
                  "score each frame against the true image of the scene this many seconds before "
-                 "the frame time (a time surface shows where edges were over the last ~eta)")
+                 "its stamp (the render time minus frontend.latency)")
       ->capture_default_str();
   app.add_option("--truth-edge-radius", truth_opt.edge_radius,
                  "px around a feature that must be free of depth edges to score it")
