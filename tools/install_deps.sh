@@ -15,7 +15,7 @@ PACKAGES=(
   hdf5-filter-plugin hdf5-filter-plugin-blosc-serial
   libyaml-cpp-dev
   liblz4-dev libzstd-dev libflatbuffers-dev flatbuffers-compiler libexpat1-dev
-  librosbag-storage-dev python3-rosbag
+  librosbag-storage-dev python3-rosbag python3-h5py
   libcli11-dev
   nlohmann-json3-dev
   libgtest-dev libgmock-dev

@@ -13,7 +13,9 @@
 //
 // The writer produces exactly these dtypes (plus root attributes "width"/"height", which DSEC
 // files do not have and the reader does not require). The reader accepts any integer dtype for
-// every dataset, so files from other DSEC-style writers (int64 t, int8 p) read too.
+// every dataset, so files from other DSEC-style writers (int64 t, int8 p) read too, and /t_offset
+// may also be a 1-element array: VECtor's <seq>.synced.*_event.hdf5 are "in DSEC format" (its
+// download page) and the scripts that read them index /t_offset with [:].
 //
 // In memory, time is seconds as double: t = (t_offset + t_file) / 1e6, exact to the microsecond
 // (both terms are exact in a double below 2^53 us = 285 years, so their sum rounds once, and

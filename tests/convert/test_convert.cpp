@@ -387,6 +387,76 @@ TEST(EsvioConvert, RosbagStereoImuAndGroundTruthFromOneBag) {
   checkOpensInEstimator(ds, 200);
 }
 
+// VECtor as it is distributed: <seq>.synced.{left,right}_event.hdf5 in the DSEC layout (here
+// written by h5py, tests/io/write_dsec_h5.py: the left file as VECtor's readers index it, the
+// right one as DSEC ships its files), the IMU from the sequence's bag (write_test_bag.py, the
+// same clock) and gt.txt in TUM with Unix stamps. The calibration is VECtor's own ROS
+// camera_info pair when ../shared/data is present.
+TEST(EsvioConvert, VectorHdf5PairWithImuFromItsBagAndTumGroundTruth) {
+  if (std::system("/usr/bin/python3 -c 'import h5py, rosbag, genpy' 2>/dev/null") != 0)
+    GTEST_SKIP() << "python3-h5py or python3-rosbag not installed (tools/install_deps.sh)";
+  const fs::path dir = test::scratchDir();
+  const std::string py = "/usr/bin/python3 " + quote(test::sourceDir().string() + "/tests/io/");
+  const std::string left = (dir / "seq.synced.left_event.hdf5").string();
+  const std::string right = (dir / "seq.synced.right_event.hdf5").string();
+  ASSERT_EQ(std::system((py + "write_dsec_h5.py " + quote(left) +
+                         " --camera 0 --compression gzip --t-dtype int64 --offset-shape array")
+                            .c_str()),
+            0);
+  ASSERT_EQ(std::system((py + "write_dsec_h5.py " + quote(right) +
+                         " --camera 1 --compression blosc --t-dtype uint32 --offset-shape scalar")
+                            .c_str()),
+            0);
+  const std::string bag = (dir / "seq.synced.imu.bag").string();
+  ASSERT_EQ(std::system((py + "write_test_bag.py " + quote(bag)).c_str()), 0);
+  // gt.txt: 20 poses at 100 Hz from T0 (Unix seconds, as VECtor's gt.txt).
+  std::string gt_text;
+  for (int i = 0; i < 20; ++i)
+    gt_text += "1500000000." + std::to_string(123456 + 10000 * i) + " " + std::to_string(0.1 * i) +
+               " 0.2 0.3 0 0 0 1\n";
+  const std::string gt = test::writeFile(dir, "seq.synced.gt.txt", gt_text);
+  const bool real_calib = fs::exists(test::sharedData() / "calib" / "vector_left.yaml");
+  const std::string calib = real_calib
+                                ? (test::sharedData() / "calib" / "vector_left.yaml").string()
+                                : writeCalib(dir, 640, 480);
+  const fs::path ds = dir / "ds";
+  const ToolResult r =
+      convert({"--left", left, "--right", right, "--imu", bag, "--imu-topic", "/davis/left/imu",
+               "--groundtruth", gt, "--calib", calib, "--out", ds.string(), "--quiet"},
+              dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // Origin: the earliest stamp, T0 (the left camera's first event and the IMU's first sample).
+  const int64_t t0_us = 1500000000123456LL;
+  const auto meta = io::readMetaYaml((ds / "meta.yaml").string());
+  EXPECT_EQ(meta.at("clock.origin_us"), std::to_string(t0_us));
+  EXPECT_EQ(meta.at("events_left.events"), "20000");
+  EXPECT_EQ(meta.at("events_right.events"), "20000");
+  EXPECT_EQ(meta.at("events_left.format"), "DSEC h5");
+  EXPECT_EQ(meta.at("imu.samples"), "200");
+  EXPECT_EQ(meta.at("groundtruth.poses"), "20");
+  const io::DatasetPaths p = io::DatasetPaths::fromDirectory(ds.string());
+  // Event k of camera c at T0 + 10 us k + 3 us c: stored as (us - origin).
+  for (int c = 0; c < 2; ++c) {
+    io::DsecEventReader er(c == 0 ? p.events_left : p.events_right, 640, 480);
+    ASSERT_EQ(er.size(), 20000u);
+    EXPECT_EQ(er.tFirst(), static_cast<double>(3 * c) / 1e6);
+    EXPECT_EQ(er.tLast(), static_cast<double>(10 * 19999 + 3 * c) / 1e6);
+    core::EventArray b;
+    ASSERT_TRUE(er.next(b, 40000));
+    ASSERT_EQ(b.size(), 20000u);
+    EXPECT_EQ(b.t[12345], static_cast<double>(10 * 12345 + 3 * c) / 1e6);
+    EXPECT_EQ(b.x[12345], (7 * 12345 + c) % 640);
+    EXPECT_EQ(b.y[12345], (3 * 12345) % 480);
+    EXPECT_EQ(b.p[12345], 1);  // 12345 % 3 == 0
+    EXPECT_EQ(b.p[12346], -1);
+  }
+  const core::Trajectory traj = io::readTrajectory(p.groundtruth);
+  ASSERT_EQ(traj.size(), 20u);
+  EXPECT_NEAR(traj[7].t, 0.07, 1e-6);
+  EXPECT_NEAR(traj[7].T.p.x(), 0.7, 1e-9);
+  checkOpensInEstimator(ds, 200);
+}
+
 TEST(EsvioConvert, BadInputsGiveOneLineAndWriteNothing) {
   const fs::path dir = test::scratchDir();
   const std::string calib = writeCalib(dir, 320, 240);

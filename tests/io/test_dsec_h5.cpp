@@ -321,6 +321,59 @@ TEST(DsecH5, BloscFoundDespiteForeignPluginPath) {
   EXPECT_TRUE(sameEvents(readAll(r, 3000), s.ev));
 }
 
+// Files from another writer: h5py (tests/io/write_dsec_h5.py, whose docstring defines every
+// event). Three variants: DSEC as distributed (Blosc ZSTD, uint32 t, scalar /t_offset); VECtor's
+// <seq>.synced.*_event.hdf5 as the scripts that read them index it (gzip, int64 t, /t_offset a
+// 1-element array); and uncompressed.
+TEST(DsecH5, FilesWrittenByH5pyReadExactly) {
+  if (std::system("/usr/bin/python3 -c 'import h5py' 2>/dev/null") != 0)
+    GTEST_SKIP() << "python3-h5py not installed (tools/install_deps.sh)";
+  ASSERT_TRUE(bloscAvailable()) << "install hdf5-filter-plugin-blosc-serial";
+  const auto dir = test::scratchDir();
+  struct Variant {
+    const char* name;
+    const char* args;
+    int camera;
+  };
+  const Variant variants[] = {
+      {"dsec", "--compression blosc --t-dtype uint32 --offset-shape scalar", 0},
+      {"vector", "--compression gzip --t-dtype int64 --offset-shape array", 1},
+      {"plain", "--compression none --t-dtype uint32 --offset-shape array", 0}};
+  constexpr int kN = 20000;
+  constexpr int64_t kT0 = 1500000000123456;
+  for (const Variant& v : variants) {
+    SCOPED_TRACE(v.name);
+    const std::string path = (dir / (std::string(v.name) + ".h5")).string();
+    const std::string cmd = "/usr/bin/python3 " +
+                            (test::sourceDir() / "tests/io/write_dsec_h5.py").string() + " " +
+                            path + " --camera " + std::to_string(v.camera) + " " + v.args;
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    DsecEventReader r(path, 640, 480);
+    const int c = v.camera;
+    ASSERT_EQ(r.size(), static_cast<std::size_t>(kN));
+    EXPECT_EQ(r.tOffsetUs(), kT0 + c - 1000);
+    EXPECT_EQ(r.tFirst(), static_cast<double>(kT0 + 3 * c) / 1e6);
+    EXPECT_EQ(r.tLast(), static_cast<double>(kT0 + 10 * (kN - 1) + 3 * c) / 1e6);
+    const EventArray all = readAll(r, 7777);
+    ASSERT_EQ(all.size(), static_cast<std::size_t>(kN));
+    int on = 0;
+    for (int k = 0; k < kN; ++k) {
+      ASSERT_EQ(all.t[k], static_cast<double>(kT0 + 10 * k + 3 * c) / 1e6) << k;
+      ASSERT_EQ(all.x[k], (7 * k + c) % 640) << k;
+      ASSERT_EQ(all.y[k], (3 * k) % 480) << k;
+      ASSERT_EQ(all.p[k], k % 3 == 0 ? 1 : -1) << k;
+      on += all.p[k] > 0;
+    }
+    EXPECT_EQ(on, (kN + 2) / 3);
+    // A window through the file's own /ms_to_idx: [T0 + 50 ms, T0 + 60 ms) holds events
+    // 5000 .. 5999 of camera 0 (camera 1's times are 3 us later, the same 1000 events).
+    const EventArray w =
+        r.read(static_cast<double>(kT0 + 50000) / 1e6, static_cast<double>(kT0 + 60000) / 1e6);
+    ASSERT_EQ(w.size(), 1000u);
+    EXPECT_EQ(w.x[0], (7 * 5000 + c) % 640);
+  }
+}
+
 TEST(DsecH5, EmptyStream) {
   const auto dir = test::scratchDir();
   const std::string path = (dir / "events.h5").string();

@@ -17,8 +17,8 @@ namespace {
 constexpr const char* kFooter = R"(
 Event files (--left, --right; the format is told by the content, rpg text by '.txt'):
   Prophesee RAW EVT 2.0 / EVT 3.0 ('%' header), AEDAT 4.0 (its first event stream), DSEC-layout
-  h5 (/events/{t,x,y,p}), rpg text 't x y p' (.txt, optional 'width height' first line), a ROS1
-  bag (see below).
+  h5 (/events/{t,x,y,p}; VECtor's *_event.hdf5 are this layout), rpg text 't x y p' (.txt,
+  optional 'width height' first line), a ROS1 bag (see below).
   The same file may be given as left and right when there is no stereo pair.
 IMU (--imu): imu.csv of the dataset contract (t,wx,wy,wz,ax,ay,az; s, rad/s, m/s^2) or an AEDAT 4.0
   file's IMU stream (converted to rad/s and m/s^2, chip axes). Without --imu no imu.csv is written
@@ -35,7 +35,7 @@ ROS1 bags (--bag, or a bag as any of the files above): events from dvs_msgs/Even
   a topic is refused with the list of its topics of that type. Example (rpg stereo / ESVO):
     esvio_convert --bag rpg_reader.bag --left-topic /davis/left/events --right-topic
       /davis/right/events --imu-topic /davis/left/imu --calib camchain.yaml --out DIR
-Not supported: VECtor's HDF5 event files, EVT 2.1.
+Not supported: VECtor's imu.txt (use its IMU bag), EVT 2.1.
 Output: written to OUT.partial and renamed to OUT when complete; an existing OUT is refused
   unless --overwrite.
 )";
