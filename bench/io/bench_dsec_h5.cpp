@@ -3,6 +3,7 @@
 // gaps) is written once per compression into the system temp folder and removed at exit.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -88,6 +89,30 @@ void BM_Windows50ms(benchmark::State& state) {
   state.counters["events/s"] =
       benchmark::Counter(static_cast<double>(total), benchmark::Counter::kIsRate);
 }
+
+// Baseline in the same process: copying the file's 2 M events between EventArrays in 10 000-event
+// batches (what a reader must at least do to hand them over).
+void BM_BaselineCopy(benchmark::State& state) {
+  DsecEventReader r(fileFor(H5Compression::kNone), kW, kH);
+  const esvio::core::EventArray all = r.readIndexRange(0, r.size());
+  constexpr std::size_t kBatch = 10'000;
+  std::size_t total = 0;
+  esvio::core::EventArray part;
+  for (auto _ : state) {
+    for (std::size_t b = 0; b < all.size(); b += kBatch) {
+      const std::size_t e = std::min(all.size(), b + kBatch);
+      part.t.assign(all.t.begin() + b, all.t.begin() + e);
+      part.x.assign(all.x.begin() + b, all.x.begin() + e);
+      part.y.assign(all.y.begin() + b, all.y.begin() + e);
+      part.p.assign(all.p.begin() + b, all.p.begin() + e);
+      total += part.size();
+      benchmark::DoNotOptimize(part.t.data());
+    }
+  }
+  state.counters["events/s"] =
+      benchmark::Counter(static_cast<double>(total), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_BaselineCopy)->Unit(benchmark::kMillisecond);
 
 // Arguments: compression (0 none, 1 gzip, 2 Blosc), events per next() call.
 BENCHMARK(BM_Stream)

@@ -1,11 +1,14 @@
 #include "estimator/io/dsec_event_reader.h"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
+#include <cstring>
 #include <memory>
 #include <stdexcept>
 
 #include "estimator/io/dataset.h"
+#include "estimator/io/event_batch.h"
 #include "estimator/io/h5_internal.h"
 
 namespace esvio::io {
@@ -62,20 +65,85 @@ struct DsecEventReader::Impl {
                            std::to_string(k - 1) + "] >= " + num(bound) + " us");
   }
 
-  /// Reads and validates events [begin, end) into out (appending).
+  /// Scratch columns of readBlock, kept between calls and never zero-filled (their contents
+  /// are always written by H5Dread before they are read): a fresh std::vector per block cost a
+  /// memset of 20 bytes per event, 28 % of the stream's time (perf, bench_io BM_Stream).
+  template <class T>
+  struct Scratch {
+    std::unique_ptr<T[]> data;
+    std::size_t capacity = 0;
+    T* get(std::size_t n) {
+      if (n > capacity) {
+        data.reset(new T[n]);
+        capacity = n;
+      }
+      return data.get();
+    }
+  };
+  ConversionBuffer conversion;  ///< HDF5's type-conversion buffer, allocated once
+  mutable Scratch<int64_t> t_buf;
+  mutable Scratch<int32_t> x_buf, y_buf, p_buf;
+
+  /// Reads and validates events [begin, end) into out (appending). On an error out is as it
+  /// was: every check runs before the first event is appended.
   void readBlock(std::size_t begin, std::size_t end, core::EventArray& out) const {
     const std::size_t cnt = end - begin;
+    if (cnt == 0) return;
     const std::size_t extra = begin > 0 ? 1 : 0;  // t[begin - 1] for the ordering check
-    std::vector<int64_t> tb(cnt + extra);
-    std::vector<int32_t> xb(cnt), yb(cnt), pb(cnt);
-    t.read(begin - extra, cnt + extra, H5T_NATIVE_INT64, tb.data());
-    x.read(begin, cnt, H5T_NATIVE_INT32, xb.data());
-    y.read(begin, cnt, H5T_NATIVE_INT32, yb.data());
-    p.read(begin, cnt, H5T_NATIVE_INT32, pb.data());
-    const int64_t* tt = tb.data() + extra;
-    int64_t prev = extra ? tb[0] : 0;
-    // First millisecond whose ms_to_idx entry must point into this block.
-    std::size_t ms = extra ? static_cast<std::size_t>(prev / 1000 + 1) : 0;
+    int64_t* const tb = t_buf.get(cnt + extra);
+    int32_t* const xb = x_buf.get(cnt);
+    int32_t* const yb = y_buf.get(cnt);
+    int32_t* const pb = p_buf.get(cnt);
+    // Wide memory types on purpose: HDF5 converts any integer dtype to them exactly (a narrower
+    // type would clamp, and x = -1 would read as a valid 0).
+    const hid_t dxpl = conversion.list();
+    t.read(begin - extra, cnt + extra, H5T_NATIVE_INT64, tb, dxpl);
+    x.read(begin, cnt, H5T_NATIVE_INT32, xb, dxpl);
+    y.read(begin, cnt, H5T_NATIVE_INT32, yb, dxpl);
+    p.read(begin, cnt, H5T_NATIVE_INT32, pb, dxpl);
+    const int64_t* tt = tb + extra;
+    validate(begin, cnt, extra ? tb[0] : 0, extra != 0, tt, xb, yb, pb);
+
+    const std::size_t o = out.size();
+    out.t.resize(o + cnt);
+    out.x.resize(o + cnt);
+    out.y.resize(o + cnt);
+    out.p.resize(o + cnt);
+    double* const ot = out.t.data() + o;
+    uint16_t* const ox = out.x.data() + o;
+    uint16_t* const oy = out.y.data() + o;
+    int8_t* const op = out.p.data() + o;
+    // Seconds exactly as toSeconds() gives them. Where t_offset and every t_offset + t of the
+    // block lie in [0, 2^52) (every real recording: Unix microseconds until 2112), the double
+    // sum of toSeconds() is the exact integer sum, so (t_offset + t) / 1e6 is the same double:
+    // computed two at a time (microsecondsToSecondsInPlace, SSE2). Otherwise the formula itself.
+    constexpr int64_t kTwo52 = int64_t{1} << 52;
+    const int64_t off = t_offset;
+    if (off >= 0 && off < kTwo52 && tt[0] >= 0 && tt[cnt - 1] < kTwo52 - off) {
+      for (std::size_t i = 0; i < cnt; ++i) {
+        const int64_t us = off + tt[i];
+        std::memcpy(ot + i, &us, sizeof us);
+      }
+      microsecondsToSecondsInPlace(ot, cnt);
+    } else {
+      for (std::size_t i = 0; i < cnt; ++i) ot[i] = toSeconds(tt[i]);
+    }
+    for (std::size_t i = 0; i < cnt; ++i) {
+      ox[i] = static_cast<uint16_t>(xb[i]);
+      oy[i] = static_cast<uint16_t>(yb[i]);
+      op[i] = static_cast<int8_t>(2 * pb[i] - 1);  // validated 0 or 1
+    }
+  }
+
+  /// The checks of readBlock: order of t (from prev, t[begin - 1], when has_prev), pixels inside
+  /// the sensor, polarity 0 / 1, and every /ms_to_idx entry that points into the block.
+  void validate(std::size_t begin, std::size_t cnt, int64_t prev, bool has_prev, const int64_t* tt,
+                const int32_t* xb, const int32_t* yb, const int32_t* pb) const {
+    // First millisecond whose ms_to_idx entry must point into this block, and its bound.
+    std::size_t ms = has_prev ? static_cast<std::size_t>(prev / 1000 + 1) : 0;
+    const std::size_t n_ms = ms_to_idx.size();
+    int64_t ms_bound = ms < n_ms ? static_cast<int64_t>(ms) * 1000 : INT64_MAX;
+    const int w = width, h = height;
     for (std::size_t i = 0; i < cnt; ++i) {
       const std::size_t k = begin + i;
       if (tt[i] < prev)
@@ -83,37 +151,44 @@ struct DsecEventReader::Impl {
                          "event " + std::to_string(k) + ": t = " + num(tt[i]) +
                              " us is before the previous event's " + num(prev) + " us");
       prev = tt[i];
-      if (xb[i] < 0 || xb[i] >= width)
+      if (static_cast<uint32_t>(xb[i]) >= static_cast<uint32_t>(w))
         throw InputError(path, "/events/x",
                          "event " + std::to_string(k) + ": x = " + std::to_string(xb[i]) +
-                             " is outside the sensor width " + std::to_string(width));
-      if (yb[i] < 0 || yb[i] >= height)
+                             " is outside the sensor width " + std::to_string(w));
+      if (static_cast<uint32_t>(yb[i]) >= static_cast<uint32_t>(h))
         throw InputError(path, "/events/y",
                          "event " + std::to_string(k) + ": y = " + std::to_string(yb[i]) +
-                             " is outside the sensor height " + std::to_string(height));
-      if (pb[i] != 0 && pb[i] != 1)
+                             " is outside the sensor height " + std::to_string(h));
+      if (static_cast<uint32_t>(pb[i]) > 1u)
         throw InputError(path, "/events/p",
                          "event " + std::to_string(k) + ": polarity " + std::to_string(pb[i]) +
                              " is not 0 or 1");
-      while (ms < ms_to_idx.size() && static_cast<int64_t>(ms) * 1000 <= tt[i]) {
+      while (ms_bound <= tt[i]) {
         if (ms_to_idx[ms] != k)
           throw InputError(path, "/ms_to_idx",
                            "entry " + std::to_string(ms) + " = " + std::to_string(ms_to_idx[ms]) +
                                " but the first event with t >= " + num(int64_t(ms) * 1000) +
                                " us is " + std::to_string(k));
         ++ms;
+        ms_bound = ms < n_ms ? static_cast<int64_t>(ms) * 1000 : INT64_MAX;
       }
     }
-    const std::size_t o = out.size();
-    out.t.resize(o + cnt);
-    out.x.resize(o + cnt);
-    out.y.resize(o + cnt);
-    out.p.resize(o + cnt);
-    for (std::size_t i = 0; i < cnt; ++i) {
-      out.t[o + i] = toSeconds(tt[i]);
-      out.x[o + i] = static_cast<uint16_t>(xb[i]);
-      out.y[o + i] = static_cast<uint16_t>(yb[i]);
-      out.p[o + i] = pb[i] ? int8_t{1} : int8_t{-1};
+  }
+
+  /// Events [begin, end) into out (cleared first; empty again if an error is thrown).
+  void readRange(std::size_t begin, std::size_t end, core::EventArray& out) const {
+    QuietHdf5 quiet;
+    out.clear();
+    out.reserve(end - begin);
+    // Bounds the scratch columns: 65 536 events = 1.3 MB stay in cache (bench_io BM_Stream,
+    // chunk 200 000: 2^13 / 2^14 / 2^16 / 2^20 gave 97 / 161 / 174 / 79 M events/s).
+    constexpr std::size_t kBlock = std::size_t{1} << 16;
+    try {
+      for (std::size_t b = begin; b < end; b += kBlock)
+        readBlock(b, std::min(end, b + kBlock), out);
+    } catch (...) {
+      out.clear();
+      throw;
     }
   }
 
@@ -276,12 +351,8 @@ core::EventArray DsecEventReader::readIndexRange(std::size_t begin, std::size_t 
     throw std::out_of_range(impl_->path + ": event range [" + std::to_string(begin) + ", " +
                             std::to_string(end) + ") outside [0, " + std::to_string(impl_->n) +
                             ")");
-  QuietHdf5 quiet;
   core::EventArray out;
-  out.reserve(end - begin);
-  constexpr std::size_t kBlock = std::size_t{1} << 20;  // bounds the temporary buffers
-  for (std::size_t b = begin; b < end; b += kBlock)
-    impl_->readBlock(b, std::min(end, b + kBlock), out);
+  impl_->readRange(begin, end, out);
   return out;
 }
 
@@ -291,7 +362,7 @@ bool DsecEventReader::next(core::EventArray& out, std::size_t max_events) {
   out.clear();
   if (m.pos >= m.n) return false;
   const std::size_t end = std::min(m.n, m.pos + max_events);
-  out = readIndexRange(m.pos, end);
+  m.readRange(m.pos, end, out);  // into out's own storage: no allocation in steady state
   m.pos = end;
   return true;
 }
@@ -306,7 +377,8 @@ bool DsecEventReader::nextWindow(core::EventArray& out, double dt) {
   const double t0 = tFirst() + static_cast<double>(m.window_k) * dt;
   if (t0 > tLast()) return false;
   const double t1 = tFirst() + static_cast<double>(m.window_k + 1) * dt;
-  out = read(t0, t1);
+  const auto [b, e] = indexRange(t0, t1);
+  m.readRange(b, e, out);
   ++m.window_k;
   return true;
 }

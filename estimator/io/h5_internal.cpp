@@ -124,13 +124,19 @@ std::string compressionError(H5Compression c, int level, std::size_t chunk_size)
   return "";
 }
 
-void InDataset::read(hsize_t begin, hsize_t count, hid_t mem_type, void* buf) const {
+ConversionBuffer::ConversionBuffer(std::size_t bytes)
+    : buf_(new unsigned char[bytes]), dxpl_(H5Pcreate(H5P_DATASET_XFER), H5Pclose) {
+  if (!dxpl_.valid() || H5Pset_buffer(dxpl_.get(), bytes, buf_.get(), nullptr) < 0)
+    throw std::runtime_error("HDF5: cannot set a type-conversion buffer: " + hdf5Error());
+}
+
+void InDataset::read(hsize_t begin, hsize_t count, hid_t mem_type, void* buf, hid_t dxpl) const {
   if (count == 0) return;
   const hsize_t start[1] = {begin};
   const hsize_t n[1] = {count};
   Hid mspace(H5Screate_simple(1, n, nullptr), H5Sclose);
   if (H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start, nullptr, n, nullptr) < 0 ||
-      H5Dread(dset.get(), mem_type, mspace.get(), space.get(), H5P_DEFAULT, buf) < 0) {
+      H5Dread(dset.get(), mem_type, mspace.get(), space.get(), dxpl, buf) < 0) {
     std::string msg = hdf5Error();
     if (blosc && !ensureBlosc())
       msg += " (Blosc filter 32001 not available: install hdf5-filter-plugin-blosc-serial)";

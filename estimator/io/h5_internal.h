@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -207,10 +208,26 @@ struct InDataset {
   [[noreturn]] void fail(const std::string& what) const { throw InputError(file, name, what); }
 
   /// Reads elements [begin, begin + count) converted to mem_type (HDF5 converts integer types;
-  /// out-of-range values saturate, which the range checks then reject).
-  void read(hsize_t begin, hsize_t count, hid_t mem_type, void* buf) const;
+  /// out-of-range values saturate, which the range checks then reject). dxpl: a
+  /// ConversionBuffer's list for reads repeated in a loop.
+  void read(hsize_t begin, hsize_t count, hid_t mem_type, void* buf,
+            hid_t dxpl = H5P_DEFAULT) const;
   /// Element i as an int64.
   int64_t readOne(hsize_t i) const;
+};
+
+/// A dataset-transfer property list that owns HDF5's type-conversion buffer. With the default
+/// list, every H5Dread that converts types callocs a fresh 1 MiB buffer (H5FL_blk_calloc in
+/// H5D__read): on 10 000-event reads of four columns, that memset was a third of the DSEC
+/// reader's time (perf, bench_io BM_Stream). HDF5 uses a buffer given by H5Pset_buffer as it is.
+class ConversionBuffer {
+ public:
+  explicit ConversionBuffer(std::size_t bytes = std::size_t{1} << 20);
+  hid_t list() const { return dxpl_.get(); }
+
+ private:
+  std::unique_ptr<unsigned char[]> buf_;
+  Hid dxpl_;
 };
 
 /// Opens an existing HDF5 file read-only; errors name the file (missing, not HDF5, unreadable).

@@ -714,6 +714,27 @@ TEST(DsecH5BadInput, ValidRawFileReads) {
   EXPECT_EQ(r.tOffsetUs(), f.t_offset);
 }
 
+// The reader converts times two at a time where t_offset + t lies in [0, 2^52) us and by the
+// formula (t_offset + t) / 1e6 in double elsewhere; both must give that formula's double, bit
+// for bit, and a block that crosses 2^52 must not take the fast way.
+TEST(DsecH5BadInput, TimesOutsideTheFastRangeGiveTheFormulasDouble) {
+  const auto dir = test::scratchDir();
+  const int64_t two52 = int64_t{1} << 52;
+  for (const int64_t offset : {int64_t{1'600'000'000'000'000}, int64_t{-5'000'000},
+                               two52 - 1500, two52 + 12'345, int64_t{9'000'000'000'000'000}}) {
+    SCOPED_TRACE(offset);
+    RawFile f = validRaw(3000);
+    f.t_offset = offset;
+    f.t_type = H5T_STD_I64LE;
+    const std::string path = writeRaw(dir, f, "offset.h5");
+    DsecEventReader r(path, kW, kH);
+    const EventArray all = readAll(r, 1000);
+    ASSERT_EQ(all.size(), f.t.size());
+    for (std::size_t i = 0; i < f.t.size(); ++i)
+      ASSERT_EQ(all.t[i], (static_cast<double>(offset) + static_cast<double>(f.t[i])) / 1e6) << i;
+  }
+}
+
 TEST(DsecH5BadInput, MissingFile) {
   const auto dir = test::scratchDir();
   const std::string path = (dir / "nope.h5").string();
