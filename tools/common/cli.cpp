@@ -2,6 +2,9 @@
 
 #include <cstdio>
 #include <exception>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 #include "tools/common/progress_line.h"
 
@@ -16,8 +19,23 @@ void printError(const CliOptions& options, const char* what) {
 
 }  // namespace
 
+void keepLargeBuffersInTheHeap() {
+#if defined(__GLIBC__)
+  // OpenCV allocates and frees image-sized temporaries in every call (cornerMinEigenVal's
+  // derivative and covariance images are 1.2-3.7 MB at VGA). glibc serves blocks above its
+  // mmap threshold with a fresh mmap and gives the top of the heap back above its trim threshold
+  // (128 KiB by default), so every frame page-faulted those buffers in again: on the office
+  // (VECtor rig, 640x480) esvio_run's tracking took 22.9 ms per frame median, 9.4 ms with these
+  // two limits (GLIBC_TUNABLES, same run; resident memory 99 -> 102 MB). Setting them also
+  // turns off glibc's own sliding threshold, which did not catch this pattern.
+  mallopt(M_MMAP_THRESHOLD, 4 << 20);
+  mallopt(M_TRIM_THRESHOLD, 64 << 20);
+#endif
+}
+
 int runCli(CLI::App& app, int argc, char** argv, const CliOptions& options,
            const std::function<int()>& body) {
+  keepLargeBuffersInTheHeap();
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -19,8 +19,16 @@ struct CliOptions {
   std::string tool;  ///< program name: the first word of every error line
 };
 
-/// Parses argv into `app`, then returns body(). A malformed command line and a std::exception
-/// out of body() are each reported as one line "<tool>: error: <what>" on stderr (see above).
+/// Sets glibc's mmap and trim thresholds (4 MiB, 64 MiB) so that image-sized temporaries
+/// allocated and freed every frame stay in the heap instead of being page-faulted in again each
+/// time (cli.cpp says what it measured). runCli calls it; a program that embeds the estimator
+/// wants the same (or
+/// GLIBC_TUNABLES=glibc.malloc.mmap_threshold=4194304:glibc.malloc.trim_threshold=67108864).
+void keepLargeBuffersInTheHeap();
+
+/// Parses argv into `app`, then returns body(). Calls keepLargeBuffersInTheHeap() first. A
+/// malformed command line and a std::exception out of body() are each reported as one line "<tool>:
+/// error: <what>" on stderr (see above).
 int runCli(CLI::App& app, int argc, char** argv, const CliOptions& options,
            const std::function<int()>& body);
 
