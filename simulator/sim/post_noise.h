@@ -66,7 +66,7 @@ struct PostNoiseOptions {
   uint64_t seed = 1;   ///< per-camera injector seeds are derived from it (see above)
   double chunk_duration = 0.1;          ///< s, at most; whole milliseconds
   std::size_t chunk_events = 1u << 20;  ///< events per chunk and camera, at most (see above)
-  io::H5Compression compression = io::H5Compression::kGzip;
+  io::H5Compression compression = io::H5Compression::kBlosc;  ///< as esvio_sim
   bool overwrite = false;  ///< replace an existing output directory (once the new one is complete)
   int threads = 2;         ///< 1 or 2
   /// Recorded in meta.yaml only: the preset or file, and what of it was not applied.

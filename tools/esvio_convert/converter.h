@@ -51,7 +51,7 @@ struct ConvertOptions {
   std::size_t batch_events = std::size_t{1} << 16;
   /// Convert only the first this many events of each camera (0: all).
   std::size_t max_events = 0;
-  io::H5Compression compression = io::H5Compression::kGzip;
+  io::H5Compression compression = io::H5Compression::kBlosc;  ///< as esvio_sim
   /// Empty when valid, else "field: reason".
   std::string validate() const;
 };

@@ -46,7 +46,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Convert a real event-camera recording into the dataset directory esvio_run reads",
                "esvio_convert"};
   tools::convert::ConvertOptions opt;
-  std::string compression = "gzip";
+  std::string compression = "blosc";
   std::optional<double> time_origin;
   bool quiet = false;
   std::string bag;

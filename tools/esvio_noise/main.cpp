@@ -48,7 +48,7 @@ void showProgress(tools::ProgressLine& line, std::size_t done, std::size_t total
 
 int main(int argc, char** argv) {
   CLI::App app{"Add noise to an existing dataset after the fact and write a new dataset"};
-  std::string in_dir, out_dir, noise_spec, compression = "gzip";
+  std::string in_dir, out_dir, noise_spec, compression = "blosc";
   uint64_t seed = 1;
   double chunk = sim::PostNoiseOptions{}.chunk_duration;
   std::size_t chunk_events = sim::PostNoiseOptions{}.chunk_events;

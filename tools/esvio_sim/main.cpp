@@ -78,7 +78,7 @@ sim::SimPacket imuOnlyPacket(const sim::SimulationOptions& opt, const sim::Se3Sp
 int main(int argc, char** argv) {
   CLI::App app{"Simulate a stereo event camera + IMU in a mesh scene and write a dataset"};
   std::string scene_file, rig_spec = "vector", traj_spec = "handheld", noise_spec = "default";
-  std::string out_dir, place_spec, compression = "gzip";
+  std::string out_dir, place_spec, compression = "blosc";
   double duration = 10.0, preview = 0.0;
   uint64_t seed = 1, trajectory_seed = 0;
   int supersampling = 2;

@@ -1,0 +1,182 @@
+// Front-end cost per stereo frame on a real dataset window (issue 13: "at the bundled scenes'
+// own event rates, measured on their datasets, not extrapolated"), beside bench_frontend's
+// synthetic stream.
+//
+// Input: the dataset directory in ESVIO_BENCH_DATASET (esvio_sim output), e.g. the office:
+//   build/release/bin/esvio_sim --scene scenes/office.yaml --rig vector --trajectory handheld
+//       --duration 3 --seed 2 --out /tmp/office_s2
+//   ESVIO_BENCH_DATASET=/tmp/office_s2 build/release/bench/frontend/bench_frontend_replay
+// Of it, the first ESVIO_BENCH_SECONDS (default 1.5) are loaded once, events and gyro.
+// Without the variable each benchmark stops with an error saying so.
+//
+// Stages per frame (30 Hz, the pipeline's defaults, gyro prediction on):
+//   ReplayAddEvents   recording one frame's events of both cameras in their time surfaces
+//   ReplayRender      rendering both 8-bit time-surface images
+//   ReplayFullFrame   EventFrontend::process for one frame (all of it: (a) + (b) of Table III)
+// One core, as bench_frontend: OpenCV's thread pool is off. Medians of 5 repetitions; the
+// counters give the window's event rate per camera.
+#include <benchmark/benchmark.h>
+
+#include <opencv2/core.hpp>
+
+#include <algorithm>
+#include <array>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "estimator/frontend/event_frontend.h"
+#include "estimator/io/dataset.h"
+#include "estimator/io/dsec_event_reader.h"
+#include "estimator/io/imu_csv.h"
+#include "estimator/pipeline/dataset_runner.h"
+
+using namespace esvio;
+using namespace esvio::frontend;
+
+namespace {
+
+const bool kSequential = (cv::setNumThreads(0), true);
+
+struct Window {
+  std::string error;  ///< why there is no window ("" if loaded)
+  core::RigCalibration rig;
+  std::array<core::EventArray, 2> events;
+  std::vector<core::ImuSample> imu;
+  std::vector<double> frame_t;                   ///< frame times, 30 Hz from the first event
+  std::vector<std::array<size_t, 2>> frame_end;  ///< index past each frame's last event
+  double rate_per_camera = 0.0;
+};
+
+const Window& window() {
+  static const Window w = [] {
+    Window win;
+    const char* dir = std::getenv("ESVIO_BENCH_DATASET");
+    if (dir == nullptr || *dir == '\0') {
+      win.error = "set ESVIO_BENCH_DATASET to a dataset directory (see the file's header)";
+      return win;
+    }
+    const char* sec = std::getenv("ESVIO_BENCH_SECONDS");
+    const double seconds = sec ? std::atof(sec) : 1.5;
+    try {
+      const io::DatasetPaths p = io::DatasetPaths::fromDirectory(dir);
+      win.rig = pipeline::readDatasetRig(dir);
+      double t0 = 0.0;
+      for (int c = 0; c < 2; ++c) {
+        io::DsecEventReader r(c == 0 ? p.events_left : p.events_right, win.rig.cam[c].model.width(),
+                              win.rig.cam[c].model.height());
+        if (c == 0) t0 = r.tFirst();
+        win.events[c] = r.read(t0, t0 + seconds);
+      }
+      io::ImuCsvReader imu(p.imu);
+      for (core::ImuSample m; imu.next(&m) && m.t <= t0 + seconds + 0.1;) win.imu.push_back(m);
+      const EventFrontendOptions fo;
+      for (double tf = t0 + 1.0 / fo.frame_rate; tf <= t0 + seconds; tf += 1.0 / fo.frame_rate) {
+        std::array<size_t, 2> end;
+        for (int c = 0; c < 2; ++c)
+          end[c] = std::upper_bound(win.events[c].t.begin(), win.events[c].t.end(), tf) -
+                   win.events[c].t.begin();
+        win.frame_t.push_back(tf);
+        win.frame_end.push_back(end);
+      }
+      win.rate_per_camera = 0.5 * (win.events[0].size() + win.events[1].size()) / seconds;
+      if (win.frame_t.size() < 2) win.error = "the window holds fewer than 2 frames";
+    } catch (const std::exception& e) {
+      win.error = e.what();
+    }
+    return win;
+  }();
+  return w;
+}
+
+bool ready(benchmark::State& state) {
+  benchmark::DoNotOptimize(kSequential);
+  if (!window().error.empty()) {
+    state.SkipWithError(window().error.c_str());
+    return false;
+  }
+  return true;
+}
+
+void counters(benchmark::State& state) {
+  state.counters["events_per_s_per_cam"] = window().rate_per_camera;
+}
+
+/// Time-surface work frame after frame: recording (and with `render`, rendering only).
+void timeSurfaceBench(benchmark::State& state, bool record) {
+  if (!ready(state)) return;
+  const Window& w = window();
+  std::array<TimeSurface, 2> ts{
+      TimeSurface(w.rig.cam[0].model.width(), w.rig.cam[0].model.height()),
+      TimeSurface(w.rig.cam[1].model.width(), w.rig.cam[1].model.height())};
+  std::array<cv::Mat, 2> img;
+  size_t f = 0;
+  for (auto _ : state) {
+    if (!record) state.PauseTiming();
+    for (int c = 0; c < 2; ++c)
+      ts[c].addEvents(w.events[c], f == 0 ? 0 : w.frame_end[f - 1][c], w.frame_end[f][c]);
+    if (!record) {
+      state.ResumeTiming();
+      for (int c = 0; c < 2; ++c) ts[c].render(w.frame_t[f], &img[c]);
+      benchmark::DoNotOptimize(img[0].data);
+    }
+    benchmark::DoNotOptimize(ts[0].lastTime(0, 0));
+    if (++f == w.frame_t.size()) {
+      state.PauseTiming();
+      f = 0;
+      ts[0].reset();
+      ts[1].reset();
+      state.ResumeTiming();
+    }
+  }
+  counters(state);
+}
+
+void BM_ReplayAddEvents(benchmark::State& state) { timeSurfaceBench(state, true); }
+void BM_ReplayRender(benchmark::State& state) { timeSurfaceBench(state, false); }
+
+void BM_ReplayFullFrame(benchmark::State& state) {
+  if (!ready(state)) return;
+  const Window& w = window();
+  EventFrontend fe(w.rig);
+  size_t f = 0, next_imu = 0;
+  std::array<core::EventArray, 2> batch;
+  for (auto _ : state) {
+    state.PauseTiming();
+    if (f == 0) {
+      fe = EventFrontend(w.rig);
+      next_imu = 0;
+    }
+    for (; next_imu < w.imu.size() && w.imu[next_imu].t <= w.frame_t[f] + 0.005; ++next_imu)
+      fe.feedGyro(w.imu[next_imu].t, w.imu[next_imu].w);
+    for (int c = 0; c < 2; ++c) {
+      const size_t begin = f == 0 ? 0 : w.frame_end[f - 1][c];
+      batch[c].clear();
+      for (size_t k = begin; k < w.frame_end[f][c]; ++k) batch[c].push_back(w.events[c][k]);
+    }
+    state.ResumeTiming();
+    auto frames = fe.process(batch[0], batch[1], w.frame_t[f]);
+    benchmark::DoNotOptimize(frames.data());
+    if (++f == w.frame_t.size()) f = 0;
+  }
+  counters(state);
+}
+
+}  // namespace
+
+// Iterations: a multiple of the 45 frames of the default window.
+BENCHMARK(BM_ReplayAddEvents)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(90)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_ReplayRender)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(90)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_ReplayFullFrame)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(90)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
