@@ -22,13 +22,14 @@ void printError(const CliOptions& options, const char* what) {
 void keepLargeBuffersInTheHeap() {
 #if defined(__GLIBC__)
   // OpenCV allocates and frees image-sized temporaries in every call (cornerMinEigenVal's
-  // derivative and covariance images are 1.2-3.7 MB at VGA). glibc serves blocks above its
-  // mmap threshold with a fresh mmap and gives the top of the heap back above its trim threshold
-  // (128 KiB by default), so every frame page-faulted those buffers in again: on the office
-  // (VECtor rig, 640x480) esvio_run's tracking took 22.9 ms per frame median, 9.4 ms with these
-  // two limits (GLIBC_TUNABLES, same run; resident memory 99 -> 102 MB). Setting them also
-  // turns off glibc's own sliding threshold, which did not catch this pattern.
-  mallopt(M_MMAP_THRESHOLD, 4 << 20);
+  // derivative and covariance images are 1.2-3.7 MB at VGA). glibc gives the top of the heap
+  // back to the system above its trim threshold (128 KiB by default), so every frame
+  // page-faulted those buffers in again: on the office (VECtor rig, 640x480, 3 s) esvio_run's
+  // tracking took 22 ms per frame median, 8.4 ms with these limits (resident memory 101 -> 102
+  // MB). Setting a limit turns off glibc's sliding mmap threshold, so it is set to that
+  // threshold's own maximum (32 MiB): at 4 MiB the simulator's larger buffers were mmap'd per
+  // use and esvio_sim took 20-30 % longer.
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
   mallopt(M_TRIM_THRESHOLD, 64 << 20);
 #endif
 }

@@ -19,11 +19,11 @@ struct CliOptions {
   std::string tool;  ///< program name: the first word of every error line
 };
 
-/// Sets glibc's mmap and trim thresholds (4 MiB, 64 MiB) so that image-sized temporaries
+/// Sets glibc's mmap and trim thresholds (32 MiB, 64 MiB) so that image-sized temporaries
 /// allocated and freed every frame stay in the heap instead of being page-faulted in again each
 /// time (cli.cpp says what it measured). runCli calls it; a program that embeds the estimator
 /// wants the same (or
-/// GLIBC_TUNABLES=glibc.malloc.mmap_threshold=4194304:glibc.malloc.trim_threshold=67108864).
+/// GLIBC_TUNABLES=glibc.malloc.mmap_threshold=33554432:glibc.malloc.trim_threshold=67108864).
 void keepLargeBuffersInTheHeap();
 
 /// Parses argv into `app`, then returns body(). Calls keepLargeBuffersInTheHeap() first. A
