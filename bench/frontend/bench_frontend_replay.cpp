@@ -9,7 +9,8 @@
 // Of it, the first ESVIO_BENCH_SECONDS (default 1.5) are loaded once, events and gyro.
 // Without the variable each benchmark stops with an error saying so.
 //
-// Stages per frame (30 Hz, the pipeline's defaults, gyro prediction on):
+// Stages per frame, with esvio_run's front-end options for the rig (30 Hz, features and KLT
+// window scaled to the image width, gyro prediction on):
 //   ReplayAddEvents   recording one frame's events of both cameras in their time surfaces
 //   ReplayRender      rendering both 8-bit time-surface images
 //   ReplayFullFrame   EventFrontend::process for one frame (all of it: (a) + (b) of Table III)
@@ -41,6 +42,7 @@ const bool kSequential = (cv::setNumThreads(0), true);
 struct Window {
   std::string error;  ///< why there is no window ("" if loaded)
   core::RigCalibration rig;
+  EventFrontendOptions options;  ///< esvio_run's (PipelineOptions::defaultsFor the rig)
   std::array<core::EventArray, 2> events;
   std::vector<core::ImuSample> imu;
   std::vector<double> frame_t;                   ///< frame times, 30 Hz from the first event
@@ -61,6 +63,7 @@ const Window& window() {
     try {
       const io::DatasetPaths p = io::DatasetPaths::fromDirectory(dir);
       win.rig = pipeline::readDatasetRig(dir);
+      win.options = pipeline::PipelineOptions::defaultsFor(win.rig).frontend;
       double t0 = 0.0;
       for (int c = 0; c < 2; ++c) {
         io::DsecEventReader r(c == 0 ? p.events_left : p.events_right, win.rig.cam[c].model.width(),
@@ -70,7 +73,7 @@ const Window& window() {
       }
       io::ImuCsvReader imu(p.imu);
       for (core::ImuSample m; imu.next(&m) && m.t <= t0 + seconds + 0.1;) win.imu.push_back(m);
-      const EventFrontendOptions fo;
+      const EventFrontendOptions& fo = win.options;
       for (double tf = t0 + 1.0 / fo.frame_rate; tf <= t0 + seconds; tf += 1.0 / fo.frame_rate) {
         std::array<size_t, 2> end;
         for (int c = 0; c < 2; ++c)
@@ -107,8 +110,8 @@ void timeSurfaceBench(benchmark::State& state, bool record) {
   if (!ready(state)) return;
   const Window& w = window();
   std::array<TimeSurface, 2> ts{
-      TimeSurface(w.rig.cam[0].model.width(), w.rig.cam[0].model.height()),
-      TimeSurface(w.rig.cam[1].model.width(), w.rig.cam[1].model.height())};
+      TimeSurface(w.rig.cam[0].model.width(), w.rig.cam[0].model.height(), w.options.time_surface),
+      TimeSurface(w.rig.cam[1].model.width(), w.rig.cam[1].model.height(), w.options.time_surface)};
   std::array<cv::Mat, 2> img;
   size_t f = 0;
   for (auto _ : state) {
@@ -138,13 +141,13 @@ void BM_ReplayRender(benchmark::State& state) { timeSurfaceBench(state, false); 
 void BM_ReplayFullFrame(benchmark::State& state) {
   if (!ready(state)) return;
   const Window& w = window();
-  EventFrontend fe(w.rig);
+  EventFrontend fe(w.rig, w.options);
   size_t f = 0, next_imu = 0;
   std::array<core::EventArray, 2> batch;
   for (auto _ : state) {
     state.PauseTiming();
     if (f == 0) {
-      fe = EventFrontend(w.rig);
+      fe = EventFrontend(w.rig, w.options);
       next_imu = 0;
     }
     for (; next_imu < w.imu.size() && w.imu[next_imu].t <= w.frame_t[f] + 0.005; ++next_imu)
