@@ -13,8 +13,11 @@
 // window scaled to the image width, gyro prediction on):
 //   ReplayAddEvents   recording one frame's events of both cameras in their time surfaces
 //   ReplayRender      rendering both 8-bit time-surface images
-//   ReplayFullFrame   EventFrontend::process for one frame (all of it: (a) + (b) of Table III)
-// One core, as bench_frontend: OpenCV's thread pool is off. Medians of 5 repetitions; the
+//   ReplayFullFrame/1 EventFrontend::process for one frame (all of it: (a) + (b) of Table III),
+//                     frontend.threads = 1
+//   ReplayFullFrame/2 the same, frontend.threads = 2 (the right time surface on a second thread)
+// Wall time (UseRealTime) for the whole frame. OpenCV's thread pool is off, as in
+// bench_frontend. Medians of 5 repetitions; the
 // counters give the window's event rate per camera.
 #include <benchmark/benchmark.h>
 
@@ -138,16 +141,19 @@ void timeSurfaceBench(benchmark::State& state, bool record) {
 void BM_ReplayAddEvents(benchmark::State& state) { timeSurfaceBench(state, true); }
 void BM_ReplayRender(benchmark::State& state) { timeSurfaceBench(state, false); }
 
+/// Argument: frontend.threads (1: all on one core; 2: the right time surface on a second thread).
 void BM_ReplayFullFrame(benchmark::State& state) {
   if (!ready(state)) return;
   const Window& w = window();
-  EventFrontend fe(w.rig, w.options);
+  EventFrontendOptions options = w.options;
+  options.threads = static_cast<int>(state.range(0));
+  EventFrontend fe(w.rig, options);
   size_t f = 0, next_imu = 0;
   std::array<core::EventArray, 2> batch;
   for (auto _ : state) {
     state.PauseTiming();
     if (f == 0) {
-      fe = EventFrontend(w.rig, w.options);
+      fe = EventFrontend(w.rig, options);
       next_imu = 0;
     }
     for (; next_imu < w.imu.size() && w.imu[next_imu].t <= w.frame_t[f] + 0.005; ++next_imu)
@@ -179,6 +185,9 @@ BENCHMARK(BM_ReplayRender)
     ->Repetitions(5)
     ->ReportAggregatesOnly(true);
 BENCHMARK(BM_ReplayFullFrame)
+    ->Arg(1)
+    ->Arg(2)
+    ->UseRealTime()
     ->Unit(benchmark::kMillisecond)
     ->Iterations(90)
     ->Repetitions(5)

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <future>
 #include <limits>
 #include <stdexcept>
 
@@ -22,6 +23,7 @@ std::string EventFrontendOptions::validate() const {
     return "max_frame_rate: must be in [0, 1e5] Hz (0 = no limit)";
   if (!(std::isfinite(latency) && latency >= 0.0 && latency <= 1.0))
     return "latency: must be in [0, 1] s";
+  if (threads < 1 || threads > 2) return "threads: must be 1 or 2, got " + std::to_string(threads);
   return "";
 }
 
@@ -35,6 +37,8 @@ const EventFrontendOptions& checked(const EventFrontendOptions& o) {
 
 EventFrontend::EventFrontend(const core::RigCalibration& rig, const EventFrontendOptions& options)
     : opt_(checked(options)),
+      two_threads_(opt_.threads > 1 &&
+                   rig.cam[0].model.width() * rig.cam[0].model.height() >= 320 * 240),
       ts_{TimeSurface(rig.cam[0].model.width(), rig.cam[0].model.height(), options.time_surface),
           TimeSurface(rig.cam[1].model.width(), rig.cam[1].model.height(), options.time_surface)},
       tracker_(rig, options.tracker),
@@ -46,9 +50,21 @@ void EventFrontend::feedGyro(double t_imu, const core::Vec3& w) {
   if (opt_.gyro_prediction) gyro_.add(t_imu, w);
 }
 
+void EventFrontend::forBothCameras(const std::function<void(int)>& f) {
+  if (!two_threads_) {
+    f(0);
+    f(1);
+    return;
+  }
+  // std::async: a thread per call (~20 us) against ~1 ms of work per camera at VGA; get()
+  // rethrows the right camera's exception here. The future's destructor waits, so the right
+  // camera's work never outlives this call, even when f(0) throws.
+  std::future<void> right = std::async(std::launch::async, f, 1);
+  f(0);
+  right.get();
+}
+
 TrackedFrame EventFrontend::makeFrame(double t) {
-  ts_[0].render(t, &image_[0]);
-  ts_[1].render(t, &image_[1]);
   if (opt_.gyro_prediction && have_last_frame_ && gyro_.size() > 0) {
     core::Mat3 R_I1toI0;
     // The rotation between the times the two frames' features describe (latency before each
@@ -83,12 +99,18 @@ std::vector<TrackedFrame> EventFrontend::process(const core::EventArray& left,
     ts_[i].addEvents(*ev[i], cur[i], end);
     cur[i] = end;
   };
+  // Camera i's events up to t recorded and its image rendered (image_[i]).
+  auto surface = [&](double t) {
+    forBothCameras([&](int i) {
+      advance(i, t);
+      ts_[i].render(t, &image_[i]);
+    });
+  };
   if (opt_.mode == FrameMode::kFixedRate) {
     clock_.start(left, right);
     while (clock_.started() && clock_.next() <= t_end) {
       const double t = clock_.next();
-      advance(0, t);
-      advance(1, t);
+      surface(t);
       frames.push_back(makeFrame(t));
       clock_.advance();
     }
@@ -113,16 +135,14 @@ std::vector<TrackedFrame> EventFrontend::process(const core::EventArray& left,
       if (deferring_) events_absorbed_ += left_since_frame_ + static_cast<long>(k + 1 - cur[0]) - n;
       ts_[0].addEvents(left, cur[0], k + 1);
       cur[0] = k + 1;
-      advance(0, t);  // same-time events after k belong to this frame too
-      advance(1, t);
+      surface(t);  // same-time events after k belong to this frame too
       left_since_frame_ = 0;
       deferring_ = false;
       frames.push_back(makeFrame(t));
     }
     left_since_frame_ += static_cast<long>(left.size() - cur[0]);
   }
-  advance(0, std::numeric_limits<double>::infinity());
-  advance(1, std::numeric_limits<double>::infinity());
+  forBothCameras([&](int i) { advance(i, std::numeric_limits<double>::infinity()); });
   return frames;
 }
 

@@ -6,6 +6,7 @@
 // Gyro samples fed with feedGyro() give the tracker a rotation prediction between frames
 // (GyroIntegrator); without them it tracks as before.
 #include <array>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -44,6 +45,13 @@ struct EventFrontendOptions {
   /// 50 ms). Stamping the frame at that time is what the filter needs (estimator/frontend/
   /// README.md: ATE with and without). 0 = the frame time.
   double latency = 0.006;
+  /// 1, or 2: the right camera's time surface (recording its events, rendering its image) is
+  /// done on a second thread while the left one is, frame by frame. The surfaces share nothing,
+  /// so the frames are bit-identical. bench_frontend_replay, whole frame: office (VGA, 5.8 M
+  /// events/s per camera) 11.9 -> 10.7 ms, street (VGA, 7.9 M/s) 14.2 -> 12.5 ms, but desk
+  /// (240x180, 0.4 M/s) 1.78 -> 1.86 ms: below 320x240 pixels the thread costs more than it
+  /// saves, so smaller sensors stay on one thread whatever this says.
+  int threads = 2;
   /// Empty when valid, else "field: reason" (nested: "tracker.klt_window: ...").
   std::string validate() const;
 };
@@ -90,9 +98,13 @@ class EventFrontend {
   const EventFrontendOptions& options() const { return opt_; }
 
  private:
+  /// The frame at t from both rendered surfaces (the time surfaces are up to date).
   TrackedFrame makeFrame(double t);
+  /// f(0) and f(1), on two threads when two_threads_ (f(1) on the second).
+  void forBothCameras(const std::function<void(int)>& f);
 
   EventFrontendOptions opt_;
+  bool two_threads_;  ///< opt_.threads > 1 and the sensors are at least 320x240
   std::array<TimeSurface, 2> ts_;
   StereoTracker tracker_;
   std::array<cv::Mat, 2> image_;

@@ -247,6 +247,7 @@ void declareFrontend(Scope<frontend::EventFrontendOptions>& f) {
   f.number("max_frame_rate", &F::max_frame_rate);
   f.flag("gyro_prediction", &F::gyro_prediction);
   f.number("latency", &F::latency);
+  f.integer("threads", &F::threads);
   {
     using T = frontend::TimeSurfaceOptions;
     auto s = f.nest("time_surface", &F::time_surface, "TimeSurfaceOptions",

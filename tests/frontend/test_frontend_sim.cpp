@@ -5,8 +5,8 @@
 #include <cstdio>
 
 #include "estimator/frontend/event_frontend.h"
-#include "simulator/render/renderer.h"
 #include "estimator/frontend_eval/track_truth.h"
+#include "simulator/render/renderer.h"
 #include "tests/simulation/sim_fixture.h"
 #include "tests/test_util.h"
 
@@ -78,14 +78,14 @@ SeqResult runSequence(const fs::path& dir, const std::string& preset, double dur
   std::printf("[%s] %zu render intervals, simulation + front-end %.1f s, ground truth %.1f s\n",
               preset.c_str(), packets, std::chrono::duration<double>(wall1 - wall0).count(),
               std::chrono::duration<double>(wall2 - wall1).count());
-  std::printf("[%s] frames %zu, features/frame %.1f, temporal err mean %.3f median %.3f p90 %.3f "
-              "px (n %zu), stereo precision %.3f (n %zu, median %.3f px), stereo ratio %.2f, "
-              "track length median %.0f p90 %.0f, no truth %zu, left events %zu\n",
-              preset.c_str(), run.q.frames, run.q.features_per_frame, run.q.temporal_error.mean,
-              run.q.temporal_error.p50, run.q.temporal_error.p90, run.q.temporal_error.n,
-              run.q.stereo_precision, run.q.stereo_error.n, run.q.stereo_error.p50,
-              run.q.stereo_ratio, run.q.track_length.p50, run.q.track_length.p90, run.q.no_truth,
-              run.events);
+  std::printf(
+      "[%s] frames %zu, features/frame %.1f, temporal err mean %.3f median %.3f p90 %.3f "
+      "px (n %zu), stereo precision %.3f (n %zu, median %.3f px), stereo ratio %.2f, "
+      "track length median %.0f p90 %.0f, no truth %zu, left events %zu\n",
+      preset.c_str(), run.q.frames, run.q.features_per_frame, run.q.temporal_error.mean,
+      run.q.temporal_error.p50, run.q.temporal_error.p90, run.q.temporal_error.n,
+      run.q.stereo_precision, run.q.stereo_error.n, run.q.stereo_error.p50, run.q.stereo_ratio,
+      run.q.track_length.p50, run.q.track_length.p90, run.q.no_truth, run.events);
   return run;
 }
 
@@ -112,4 +112,60 @@ TEST(FrontendSimulation, ExtremePresetDegradesGracefully) {
   EXPECT_LT(r.q.temporal_error.mean, 2.0);
   ASSERT_GT(r.q.stereo_error.n, 200u);
   EXPECT_GT(r.q.stereo_precision, 0.9);
+}
+
+// frontend.threads = 2 records and renders the right camera's surface on a second thread: the
+// frames must be the same, bit for bit, as with one thread, on a real simulated stream (default
+// noise) fed in the simulator's packets. 320x240: smaller sensors stay on one thread.
+TEST(FrontendSimulation, OneOrTwoThreadsGiveTheSameFrames) {
+  const fs::path dir = test::scratchDir();
+  const render::Scene scene = render::Scene::load(sim::fixture::writeRoomScene(dir));
+  const double duration = 0.4;
+  sim::SimulationOptions opt = sim::fixture::shortRunOptions(duration, 7);
+  sim::rigPreset("vector", &opt.rig);
+  for (auto& c : opt.rig.cam) {
+    const core::Vec4 F = c.model.intrinsics();
+    c.model = core::CameraModel(
+        320, 240, core::Vec4(F[0] / 2, F[1] / 2, (F[2] + 0.5) / 2 - 0.5, (F[3] + 0.5) / 2 - 0.5),
+        c.model.model(), c.model.distortion());
+  }
+  const sim::Se3Spline traj =
+      sim::makeTrajectory("handheld", sim::motionRegionOf(scene), opt.rig, duration + 0.5, 7);
+  opt.t_start = traj.t0();
+  opt.sampling.max_rate_hz = 2000.0;
+  frontend::EventFrontendOptions o1, o2;
+  o1.tracker = o2.tracker = frontend::StereoTrackerOptions::forImageWidth(320);
+  o1.threads = 1;
+  o2.threads = 2;
+  frontend::EventFrontend fe1(opt.rig, o1), fe2(opt.rig, o2);
+  std::vector<frontend::TrackedFrame> f1, f2;
+  sim::Simulation simulation(opt, scene, traj);
+  sim::SimPacket p;
+  while (simulation.next(&p)) {
+    for (auto& f : fe1.process(p.events[0], p.events[1], p.t_end)) f1.push_back(std::move(f));
+    for (auto& f : fe2.process(p.events[0], p.events[1], p.t_end)) f2.push_back(std::move(f));
+  }
+  ASSERT_GE(f1.size(), 10u);  // 30 Hz over 0.4 s
+  ASSERT_EQ(f1.size(), f2.size());
+  std::size_t features = 0;
+  for (std::size_t k = 0; k < f1.size(); ++k) {
+    ASSERT_EQ(f1[k].t, f2[k].t) << k;
+    ASSERT_EQ(f1[k].features.size(), f2[k].features.size()) << k;
+    for (std::size_t j = 0; j < f1[k].features.size(); ++j) {
+      const auto &a = f1[k].features[j], &b = f2[k].features[j];
+      ASSERT_EQ(a.id, b.id);
+      ASSERT_EQ(a.has_right, b.has_right);
+      ASSERT_EQ(a.age, b.age);
+      for (int c = 0; c < 2; ++c) {
+        ASSERT_EQ(a.uv[c], b.uv[c]) << k << " " << j;
+        ASSERT_EQ(a.xn[c], b.xn[c]) << k << " " << j;
+      }
+    }
+    features += f1[k].features.size();
+  }
+  EXPECT_GT(features, 10u * f1.size());  // frames with features, not empty ones
+  for (int c = 0; c < 2; ++c) {
+    EXPECT_EQ(cv::norm(fe1.image(c), fe2.image(c), cv::NORM_INF), 0.0);
+    EXPECT_EQ(fe1.timeSurface(c).eventsSkipped(), fe2.timeSurface(c).eventsSkipped());
+  }
 }
