@@ -44,7 +44,9 @@ EventFrontend::EventFrontend(const core::RigCalibration& rig, const EventFronten
       tracker_(rig, options.tracker),
       R_C0toI_(rig.cam[0].T_CtoI.R()),
       timeshift_cam_imu_(rig.timeshift_cam_imu),
-      clock_(opt_.frame_rate) {}
+      clock_(opt_.frame_rate) {
+  tracker_.setThreads(two_threads_ ? 2 : 1);
+}
 
 void EventFrontend::feedGyro(double t_imu, const core::Vec3& w) {
   if (opt_.gyro_prediction) gyro_.add(t_imu, w);

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <future>
 #include <limits>
 #include <stdexcept>
 
@@ -95,7 +96,8 @@ std::string StereoTrackerOptions::validate() const {
     return "anchor_refine_radius: must be in [0, 100] px (0 = off)";
   if (!(std::isfinite(klt_error_ratio) && (klt_error_ratio == 0.0 || klt_error_ratio >= 1.0)))
     return "klt_error_ratio: must be 0 (off) or >= 1";
-  if (!(std::isfinite(stereo_error_ratio) && (stereo_error_ratio == 0.0 || stereo_error_ratio >= 1.0)))
+  if (!(std::isfinite(stereo_error_ratio) &&
+        (stereo_error_ratio == 0.0 || stereo_error_ratio >= 1.0)))
     return "stereo_error_ratio: must be 0 (off) or >= 1";
   if (!positive(ransac_threshold)) return "ransac_threshold: must be positive";
   if (!(ransac_confidence > 0.0 && ransac_confidence < 1.0))
@@ -181,7 +183,20 @@ bool StereoTracker::stereoDepth(const core::Vec2& xn0, const core::Vec2& xn1, do
 
 TrackedFrame StereoTracker::track(double t, const cv::Mat& left, const cv::Mat& right) {
   beginFrame(t, left, right);
-  trackTemporal();
+  if (threads_ > 1) {
+    // The corner response needs only the working left image and the right pyramid only the
+    // right one: both are ready after beginFrame and untouched by the temporal KLT. The future's
+    // destructor waits if trackTemporal throws.
+    std::future<void> side = std::async(std::launch::async, [this] {
+      cornerResponse();
+      if (opt_.stereo) buildPyramid(work_[1], &right_pyr_);
+    });
+    trackTemporal();
+    side.get();
+    right_pyr_ready_ = opt_.stereo;
+  } else {
+    trackTemporal();
+  }
   detectNew();
   matchStereo();
   return endFrame();
@@ -195,12 +210,29 @@ void StereoTracker::beginFrame(double t, const cv::Mat& left, const cv::Mat& rig
                                   " image must be CV_8UC1 of the camera's size");
     geom_[i].toWorking(raw, &work_[i]);
     if (opt_.smoothing_kernel > 1)
-      cv::GaussianBlur(work_[i], work_[i], cv::Size(opt_.smoothing_kernel, opt_.smoothing_kernel), 0);
+      cv::GaussianBlur(work_[i], work_[i], cv::Size(opt_.smoothing_kernel, opt_.smoothing_kernel),
+                       0);
   }
   t_ = t;
   ++frame_;
   stats_ = TrackerStats{};
+  response_ready_ = right_pyr_ready_ = false;
   buildPyramid(work_[0], &cur_pyr_);
+}
+
+void StereoTracker::cornerResponse() {
+  cv::cornerMinEigenVal(work_[0], eig_, opt_.block_size, 3);
+  max_eig_ = 0.0;
+  cv::minMaxLoc(eig_, nullptr, &max_eig_);
+  cv::dilate(eig_, eig_max_, cv::Mat());
+  response_ready_ = true;
+}
+
+void StereoTracker::setThreads(int threads) {
+  if (threads < 1 || threads > 2)
+    throw std::invalid_argument("StereoTracker::setThreads: 1 or 2, got " +
+                                std::to_string(threads));
+  threads_ = threads;
 }
 
 void StereoTracker::setRotationPrior(const core::Mat3& R_CprevToCcur) {
@@ -275,9 +307,9 @@ void StereoTracker::trackTemporal() {
     }
     if (x0.size() >= 8) {
       std::vector<uint8_t> inl;
-      const cv::Mat F = cv::findFundamentalMat(x0, x1, cv::FM_RANSAC,
-                                               opt_.ransac_threshold / geom_[0].focal(),
-                                               opt_.ransac_confidence, inl);
+      const cv::Mat F =
+          cv::findFundamentalMat(x0, x1, cv::FM_RANSAC, opt_.ransac_threshold / geom_[0].focal(),
+                                 opt_.ransac_confidence, inl);
       if (!F.empty() && inl.size() == x0.size()) {
         std::vector<bool> drop(kept.size(), false);
         for (size_t m = 0; m < idx.size(); ++m)
@@ -285,8 +317,10 @@ void StereoTracker::trackTemporal() {
         std::vector<Track> k2;
         k2.reserve(kept.size());
         for (size_t m = 0; m < kept.size(); ++m) {
-          if (drop[m]) ++stats_.lost_ransac;
-          else k2.push_back(kept[m]);
+          if (drop[m])
+            ++stats_.lost_ransac;
+          else
+            k2.push_back(kept[m]);
         }
         kept.swap(k2);
       }
@@ -304,8 +338,10 @@ void StereoTracker::trackTemporal() {
         dup = true;
         break;
       }
-    if (dup) ++stats_.lost_duplicate;
-    else out.push_back(tr);
+    if (dup)
+      ++stats_.lost_duplicate;
+    else
+      out.push_back(tr);
   }
   tracks_.swap(out);
   stats_.tracked = static_cast<int>(tracks_.size());
@@ -328,12 +364,10 @@ void StereoTracker::detectNew() {
   // unmasked part: once most of the image is covered by tracks, the free regions often hold
   // only weak, noise-made corners, which a relative-to-the-mask threshold would accept (and
   // whose sheer number made goodFeaturesToTrack cost 10x more in steady state).
-  cv::cornerMinEigenVal(work_[0], eig_, opt_.block_size, 3);
-  double max_eig = 0.0;
-  cv::minMaxLoc(eig_, nullptr, &max_eig);
+  if (!response_ready_) cornerResponse();
+  const double max_eig = max_eig_;
   if (!(max_eig > 0.0)) return;
   const float thr = static_cast<float>(opt_.quality_level * max_eig);
-  cv::dilate(eig_, eig_max_, cv::Mat());
   struct Candidate {
     float score;
     int x, y;
@@ -353,7 +387,8 @@ void StereoTracker::detectNew() {
   });
   // Greedy spacing on a grid of min_distance cells (a neighbour can only be in the 3x3 cells).
   const double md = opt_.min_distance, md2 = md * md;
-  const int gw = static_cast<int>(std::ceil(w / md)) + 1, gh = static_cast<int>(std::ceil(h / md)) + 1;
+  const int gw = static_cast<int>(std::ceil(w / md)) + 1,
+            gh = static_cast<int>(std::ceil(h / md)) + 1;
   std::vector<std::vector<cv::Point2f>> grid(static_cast<size_t>(gw) * gh);
   std::vector<cv::Point2f> corners;
   for (const Candidate& c : cand) {
@@ -389,7 +424,7 @@ void StereoTracker::detectNew() {
 void StereoTracker::matchStereo() {
   for (Track& tr : tracks_) tr.has_right = false;
   if (!opt_.stereo || tracks_.empty()) return;
-  buildPyramid(work_[1], &right_pyr_);
+  if (!right_pyr_ready_) buildPyramid(work_[1], &right_pyr_);
   const size_t n = tracks_.size();
   const double d_guess = last_median_depth_ > 0.0 ? last_median_depth_ : opt_.stereo_init_depth;
   std::vector<cv::Point2f> pl(n), pr(n);

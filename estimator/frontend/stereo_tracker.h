@@ -15,10 +15,10 @@
 //     previous frame, a bounded depth change (the same residual check as in 1. too).
 // Features keep one id across time and both cameras; right matches are redone every frame.
 // track() runs the stages in order; they are public for benchmarks.
-#include <opencv2/core.hpp>
 #include <array>
-#include <map>
 #include <cstdint>
+#include <map>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
@@ -35,17 +35,17 @@ struct StereoTrackerOptions {
   int smoothing_kernel = 3;
 
   int max_features = 150;
-  double min_distance = 10.0;    ///< px between features (detector spacing and mask radius)
-  double quality_level = 0.01;   ///< Shi-Tomasi: fraction of the image's best corner response
-  int block_size = 3;            ///< Shi-Tomasi structure-tensor window
-  int border = 4;                ///< px kept free at the image border
+  double min_distance = 10.0;   ///< px between features (detector spacing and mask radius)
+  double quality_level = 0.01;  ///< Shi-Tomasi: fraction of the image's best corner response
+  int block_size = 3;           ///< Shi-Tomasi structure-tensor window
+  int border = 4;               ///< px kept free at the image border
   /// Tracked features closer than this to an older one are merged into the older [px].
   double duplicate_distance = 2.0;
 
   /// px, square. 21 rather than 15: time-surface patches are smooth ramps with little
   /// structure, and the larger window cut the office scene's stereo outliers by a sixth.
   int klt_window = 21;
-  int klt_levels = 3;            ///< pyramid levels above the base
+  int klt_levels = 3;  ///< pyramid levels above the base
   int klt_iterations = 30;
   double klt_epsilon = 0.01;
   /// Forward-backward distance [px]. 0.5 rather than 1: the tracks that come back within 1 px
@@ -104,13 +104,13 @@ struct StereoTrackerOptions {
 
 /// Counts of the last frame (what each check removed).
 struct TrackerStats {
-  int tracked = 0;          ///< features carried over from the previous frame
+  int tracked = 0;  ///< features carried over from the previous frame
   /// The temporal KLT started from a rotation prediction (setRotationPrior) this frame.
   bool rotation_prior = false;
-  int anchor_refined = 0;   ///< tracks moved onto their first appearance (anchor_refine_radius)
+  int anchor_refined = 0;  ///< tracks moved onto their first appearance (anchor_refine_radius)
   int lost_klt = 0;
   int lost_fb = 0;
-  int lost_error = 0;       ///< KLT residual above klt_error_ratio x median
+  int lost_error = 0;  ///< KLT residual above klt_error_ratio x median
   int lost_ransac = 0;
   int lost_duplicate = 0;
   int detected = 0;
@@ -119,7 +119,7 @@ struct TrackerStats {
   int stereo_lost_fb = 0;
   int stereo_lost_error = 0;
   int stereo_lost_epipolar = 0;
-  int stereo_lost_depth = 0;       ///< depth out of range or jumped (stereo_depth_change)
+  int stereo_lost_depth = 0;  ///< depth out of range or jumped (stereo_depth_change)
 };
 
 class StereoTracker {
@@ -134,6 +134,12 @@ class StereoTracker {
   /// (x_Ccur = R_CprevToCcur x_Cprev for a point at infinity, e.g. from the gyro). The temporal
   /// KLT then starts each feature at its pure-rotation prediction instead of where it was.
   void setRotationPrior(const core::Mat3& R_CprevToCcur);
+
+  /// 1 (the default), or 2: track() computes the detector's corner response (left) and the right
+  /// pyramid on a second thread while the temporal KLT runs; neither depends on it, so the tracks
+  /// are bit-identical. EventFrontend sets it from frontend.threads. Throws std::invalid_argument
+  /// for anything else.
+  void setThreads(int threads);
 
   // Stages of track(), in this order.
   void beginFrame(double t, const cv::Mat& left, const cv::Mat& right);
@@ -158,7 +164,7 @@ class StereoTracker {
  private:
   struct Track {
     uint64_t id;
-    cv::Point2f uv;        ///< working left image
+    cv::Point2f uv;  ///< working left image
     int age;
     bool has_right = false;
     cv::Point2f uv_right;  ///< working right image
@@ -168,6 +174,9 @@ class StereoTracker {
   };
   void refineOnAnchors(std::vector<Track>* tracks, float err_limit);
   void buildPyramid(const cv::Mat& work, std::vector<cv::Mat>* pyr) const;
+  /// The detector's Shi-Tomasi response of the working left image: eig_, its maximum max_eig_
+  /// and its 3x3 dilation eig_max_ (response_ready_ after it).
+  void cornerResponse();
   bool inside(const cv::Point2f& p) const;
   /// Where a feature at uv (working left image) goes under rotation_prior_; uv when it cannot.
   cv::Point2f predict(const cv::Point2f& uv) const;
@@ -182,13 +191,18 @@ class StereoTracker {
   double t_ = 0.0;
   std::array<cv::Mat, 2> work_;
   cv::Mat eig_, eig_max_;  ///< detector buffers
+  int threads_ = 1;
+  double max_eig_ = 0.0;
+  bool response_ready_ = false;   ///< eig_ / eig_max_ / max_eig_ are this frame's
+  bool right_pyr_ready_ = false;  ///< right_pyr_ is this frame's
   std::vector<cv::Mat> prev_pyr_, cur_pyr_, right_pyr_;
   std::vector<Track> tracks_;
   uint64_t next_id_ = 0;
   double last_median_depth_ = 0.0;
   TrackerStats stats_;
   long frame_ = 0;  ///< index of the current frame
-  std::map<long, cv::Mat> anchors_;  ///< working left image of each frame with live tracks born in it
+  std::map<long, cv::Mat>
+      anchors_;  ///< working left image of each frame with live tracks born in it
   bool has_rotation_prior_ = false;
   core::Mat3 rotation_prior_ = core::Mat3::Identity();
 };
