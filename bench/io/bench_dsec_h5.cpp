@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <random>
@@ -113,6 +114,27 @@ void BM_BaselineCopy(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(total), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_BaselineCopy)->Unit(benchmark::kMillisecond);
+
+// A file of the user's (ESVIO_BENCH_DSEC_FILE, a DSEC-layout h5 of a 640x480 sensor, e.g. one
+// of DSEC's own Blosc-ZSTD files, or tests/io/write_dsec_h5.py --events 2000000 --compression
+// blosc for that codec), streamed in batches of 10 000. Without the variable: skipped.
+void BM_StreamUserFile(benchmark::State& state) {
+  const char* path = std::getenv("ESVIO_BENCH_DSEC_FILE");
+  if (path == nullptr || *path == '\0') {
+    state.SkipWithError("set ESVIO_BENCH_DSEC_FILE to a DSEC-layout h5 file");
+    return;
+  }
+  std::size_t total = 0;
+  for (auto _ : state) {
+    DsecEventReader r(path, kW, kH);
+    esvio::core::EventArray part;
+    while (r.next(part, 10'000)) total += part.size();
+    benchmark::DoNotOptimize(part.t.data());
+  }
+  state.counters["events/s"] =
+      benchmark::Counter(static_cast<double>(total), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_StreamUserFile)->Unit(benchmark::kMillisecond);
 
 // Arguments: compression (0 none, 1 gzip, 2 Blosc), events per next() call.
 BENCHMARK(BM_Stream)
