@@ -46,10 +46,11 @@ struct EventFrontendOptions {
   /// README.md: ATE with and without). 0 = the frame time.
   double latency = 0.006;
   /// 1, or 2: a second thread records and renders the right camera's time surface while the
-  /// left one is, and computes the detector's response and the right pyramid during the temporal
-  /// KLT (StereoTracker::setThreads). Nothing is shared, so the frames are bit-identical.
-  /// bench_frontend_replay, whole frame: office (VGA, 5.8 M events/s per camera) 11.8 -> 9.1 ms,
-  /// street (VGA, 7.9 M/s) 14.3 -> 10.6 ms; desk (240x180, 0.4 M/s) 1.78 -> 1.86 ms with the
+  /// left one is, computes the detector's response and the right pyramid during the temporal
+  /// KLT, and matches the carried-over tracks in stereo during detection
+  /// (StereoTracker::setThreads). Nothing is shared, so the frames are bit-identical.
+  /// bench_frontend_replay, whole frame: office (VGA, 5.8 M events/s per camera) 12 -> 9.2-9.9
+  /// ms, street (VGA, 7.9 M/s) 14.2 -> 8.9 ms; desk (240x180, 0.4 M/s) 1.78 -> 1.86 ms with the
   /// time-surface thread alone: below 320x240 pixels it costs more than it saves, so smaller
   /// sensors stay on one thread whatever this says.
   int threads = 2;

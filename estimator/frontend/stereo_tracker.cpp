@@ -63,6 +63,24 @@ FbFlow forwardBackwardKlt(const std::vector<cv::Mat>& from, const std::vector<cv
 }
 }  // namespace
 
+struct StereoTracker::StereoBatch {
+  std::vector<cv::Point2f> pl, pr;  ///< left point; right guess, then the right match
+  std::vector<core::Vec2> xl;       ///< left point normalised
+  std::vector<uint8_t> valid;       ///< the left point could be normalised
+  FbFlow fb;
+  void append(StereoBatch&& o) {
+    auto cat = [](auto& a, auto& b) { a.insert(a.end(), b.begin(), b.end()); };
+    cat(pl, o.pl);
+    cat(pr, o.pr);
+    cat(xl, o.xl);
+    cat(valid, o.valid);
+    cat(fb.status, o.fb.status);
+    cat(fb.back_status, o.fb.back_status);
+    cat(fb.err, o.fb.err);
+    cat(fb.back, o.fb.back);
+  }
+};
+
 std::string StereoTrackerOptions::validate() const {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   // Upper bounds: far beyond any useful setting, low enough that OpenCV neither allocates
@@ -194,6 +212,21 @@ TrackedFrame StereoTracker::track(double t, const cv::Mat& left, const cv::Mat& 
     trackTemporal();
     side.get();
     right_pyr_ready_ = opt_.stereo;
+    if (opt_.stereo && !tracks_.empty()) {
+      // The carried-over tracks' stereo KLT on the second thread while new ones are detected
+      // (detectNew only appends to tracks_; stereoKlt copies what it reads of them first).
+      for (Track& tr : tracks_) tr.has_right = false;
+      const size_t n_old = tracks_.size();
+      std::future<StereoBatch> old =
+          std::async(std::launch::async, [this, n_old] { return stereoKlt(0, n_old); });
+      detectNew();
+      StereoBatch fresh = stereoKlt(n_old, tracks_.size());
+      StereoBatch all = old.get();
+      all.append(std::move(fresh));
+      for (size_t k = n_old; k < tracks_.size(); ++k) tracks_[k].has_right = false;
+      finishStereo(all);
+      return endFrame();
+    }
   } else {
     trackTemporal();
   }
@@ -421,27 +454,46 @@ void StereoTracker::detectNew() {
   stats_.detected = static_cast<int>(corners.size());
 }
 
+StereoTracker::StereoBatch StereoTracker::stereoKlt(size_t begin, size_t end) const {
+  StereoBatch s;
+  const size_t n = end - begin;
+  if (n == 0) return s;
+  const double d_guess = last_median_depth_ > 0.0 ? last_median_depth_ : opt_.stereo_init_depth;
+  s.pl.resize(n);
+  s.pr.resize(n);
+  s.xl.resize(n);
+  s.valid.assign(n, 1);
+  for (size_t k = 0; k < n; ++k) {
+    const Track& tr = tracks_[begin + k];
+    s.pl[k] = tr.uv;
+    if (!geom_[0].toNormalised(toVec(tr.uv), &s.xl[k])) s.valid[k] = 0;
+    // First guess: last frame's depth of this track (or the median stereo depth), projected
+    // into the right camera.
+    const double d = tr.age > 1 && tr.depth > 0.0 ? tr.depth : d_guess;
+    const core::Vec3 p1 = R_C0toC1_ * (core::Vec3(s.xl[k].x(), s.xl[k].y(), 1.0) * d) + p_C0inC1_;
+    s.pr[k] = p1.z() > 1e-6 ? toPoint(geom_[1].fromNormalised(p1.head<2>() / p1.z())) : tr.uv;
+    if (!std::isfinite(s.pr[k].x) || !std::isfinite(s.pr[k].y)) s.pr[k] = tr.uv;
+  }
+  // Each point's KLT is independent of the others in the call, so tracks matched in two calls
+  // get the same results as in one.
+  s.fb = forwardBackwardKlt(cur_pyr_, right_pyr_, s.pl, &s.pr, win_, opt_);
+  return s;
+}
+
 void StereoTracker::matchStereo() {
   for (Track& tr : tracks_) tr.has_right = false;
   if (!opt_.stereo || tracks_.empty()) return;
   if (!right_pyr_ready_) buildPyramid(work_[1], &right_pyr_);
+  finishStereo(stereoKlt(0, tracks_.size()));
+}
+
+void StereoTracker::finishStereo(const StereoBatch& all) {
   const size_t n = tracks_.size();
-  const double d_guess = last_median_depth_ > 0.0 ? last_median_depth_ : opt_.stereo_init_depth;
-  std::vector<cv::Point2f> pl(n), pr(n);
-  std::vector<core::Vec2> xl(n);
-  std::vector<uint8_t> valid(n, 1);
-  for (size_t k = 0; k < n; ++k) {
-    const Track& tr = tracks_[k];
-    pl[k] = tr.uv;
-    if (!geom_[0].toNormalised(toVec(tr.uv), &xl[k])) valid[k] = 0;
-    // First guess: last frame's depth of this track (or the median stereo depth), projected
-    // into the right camera.
-    const double d = tr.age > 1 && tr.depth > 0.0 ? tr.depth : d_guess;
-    const core::Vec3 p1 = R_C0toC1_ * (core::Vec3(xl[k].x(), xl[k].y(), 1.0) * d) + p_C0inC1_;
-    pr[k] = p1.z() > 1e-6 ? toPoint(geom_[1].fromNormalised(p1.head<2>() / p1.z())) : tr.uv;
-    if (!std::isfinite(pr[k].x) || !std::isfinite(pr[k].y)) pr[k] = tr.uv;
-  }
-  const FbFlow fb = forwardBackwardKlt(cur_pyr_, right_pyr_, pl, &pr, win_, opt_);
+  const std::vector<cv::Point2f>& pl = all.pl;
+  const std::vector<cv::Point2f>& pr = all.pr;
+  const std::vector<core::Vec2>& xl = all.xl;
+  const std::vector<uint8_t>& valid = all.valid;
+  const FbFlow& fb = all.fb;
   const float err_limit = errorLimit(fb.err, fb.status, opt_.stereo_error_ratio);
   std::vector<double> depths;
   for (size_t k = 0; k < n; ++k) {

@@ -136,7 +136,8 @@ class StereoTracker {
   void setRotationPrior(const core::Mat3& R_CprevToCcur);
 
   /// 1 (the default), or 2: track() computes the detector's corner response (left) and the right
-  /// pyramid on a second thread while the temporal KLT runs; neither depends on it, so the tracks
+  /// pyramid on a second thread while the temporal KLT runs, and the stereo KLT of the tracks
+  /// carried over while new ones are detected; none depends on what it overlaps, so the tracks
   /// are bit-identical. EventFrontend sets it from frontend.threads. Throws std::invalid_argument
   /// for anything else.
   void setThreads(int threads);
@@ -177,6 +178,13 @@ class StereoTracker {
   /// The detector's Shi-Tomasi response of the working left image: eig_, its maximum max_eig_
   /// and its 3x3 dilation eig_max_ (response_ready_ after it).
   void cornerResponse();
+  /// Stereo matching in two parts, so that track() can match the tracks carried over while new
+  /// ones are detected: the KLT (left -> right and back) of tracks [begin, end) from their first
+  /// guesses, which reads only those tracks and the two pyramids; then the checks, in one go for
+  /// all tracks (the error limit is a median over all of them).
+  struct StereoBatch;
+  StereoBatch stereoKlt(size_t begin, size_t end) const;
+  void finishStereo(const StereoBatch& all);
   bool inside(const cv::Point2f& p) const;
   /// Where a feature at uv (working left image) goes under rotation_prior_; uv when it cannot.
   cv::Point2f predict(const cv::Point2f& uv) const;
