@@ -98,6 +98,9 @@ class EventFrontend {
   /// The time-surface images of the last frame (raw sensor pixels).
   const cv::Mat& image(int cam) const { return image_[cam]; }
   const EventFrontendOptions& options() const { return opt_; }
+  /// Wall seconds spent so far recording events and rendering the two time surfaces (the
+  /// paper's Table III column (a), event processing); the rest of process() is tracking (b).
+  double surfaceSeconds() const { return surface_s_; }
 
  private:
   /// The frame at t from both rendered surfaces (the time surfaces are up to date).
@@ -120,6 +123,7 @@ class EventFrontend {
   long left_since_frame_ = 0;
   bool deferring_ = false;  ///< the current frame's count is reached, its time is not
   long frames_deferred_ = 0, events_absorbed_ = 0;
+  double surface_s_ = 0.0;  ///< surfaceSeconds()
 };
 
 }  // namespace esvio::frontend

@@ -95,25 +95,33 @@ void Odometry::feedImu(const core::ImuSample& m) {
 void Odometry::runFrontend(const core::EventArray& left, const core::EventArray& right,
                            double t_end, bool count_as_tracking) {
   const Clock::time_point c0 = Clock::now();
+  const double surface0 = frontend_->surfaceSeconds();
   std::vector<frontend::TrackedFrame> frames = frontend_->process(left, right, t_end);
   const double dt = seconds(Clock::now() - c0);
+  // (a) is the time-surface work, recording and rendering (the front-end times it); (b) the
+  // rest of the call, tracking.
+  const double da = std::min(dt, frontend_->surfaceSeconds() - surface0);
   stats_.frames_deferred = static_cast<uint64_t>(frontend_->framesDeferred());
   stats_.events_absorbed = static_cast<uint64_t>(frontend_->eventsAbsorbedByDeferral());
   if (frames.empty()) {
     // No frame: time-surface work (the cut just below a frame time, or event-count mode
     // between frames). A tracking call always makes one (feedEvents checks), but would count.
     if (count_as_tracking) {
-      timing_.tracking_total_s += dt;
+      timing_.tracking_total_s += dt - da;
+      timing_.events_total_s += da;
+      pending_events_s_ += da;
     } else {
       timing_.events_total_s += dt;
       pending_events_s_ += dt;
     }
     return;
   }
-  timing_.tracking_total_s += dt;
+  timing_.events_total_s += da;
+  pending_events_s_ += da;
+  timing_.tracking_total_s += dt - da;
   for (std::size_t i = 0; i < frames.size(); ++i) {
     timing_.events_ms.push_back(i == 0 ? 1e3 * pending_events_s_ : 0.0);
-    timing_.tracking_ms.push_back(1e3 * dt / static_cast<double>(frames.size()));
+    timing_.tracking_ms.push_back(1e3 * (dt - da) / static_cast<double>(frames.size()));
   }
   pending_events_s_ = 0.0;
   for (std::size_t i = 0; i < frames.size(); ++i) {

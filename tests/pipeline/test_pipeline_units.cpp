@@ -349,6 +349,20 @@ TEST(PipelineUnits, CuttingBatchesAtFrameTimesChangesNoFrame) {
   EXPECT_EQ(odo.timing().events_ms.size(), ref.size());
   EXPECT_EQ(odo.timing().tracking_ms.size(), ref.size());
   EXPECT_EQ(odo.stats().frames_to_filter, 0u);
+  // (a) holds the whole time-surface work, recording and rendering, as the front-end timed it
+  // (rendering happens in the calls that make frames, which were all (b) before); (b) the rest.
+  const ModuleTiming& tm = odo.timing();
+  const double surfaces = odo.frontend()->surfaceSeconds();
+  EXPECT_GT(surfaces, 0.0);
+  EXPECT_GE(tm.events_total_s, surfaces * (1.0 - 1e-12));
+  EXPECT_GT(tm.tracking_total_s, 0.0);
+  double a_ms = 0.0, b_ms = 0.0;
+  for (std::size_t i = 0; i < tm.events_ms.size(); ++i) {
+    a_ms += tm.events_ms[i];
+    b_ms += tm.tracking_ms[i];
+  }
+  EXPECT_NEAR(b_ms, 1e3 * tm.tracking_total_s, 1e-6);
+  EXPECT_LE(a_ms, 1e3 * tm.events_total_s + 1e-6);  // after the last frame: not in a row
   EXPECT_THROW(odo.feedEvents(core::EventArray(), core::EventArray(), 1.0), std::invalid_argument);
 }
 
