@@ -213,15 +213,18 @@ TrackedFrame StereoTracker::track(double t, const cv::Mat& left, const cv::Mat& 
     side.get();
     right_pyr_ready_ = opt_.stereo;
     if (opt_.stereo && !tracks_.empty()) {
-      // The carried-over tracks' stereo KLT on the second thread while new ones are detected
-      // (detectNew only appends to tracks_; stereoKlt copies what it reads of them first).
+      // The carried-over tracks' stereo KLT on the second thread while new ones are detected.
+      // Their guesses are taken here, before detectNew appends to (and may reallocate) tracks_;
+      // the KLT then reads only its batch and the pyramids. `all` outlives `klt`, whose
+      // destructor waits if detectNew throws.
       for (Track& tr : tracks_) tr.has_right = false;
       const size_t n_old = tracks_.size();
-      std::future<StereoBatch> old =
-          std::async(std::launch::async, [this, n_old] { return stereoKlt(0, n_old); });
+      StereoBatch all = stereoGuesses(0, n_old);
+      std::future<void> klt = std::async(std::launch::async, [this, &all] { stereoKlt(&all); });
       detectNew();
-      StereoBatch fresh = stereoKlt(n_old, tracks_.size());
-      StereoBatch all = old.get();
+      StereoBatch fresh = stereoGuesses(n_old, tracks_.size());
+      stereoKlt(&fresh);
+      klt.get();
       all.append(std::move(fresh));
       for (size_t k = n_old; k < tracks_.size(); ++k) tracks_[k].has_right = false;
       finishStereo(all);
@@ -454,7 +457,7 @@ void StereoTracker::detectNew() {
   stats_.detected = static_cast<int>(corners.size());
 }
 
-StereoTracker::StereoBatch StereoTracker::stereoKlt(size_t begin, size_t end) const {
+StereoTracker::StereoBatch StereoTracker::stereoGuesses(size_t begin, size_t end) const {
   StereoBatch s;
   const size_t n = end - begin;
   if (n == 0) return s;
@@ -474,17 +477,22 @@ StereoTracker::StereoBatch StereoTracker::stereoKlt(size_t begin, size_t end) co
     s.pr[k] = p1.z() > 1e-6 ? toPoint(geom_[1].fromNormalised(p1.head<2>() / p1.z())) : tr.uv;
     if (!std::isfinite(s.pr[k].x) || !std::isfinite(s.pr[k].y)) s.pr[k] = tr.uv;
   }
+  return s;
+}
+
+void StereoTracker::stereoKlt(StereoBatch* s) const {
   // Each point's KLT is independent of the others in the call, so tracks matched in two calls
   // get the same results as in one.
-  s.fb = forwardBackwardKlt(cur_pyr_, right_pyr_, s.pl, &s.pr, win_, opt_);
-  return s;
+  if (!s->pl.empty()) s->fb = forwardBackwardKlt(cur_pyr_, right_pyr_, s->pl, &s->pr, win_, opt_);
 }
 
 void StereoTracker::matchStereo() {
   for (Track& tr : tracks_) tr.has_right = false;
   if (!opt_.stereo || tracks_.empty()) return;
   if (!right_pyr_ready_) buildPyramid(work_[1], &right_pyr_);
-  finishStereo(stereoKlt(0, tracks_.size()));
+  StereoBatch all = stereoGuesses(0, tracks_.size());
+  stereoKlt(&all);
+  finishStereo(all);
 }
 
 void StereoTracker::finishStereo(const StereoBatch& all) {

@@ -178,12 +178,14 @@ class StereoTracker {
   /// The detector's Shi-Tomasi response of the working left image: eig_, its maximum max_eig_
   /// and its 3x3 dilation eig_max_ (response_ready_ after it).
   void cornerResponse();
-  /// Stereo matching in two parts, so that track() can match the tracks carried over while new
-  /// ones are detected: the KLT (left -> right and back) of tracks [begin, end) from their first
-  /// guesses, which reads only those tracks and the two pyramids; then the checks, in one go for
-  /// all tracks (the error limit is a median over all of them).
+  /// Stereo matching in three parts, so that track() can match the tracks carried over while
+  /// new ones are detected: the first right guesses of tracks [begin, end) (reads tracks_); the
+  /// KLT left -> right and back of a batch (reads only the batch and the two pyramids, so it may
+  /// run while tracks_ grows); then the checks, in one go for all tracks (the error limit is a
+  /// median over all of them).
   struct StereoBatch;
-  StereoBatch stereoKlt(size_t begin, size_t end) const;
+  StereoBatch stereoGuesses(size_t begin, size_t end) const;
+  void stereoKlt(StereoBatch* batch) const;
   void finishStereo(const StereoBatch& all);
   bool inside(const cv::Point2f& p) const;
   /// Where a feature at uv (working left image) goes under rotation_prior_; uv when it cannot.
