@@ -102,15 +102,20 @@ std::vector<TrackedFrame> EventFrontend::process(const core::EventArray& left,
     ts_[i].addEvents(*ev[i], cur[i], end);
     cur[i] = end;
   };
+  // Time-surface work, timed into surfaceSeconds().
+  auto timed = [&](auto&& work) {
+    const auto c0 = std::chrono::steady_clock::now();
+    work();
+    surface_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
+  };
   // Camera i's events up to t recorded and its image rendered (image_[i]).
-  using Clock = std::chrono::steady_clock;
   auto surface = [&](double t) {
-    const Clock::time_point c0 = Clock::now();
-    forBothCameras([&](int i) {
-      advance(i, t);
-      ts_[i].render(t, &image_[i]);
+    timed([&] {
+      forBothCameras([&](int i) {
+        advance(i, t);
+        ts_[i].render(t, &image_[i]);
+      });
     });
-    surface_s_ += std::chrono::duration<double>(Clock::now() - c0).count();
   };
   if (opt_.mode == FrameMode::kFixedRate) {
     clock_.start(left, right);
@@ -139,9 +144,7 @@ std::vector<TrackedFrame> EventFrontend::process(const core::EventArray& left,
       const double t = left.t[k];
       if (t > t_end) break;
       if (deferring_) events_absorbed_ += left_since_frame_ + static_cast<long>(k + 1 - cur[0]) - n;
-      const Clock::time_point c0 = Clock::now();
-      ts_[0].addEvents(left, cur[0], k + 1);
-      surface_s_ += std::chrono::duration<double>(Clock::now() - c0).count();
+      timed([&] { ts_[0].addEvents(left, cur[0], k + 1); });
       cur[0] = k + 1;
       surface(t);  // same-time events after k belong to this frame too
       left_since_frame_ = 0;
@@ -150,9 +153,8 @@ std::vector<TrackedFrame> EventFrontend::process(const core::EventArray& left,
     }
     left_since_frame_ += static_cast<long>(left.size() - cur[0]);
   }
-  const Clock::time_point c0 = Clock::now();
-  forBothCameras([&](int i) { advance(i, std::numeric_limits<double>::infinity()); });
-  surface_s_ += std::chrono::duration<double>(Clock::now() - c0).count();
+  timed(
+      [&] { forBothCameras([&](int i) { advance(i, std::numeric_limits<double>::infinity()); }); });
   return frames;
 }
 

@@ -103,22 +103,14 @@ void Odometry::runFrontend(const core::EventArray& left, const core::EventArray&
   const double da = std::min(dt, frontend_->surfaceSeconds() - surface0);
   stats_.frames_deferred = static_cast<uint64_t>(frontend_->framesDeferred());
   stats_.events_absorbed = static_cast<uint64_t>(frontend_->eventsAbsorbedByDeferral());
-  if (frames.empty()) {
-    // No frame: time-surface work (the cut just below a frame time, or event-count mode
-    // between frames). A tracking call always makes one (feedEvents checks), but would count.
-    if (count_as_tracking) {
-      timing_.tracking_total_s += dt - da;
-      timing_.events_total_s += da;
-      pending_events_s_ += da;
-    } else {
-      timing_.events_total_s += dt;
-      pending_events_s_ += dt;
-    }
-    return;
-  }
-  timing_.events_total_s += da;
-  pending_events_s_ += da;
-  timing_.tracking_total_s += dt - da;
+  // A call without a frame and not meant to track is time-surface work as a whole (the cut
+  // just below a frame time, or event-count mode between frames). A tracking call always makes
+  // one (feedEvents checks), but would count.
+  const double a = frames.empty() && !count_as_tracking ? dt : da;
+  timing_.events_total_s += a;
+  pending_events_s_ += a;
+  timing_.tracking_total_s += dt - a;
+  if (frames.empty()) return;
   for (std::size_t i = 0; i < frames.size(); ++i) {
     timing_.events_ms.push_back(i == 0 ? 1e3 * pending_events_s_ : 0.0);
     timing_.tracking_ms.push_back(1e3 * (dt - da) / static_cast<double>(frames.size()));
