@@ -13,6 +13,8 @@
 //   Detection        masking + goodFeaturesToTrack filling up to 150 features, worst case (no
 //                    tracked features: the whole image is searched)
 //   StereoMatching   right pyramid + KLT left -> right, right -> left check, epipolar + depth
+//   CornerResponse   the detector's Shi-Tomasi response of one working image, against the OpenCV
+//                    calls it replaced (baseline, same binary)
 //   FullFrame        EventFrontend::process for one frame (all of the above, steady state)
 // Each runs with 5 repetitions; the medians are what to read. OpenCV's own thread pool is switched
 // off (cv::setNumThreads(0)) so that the numbers are the cost on one core, and CPU time is the
@@ -172,6 +174,36 @@ void BM_TimeSurfaceRender(benchmark::State& state) {
   }
 }
 
+// The detector's corner response of one working image (a time surface of the stream, blurred as
+// the tracker blurs it): ShiTomasiResponse against the OpenCV path it replaced
+// (cv::cornerMinEigenVal + cv::minMaxLoc + cv::dilate), the baseline in the same binary.
+cv::Mat workingImage() {
+  const Stream& s = stream();
+  cv::Mat w;
+  cv::GaussianBlur(s.images[s.frame_t.size() / 2][0], w, cv::Size(3, 3), 0);
+  return w;
+}
+void BM_CornerResponse(benchmark::State& state) {
+  const cv::Mat w = workingImage();
+  ShiTomasiResponse r;
+  for (auto _ : state) {
+    r.compute(w, 3);
+    benchmark::DoNotOptimize(r.maximum());
+  }
+}
+void BM_CornerResponseOpenCvBaseline(benchmark::State& state) {
+  const cv::Mat w = workingImage();
+  cv::Mat eig, dil;
+  for (auto _ : state) {
+    cv::cornerMinEigenVal(w, eig, 3, 3);
+    double mx = 0.0;
+    cv::minMaxLoc(eig, nullptr, &mx);
+    cv::dilate(eig, dil, cv::Mat());
+    benchmark::DoNotOptimize(mx);
+    benchmark::DoNotOptimize(dil.data);
+  }
+}
+
 /// Runs the tracker frame by frame; `stage` selects what is timed.
 enum Stage { kTemporal, kDetection, kStereo };
 
@@ -241,6 +273,8 @@ void BM_FullFrame(benchmark::State& state) {
 BENCHMARK(BM_EventProcessing)->Unit(benchmark::kMillisecond)->Iterations(150)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK(BM_TimeSurfaceAddEvents)->Unit(benchmark::kMillisecond)->Iterations(150)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK(BM_TimeSurfaceRender)->Unit(benchmark::kMillisecond)->Iterations(150)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_CornerResponse)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_CornerResponseOpenCvBaseline)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK(BM_TemporalTracking)->Unit(benchmark::kMillisecond)->Iterations(60)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK(BM_Detection)->Unit(benchmark::kMillisecond)->Iterations(60)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK(BM_StereoMatching)->Unit(benchmark::kMillisecond)->Iterations(60)->Repetitions(5)->ReportAggregatesOnly(true);

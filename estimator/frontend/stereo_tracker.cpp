@@ -257,10 +257,7 @@ void StereoTracker::beginFrame(double t, const cv::Mat& left, const cv::Mat& rig
 }
 
 void StereoTracker::cornerResponse() {
-  cv::cornerMinEigenVal(work_[0], eig_, opt_.block_size, 3);
-  max_eig_ = 0.0;
-  cv::minMaxLoc(eig_, nullptr, &max_eig_);
-  cv::dilate(eig_, eig_max_, cv::Mat());
+  corners_.compute(work_[0], opt_.block_size);
   response_ready_ = true;
 }
 
@@ -401,7 +398,7 @@ void StereoTracker::detectNew() {
   // only weak, noise-made corners, which a relative-to-the-mask threshold would accept (and
   // whose sheer number made goodFeaturesToTrack cost 10x more in steady state).
   if (!response_ready_) cornerResponse();
-  const double max_eig = max_eig_;
+  const double max_eig = corners_.maximum();
   if (!(max_eig > 0.0)) return;
   const float thr = static_cast<float>(opt_.quality_level * max_eig);
   struct Candidate {
@@ -409,26 +406,41 @@ void StereoTracker::detectNew() {
     int x, y;
   };
   std::vector<Candidate> cand;
+  const cv::Mat& eig = corners_.response();
   for (int y = b; y < h - b; ++y) {
-    const float* e = eig_.ptr<float>(y);
-    const float* d = eig_max_.ptr<float>(y);
+    const float* e = eig.ptr<float>(y);
     const uint8_t* m = mask.ptr<uint8_t>(y);
     for (int x = b; x < w - b; ++x)
-      if (m[x] && e[x] >= thr && e[x] == d[x]) cand.push_back({e[x], x, y});
+      if (e[x] >= thr && m[x] && corners_.isLocalMaximum(x, y)) cand.push_back({e[x], x, y});
   }
   // Strongest first; ties by position so the result does not depend on the sort algorithm.
-  std::sort(cand.begin(), cand.end(), [](const Candidate& a, const Candidate& c) {
+  // The greedy pass below usually stops after a few times `want` candidates, so they are
+  // ordered a block at a time (nth_element, then sort of the block): the same order as one
+  // full sort, without sorting the thousands of weak noise maxima that are never reached.
+  const auto stronger = [](const Candidate& a, const Candidate& c) {
     if (a.score != c.score) return a.score > c.score;
     return a.y != c.y ? a.y < c.y : a.x < c.x;
-  });
+  };
+  const size_t block = std::max<size_t>(256, 4 * static_cast<size_t>(want));
+  size_t sorted = 0;  // cand[0, sorted) is in final order
+  const auto ensureSorted = [&](size_t k) {
+    while (k >= sorted && sorted < cand.size()) {
+      const size_t end = std::min(cand.size(), sorted + block);
+      std::nth_element(cand.begin() + sorted, cand.begin() + (end - 1), cand.end(), stronger);
+      std::sort(cand.begin() + sorted, cand.begin() + end, stronger);
+      sorted = end;
+    }
+  };
   // Greedy spacing on a grid of min_distance cells (a neighbour can only be in the 3x3 cells).
   const double md = opt_.min_distance, md2 = md * md;
   const int gw = static_cast<int>(std::ceil(w / md)) + 1,
             gh = static_cast<int>(std::ceil(h / md)) + 1;
   std::vector<std::vector<cv::Point2f>> grid(static_cast<size_t>(gw) * gh);
   std::vector<cv::Point2f> corners;
-  for (const Candidate& c : cand) {
+  for (size_t k = 0; k < cand.size(); ++k) {
     if (static_cast<int>(corners.size()) >= want) break;
+    ensureSorted(k);
+    const Candidate& c = cand[k];
     const int gx = static_cast<int>(c.x / md), gy = static_cast<int>(c.y / md);
     bool ok = true;
     for (int yy = std::max(0, gy - 1); ok && yy <= std::min(gh - 1, gy + 1); ++yy)

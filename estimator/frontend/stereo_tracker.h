@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "estimator/core/rig.h"
+#include "estimator/frontend/corner_response.h"
 #include "estimator/frontend/image_geometry.h"
 #include "estimator/frontend/tracked_frame.h"
 
@@ -175,8 +176,8 @@ class StereoTracker {
   };
   void refineOnAnchors(std::vector<Track>* tracks, float err_limit);
   void buildPyramid(const cv::Mat& work, std::vector<cv::Mat>* pyr) const;
-  /// The detector's Shi-Tomasi response of the working left image: eig_, its maximum max_eig_
-  /// and its 3x3 dilation eig_max_ (response_ready_ after it).
+  /// The detector's Shi-Tomasi response of the working left image into corners_
+  /// (response_ready_ after it).
   void cornerResponse();
   /// Stereo matching in three parts, so that track() can match the tracks carried over while
   /// new ones are detected: the first right guesses of tracks [begin, end) (reads tracks_); the
@@ -200,10 +201,9 @@ class StereoTracker {
   cv::Size win_;
   double t_ = 0.0;
   std::array<cv::Mat, 2> work_;
-  cv::Mat eig_, eig_max_;  ///< detector buffers
+  ShiTomasiResponse corners_;  ///< the detector's response
   int threads_ = 1;
-  double max_eig_ = 0.0;
-  bool response_ready_ = false;   ///< eig_ / eig_max_ / max_eig_ are this frame's
+  bool response_ready_ = false;   ///< corners_ is this frame's
   bool right_pyr_ready_ = false;  ///< right_pyr_ is this frame's
   std::vector<cv::Mat> prev_pyr_, cur_pyr_, right_pyr_;
   std::vector<Track> tracks_;

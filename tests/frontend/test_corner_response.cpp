@@ -1,0 +1,109 @@
+// ShiTomasiResponse against cv::cornerMinEigenVal (the function it replaced in the detector):
+// the same response to float rounding on every pixel, borders included, for the block sizes,
+// image sizes (tiny, odd widths the 4-wide loop does not divide) and contents a tracker meets,
+// and the 3x3 local-maximum test against cv::dilate.
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "estimator/frontend/corner_response.h"
+
+using esvio::frontend::ShiTomasiResponse;
+
+namespace {
+
+cv::Mat randomImage(int w, int h, unsigned seed, bool smooth) {
+  cv::Mat m(h, w, CV_8UC1);
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> U(0, 255);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) m.at<uint8_t>(y, x) = static_cast<uint8_t>(U(rng));
+  if (smooth) cv::GaussianBlur(m, m, cv::Size(5, 5), 0);
+  return m;
+}
+
+// Bright rectangles with sharp corners on black: the strong, isolated corners of a time surface.
+cv::Mat rectangles(int w, int h, unsigned seed) {
+  cv::Mat m(h, w, CV_8UC1, cv::Scalar(0));
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> X(0, w - 1), Y(0, h - 1), V(60, 255);
+  for (int k = 0; k < 40; ++k)
+    cv::rectangle(m, cv::Point(X(rng), Y(rng)), cv::Point(X(rng), Y(rng)), cv::Scalar(V(rng)),
+                  cv::FILLED);
+  cv::GaussianBlur(m, m, cv::Size(3, 3), 0);
+  return m;
+}
+
+// Largest difference to OpenCV over the image, relative to OpenCV's maximum response.
+double relativeDifference(const cv::Mat& img, int block) {
+  cv::Mat ref;
+  cv::cornerMinEigenVal(img, ref, block, 3);
+  double ref_max = 0.0;
+  cv::minMaxLoc(ref, nullptr, &ref_max);
+  ShiTomasiResponse r;
+  r.compute(img, block);
+  EXPECT_EQ(r.response().size(), img.size());
+  EXPECT_EQ(r.response().type(), CV_32FC1);
+  double worst = 0.0;
+  float mx = 0.0f;
+  for (int y = 0; y < img.rows; ++y)
+    for (int x = 0; x < img.cols; ++x) {
+      worst = std::max(worst, std::abs(double(r.response().at<float>(y, x)) - ref.at<float>(y, x)));
+      mx = std::max(mx, r.response().at<float>(y, x));
+    }
+  EXPECT_EQ(r.maximum(), mx);  // the maximum is the response's own
+  EXPECT_NEAR(r.maximum(), ref_max, 1e-6 * std::max(ref_max, 1e-12) + 1e-12);
+  return ref_max > 0.0 ? worst / ref_max : worst;
+}
+
+}  // namespace
+
+TEST(ShiTomasiResponse, EqualsOpenCvOnEveryPixelBordersIncluded) {
+  struct Case {
+    int w, h, block;
+  };
+  for (const Case c : {Case{640, 480, 3}, Case{241, 181, 3}, Case{33, 17, 5}, Case{7, 5, 7},
+                       Case{2, 2, 3}, Case{3, 9, 3}, Case{40, 30, 31}, Case{123, 77, 9}})
+    for (unsigned seed = 1; seed <= 2; ++seed) {
+      SCOPED_TRACE(testing::Message() << c.w << "x" << c.h << " block " << c.block << " seed "
+                                      << seed);
+      EXPECT_LT(relativeDifference(randomImage(c.w, c.h, seed, false), c.block), 1e-6);
+      EXPECT_LT(relativeDifference(randomImage(c.w, c.h, seed, true), c.block), 1e-6);
+      EXPECT_LT(relativeDifference(rectangles(c.w, c.h, seed), c.block), 1e-6);
+    }
+}
+
+TEST(ShiTomasiResponse, FlatImageHasNoResponse) {
+  ShiTomasiResponse r;
+  r.compute(cv::Mat(48, 64, CV_8UC1, cv::Scalar(77)), 3);
+  EXPECT_EQ(r.maximum(), 0.0f);
+  EXPECT_EQ(cv::countNonZero(r.response()), 0);
+}
+
+TEST(ShiTomasiResponse, LocalMaximumIsWhereTheDilationEqualsTheResponse) {
+  const cv::Mat img = rectangles(160, 120, 7);
+  ShiTomasiResponse r;
+  r.compute(img, 3);
+  cv::Mat dil;
+  cv::dilate(r.response(), dil, cv::Mat());
+  int maxima = 0;
+  for (int y = 0; y < img.rows; ++y)
+    for (int x = 0; x < img.cols; ++x) {
+      const bool ref = r.response().at<float>(y, x) == dil.at<float>(y, x);
+      ASSERT_EQ(r.isLocalMaximum(x, y), ref) << x << "," << y;
+      maxima += ref;
+    }
+  EXPECT_GT(maxima, 20);  // the test image has corners to find
+}
+
+TEST(ShiTomasiResponse, RefusesWhatItCannotCompute) {
+  ShiTomasiResponse r;
+  EXPECT_THROW(r.compute(cv::Mat(10, 10, CV_8UC3, cv::Scalar(0)), 3), std::invalid_argument);
+  EXPECT_THROW(r.compute(cv::Mat(1, 10, CV_8UC1, cv::Scalar(0)), 3), std::invalid_argument);
+  EXPECT_THROW(r.compute(cv::Mat(10, 10, CV_8UC1, cv::Scalar(0)), 4), std::invalid_argument);
+  EXPECT_THROW(r.compute(cv::Mat(10, 10, CV_8UC1, cv::Scalar(0)), 33), std::invalid_argument);
+}
