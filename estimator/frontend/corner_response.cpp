@@ -191,4 +191,48 @@ bool ShiTomasiResponse::isLocalMaximum(int x, int y) const {
   return true;
 }
 
+void ShiTomasiResponse::localMaxima(float thr, const cv::Mat& mask, int border,
+                                    std::vector<Candidate>* out) const {
+  const int w = eig_.cols, h = eig_.rows, b = std::max(0, border);
+  if (mask.type() != CV_8UC1 || mask.size() != eig_.size())
+    throw std::invalid_argument("ShiTomasiResponse::localMaxima: mask must be CV_8UC1 of the "
+                                "image's size");
+  for (int y = b; y < h - b; ++y) {
+    const float* e = eig_.ptr<float>(y);
+    const uint8_t* m = mask.ptr<uint8_t>(y);
+    int x = b;
+    const auto scalar = [&](int x_end) {
+      for (; x < x_end; ++x)
+        if (e[x] >= thr && m[x] && isLocalMaximum(x, y)) out->push_back({e[x], x, y});
+    };
+    if (y == 0 || y == h - 1) {  // the edge rows have no row above or below: bounds-checked
+      scalar(w - b);
+      continue;
+    }
+    if (x == 0) scalar(1);  // the edge column
+#if defined(__SSE2__)
+    // Interior, 4 pixels at a time: v >= threshold, v >= the largest of its 8 neighbours (the
+    // same as "no neighbour is larger": responses are finite), mask set; then the set lanes.
+    const float* up = eig_.ptr<float>(y - 1);
+    const float* dn = eig_.ptr<float>(y + 1);
+    const __m128 vthr = _mm_set1_ps(thr);
+    const int x_end = std::min(w - b, w - 1);
+    for (; x + 4 <= x_end; x += 4) {
+      const __m128 v = _mm_loadu_ps(e + x);
+      __m128 n = _mm_max_ps(_mm_loadu_ps(e + x - 1), _mm_loadu_ps(e + x + 1));
+      n = _mm_max_ps(n, _mm_max_ps(_mm_loadu_ps(up + x - 1), _mm_loadu_ps(up + x)));
+      n = _mm_max_ps(n, _mm_max_ps(_mm_loadu_ps(up + x + 1), _mm_loadu_ps(dn + x - 1)));
+      n = _mm_max_ps(n, _mm_max_ps(_mm_loadu_ps(dn + x), _mm_loadu_ps(dn + x + 1)));
+      int bits = _mm_movemask_ps(_mm_and_ps(_mm_cmpge_ps(v, vthr), _mm_cmpge_ps(v, n)));
+      if (!bits) continue;
+      alignas(16) float lanes[4];
+      _mm_store_ps(lanes, v);
+      for (int k = 0; k < 4; ++k)
+        if ((bits >> k & 1) && m[x + k]) out->push_back({lanes[k], x + k, y});
+    }
+#endif
+    scalar(w - b);
+  }
+}
+
 }  // namespace esvio::frontend

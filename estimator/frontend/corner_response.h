@@ -29,6 +29,17 @@ class ShiTomasiResponse {
   /// "equal to its 3x3 dilation" means, as cv::goodFeaturesToTrack tests it).
   bool isLocalMaximum(int x, int y) const;
 
+  struct Candidate {
+    float score;
+    int x, y;
+  };
+  /// Appends, in row-major order, every pixel at least `border` px inside the image whose
+  /// response is >= threshold, whose mask byte (CV_8UC1, the image's size) is non-zero, and
+  /// which isLocalMaximum: the candidates of cv::goodFeaturesToTrack's selection. Four pixels
+  /// at a time without branches (SSE2) where it can; the result is the same either way.
+  void localMaxima(float threshold, const cv::Mat& mask, int border,
+                   std::vector<Candidate>* out) const;
+
  private:
   /// Sobel, products and horizontal window sums of image row j into ring slot j % (2r + 1).
   void windowSumsOfRow(const cv::Mat& image, int j, int r);

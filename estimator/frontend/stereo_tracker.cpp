@@ -401,18 +401,9 @@ void StereoTracker::detectNew() {
   const double max_eig = corners_.maximum();
   if (!(max_eig > 0.0)) return;
   const float thr = static_cast<float>(opt_.quality_level * max_eig);
-  struct Candidate {
-    float score;
-    int x, y;
-  };
+  using Candidate = ShiTomasiResponse::Candidate;
   std::vector<Candidate> cand;
-  const cv::Mat& eig = corners_.response();
-  for (int y = b; y < h - b; ++y) {
-    const float* e = eig.ptr<float>(y);
-    const uint8_t* m = mask.ptr<uint8_t>(y);
-    for (int x = b; x < w - b; ++x)
-      if (e[x] >= thr && m[x] && corners_.isLocalMaximum(x, y)) cand.push_back({e[x], x, y});
-  }
+  corners_.localMaxima(thr, mask, b, &cand);
   // Strongest first; ties by position so the result does not depend on the sort algorithm.
   // The greedy pass below usually stops after a few times `want` candidates, so they are
   // ordered a block at a time (nth_element, then sort of the block): the same order as one

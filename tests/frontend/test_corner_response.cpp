@@ -107,3 +107,36 @@ TEST(ShiTomasiResponse, RefusesWhatItCannotCompute) {
   EXPECT_THROW(r.compute(cv::Mat(10, 10, CV_8UC1, cv::Scalar(0)), 4), std::invalid_argument);
   EXPECT_THROW(r.compute(cv::Mat(10, 10, CV_8UC1, cv::Scalar(0)), 33), std::invalid_argument);
 }
+
+TEST(ShiTomasiResponse, LocalMaximaEqualTheBruteForceSelection) {
+  std::mt19937 rng(3);
+  std::uniform_int_distribution<int> U(0, 3);
+  for (const cv::Size sz : {cv::Size(160, 120), cv::Size(37, 23), cv::Size(5, 4), cv::Size(2, 2)})
+    for (int border : {0, 1, 4}) {
+      SCOPED_TRACE(testing::Message() << sz << " border " << border);
+      const cv::Mat img = rectangles(sz.width, sz.height, 11);
+      ShiTomasiResponse r;
+      r.compute(img, 3);
+      cv::Mat mask(sz, CV_8UC1);
+      for (int y = 0; y < sz.height; ++y)
+        for (int x = 0; x < sz.width; ++x) mask.at<uint8_t>(y, x) = U(rng) ? 255 : 0;
+      const float thr = 0.01f * r.maximum();
+      std::vector<ShiTomasiResponse::Candidate> got;
+      r.localMaxima(thr, mask, border, &got);
+      std::vector<ShiTomasiResponse::Candidate> want;
+      for (int y = border; y < sz.height - border; ++y)
+        for (int x = border; x < sz.width - border; ++x)
+          if (r.response().at<float>(y, x) >= thr && mask.at<uint8_t>(y, x) &&
+              r.isLocalMaximum(x, y))
+            want.push_back({r.response().at<float>(y, x), x, y});
+      ASSERT_EQ(got.size(), want.size());
+      for (size_t k = 0; k < got.size(); ++k) {
+        EXPECT_EQ(got[k].x, want[k].x);
+        EXPECT_EQ(got[k].y, want[k].y);
+        EXPECT_EQ(got[k].score, want[k].score);
+      }
+      if (sz.width >= 37 && border <= 1) {
+        EXPECT_GT(got.size(), 5u);
+      }
+    }
+}
