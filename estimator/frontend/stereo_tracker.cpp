@@ -5,6 +5,7 @@
 #include <opencv2/video/tracking.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <future>
 #include <limits>
@@ -38,30 +39,72 @@ float errorLimit(const std::vector<float>& err, const std::vector<uint8_t>& ok, 
   return static_cast<float>(ratio * core::quantileUpper(std::move(v), 0.5));  // upper median
 }
 
-/// Pyramidal KLT from `from` to `to` and back, per point k: the forward track p0[k] -> (*p1)[k]
-/// (starting at the guess in *p1), then the backward track (*p1)[k] -> back[k] (starting at
+/// Pyramidal KLT from `from` to `to` and back, per point k: the forward track p0[k] -> p1[k]
+/// (starting at the guess in p1[k]), then the backward track p1[k] -> back[k] (starting at
 /// p0[k]). A good track comes back to where it started: |back[k] - p0[k]| is the forward-backward
 /// error (Kalal et al. 2010) the callers threshold.
 struct FbFlow {
   std::vector<uint8_t> status, back_status;  ///< KLT found the point: forward / backward
   std::vector<float> err;                    ///< forward KLT error (mean abs. patch difference)
   std::vector<cv::Point2f> back;
+  void resize(size_t n) {
+    status.resize(n);
+    back_status.resize(n);
+    err.resize(n);
+    back.resize(n);
+  }
 };
-FbFlow forwardBackwardKlt(const std::vector<cv::Mat>& from, const std::vector<cv::Mat>& to,
-                          const std::vector<cv::Point2f>& p0, std::vector<cv::Point2f>* p1,
-                          const cv::Size& win, const StereoTrackerOptions& opt) {
+/// The forward-backward KLT of points [begin, end) of p0, guesses and results in (*p1), into
+/// fb's entries [begin, end) (fb sized for all points). OpenCV tracks each point of a call on
+/// its own (no shared state between points), so any split of the points into ranges gives the
+/// same results as one call: what lets two threads share a batch.
+void forwardBackwardKlt(const std::vector<cv::Mat>& from, const std::vector<cv::Mat>& to,
+                        const std::vector<cv::Point2f>& p0, std::vector<cv::Point2f>* p1,
+                        FbFlow* fb, size_t begin, size_t end, const cv::Size& win,
+                        const StereoTrackerOptions& opt) {
+  if (begin >= end) return;
   const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, opt.klt_iterations,
                               opt.klt_epsilon);
-  FbFlow fb;
-  std::vector<float> back_err;
-  cv::calcOpticalFlowPyrLK(from, to, p0, *p1, fb.status, fb.err, win, opt.klt_levels, crit,
+  const std::vector<cv::Point2f> q0(p0.begin() + begin, p0.begin() + end);
+  std::vector<cv::Point2f> q1(p1->begin() + begin, p1->begin() + end), back = q0;
+  std::vector<uint8_t> status, back_status;
+  std::vector<float> err, back_err;
+  cv::calcOpticalFlowPyrLK(from, to, q0, q1, status, err, win, opt.klt_levels, crit,
                            cv::OPTFLOW_USE_INITIAL_FLOW);
-  fb.back = p0;
-  cv::calcOpticalFlowPyrLK(to, from, *p1, fb.back, fb.back_status, back_err, win, opt.klt_levels,
-                           crit, cv::OPTFLOW_USE_INITIAL_FLOW);
-  return fb;
+  cv::calcOpticalFlowPyrLK(to, from, q1, back, back_status, back_err, win, opt.klt_levels, crit,
+                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  std::copy(q1.begin(), q1.end(), p1->begin() + begin);
+  std::copy(status.begin(), status.end(), fb->status.begin() + begin);
+  std::copy(err.begin(), err.end(), fb->err.begin() + begin);
+  std::copy(back.begin(), back.end(), fb->back.begin() + begin);
+  std::copy(back_status.begin(), back_status.end(), fb->back_status.begin() + begin);
 }
+
+/// Ranges of [0, n) handed out a chunk at a time to whichever thread asks (an atomic counter),
+/// so that the two threads of track() share a KLT batch without a fixed split, whatever each
+/// did before it joined. Chunks write disjoint entries; the results do not depend on who ran
+/// which chunk.
+class ChunkQueue {
+ public:
+  ChunkQueue(size_t n, size_t chunk) : n_(n), chunk_(chunk) {}
+  template <class F>
+  void work(const F& fn) {
+    for (size_t b; (b = next_.fetch_add(chunk_)) < n_;) fn(b, std::min(n_, b + chunk_));
+  }
+
+ private:
+  const size_t n_, chunk_;
+  std::atomic<size_t> next_{0};
+};
+/// Points per chunk: one KLT there and back is ~15 us at VGA, so a chunk is ~0.2 ms of work,
+/// against a few microseconds of call overhead.
+constexpr size_t kKltChunk = 16;
 }  // namespace
+
+struct StereoTracker::KltBatch {
+  std::vector<cv::Point2f> p0, p1;  ///< previous position; guess, then the tracked position
+  FbFlow fb;
+};
 
 struct StereoTracker::StereoBatch {
   std::vector<cv::Point2f> pl, pr;  ///< left point; right guess, then the right match
@@ -201,40 +244,54 @@ bool StereoTracker::stereoDepth(const core::Vec2& xn0, const core::Vec2& xn1, do
 
 TrackedFrame StereoTracker::track(double t, const cv::Mat& left, const cv::Mat& right) {
   beginFrame(t, left, right);
-  if (threads_ > 1) {
-    // The corner response needs only the working left image and the right pyramid only the
-    // right one: both are ready after beginFrame and untouched by the temporal KLT. The future's
-    // destructor waits if trackTemporal throws.
-    std::future<void> side = std::async(std::launch::async, [this] {
+  if (threads_ == 1) {
+    trackTemporal();
+    detectNew();
+    matchStereo();
+    return endFrame();
+  }
+  // Two threads. The corner response needs only the working left image and the right pyramid
+  // only the right one: both are ready after beginFrame and untouched by the temporal KLT, so
+  // the second thread makes them and then joins the temporal KLT, chunk by chunk. The futures'
+  // destructors wait if anything throws, and what their lambdas use is declared before them.
+  {
+    KltBatch temporal;
+    const bool has_temporal = beginTemporal(&temporal);
+    ChunkQueue queue(has_temporal ? temporal.p0.size() : 0, kKltChunk);
+    const auto klt = [this, &temporal](size_t b, size_t e) { temporalKlt(&temporal, b, e); };
+    std::future<void> side = std::async(std::launch::async, [this, &queue, &klt] {
       cornerResponse();
       if (opt_.stereo) buildPyramid(work_[1], &right_pyr_);
+      queue.work(klt);
     });
-    trackTemporal();
+    queue.work(klt);
     side.get();
-    right_pyr_ready_ = opt_.stereo;
-    if (opt_.stereo && !tracks_.empty()) {
-      // The carried-over tracks' stereo KLT on the second thread while new ones are detected.
-      // Their guesses are taken here, before detectNew appends to (and may reallocate) tracks_;
-      // the KLT then reads only its batch and the pyramids. `all` outlives `klt`, whose
-      // destructor waits if detectNew throws.
-      for (Track& tr : tracks_) tr.has_right = false;
-      const size_t n_old = tracks_.size();
-      StereoBatch all = stereoGuesses(0, n_old);
-      std::future<void> klt = std::async(std::launch::async, [this, &all] { stereoKlt(&all); });
-      detectNew();
-      StereoBatch fresh = stereoGuesses(n_old, tracks_.size());
-      stereoKlt(&fresh);
-      klt.get();
-      all.append(std::move(fresh));
-      for (size_t k = n_old; k < tracks_.size(); ++k) tracks_[k].has_right = false;
-      finishStereo(all);
-      return endFrame();
-    }
-  } else {
-    trackTemporal();
+    if (has_temporal) finishTemporal(temporal);
   }
+  right_pyr_ready_ = opt_.stereo;
+  if (!opt_.stereo || tracks_.empty()) {
+    detectNew();
+    matchStereo();
+    return endFrame();
+  }
+  // The carried-over tracks' stereo KLT starts on the second thread while new ones are
+  // detected; the new ones' KLT runs here, then this thread helps with what is left of the
+  // first batch. The guesses are taken before detectNew appends to (and may reallocate)
+  // tracks_; the KLT reads only its batch and the pyramids.
+  for (Track& tr : tracks_) tr.has_right = false;
+  const size_t n_old = tracks_.size();
+  StereoBatch all = stereoGuesses(0, n_old);
+  ChunkQueue queue(n_old, kKltChunk);
+  const auto klt = [this, &all](size_t b, size_t e) { stereoKlt(&all, b, e); };
+  std::future<void> side = std::async(std::launch::async, [&queue, &klt] { queue.work(klt); });
   detectNew();
-  matchStereo();
+  StereoBatch fresh = stereoGuesses(n_old, tracks_.size());
+  stereoKlt(&fresh, 0, fresh.pl.size());
+  queue.work(klt);
+  side.get();
+  all.append(std::move(fresh));
+  for (size_t k = n_old; k < tracks_.size(); ++k) tracks_[k].has_right = false;
+  finishStereo(all);
   return endFrame();
 }
 
@@ -284,13 +341,22 @@ cv::Point2f StereoTracker::predict(const cv::Point2f& uv) const {
 }
 
 void StereoTracker::trackTemporal() {
+  KltBatch batch;
+  if (!beginTemporal(&batch)) return;
+  temporalKlt(&batch, 0, batch.p0.size());
+  finishTemporal(batch);
+}
+
+bool StereoTracker::beginTemporal(KltBatch* batch) {
   if (tracks_.empty() || prev_pyr_.empty()) {
     tracks_.clear();
     has_rotation_prior_ = false;
-    return;
+    return false;
   }
   const size_t n = tracks_.size();
-  std::vector<cv::Point2f> p0(n), p1;
+  std::vector<cv::Point2f>& p0 = batch->p0;
+  std::vector<cv::Point2f>& p1 = batch->p1;
+  p0.resize(n);
   for (size_t k = 0; k < n; ++k) p0[k] = tracks_[k].uv;
   p1 = p0;
   if (has_rotation_prior_) {
@@ -298,7 +364,20 @@ void StereoTracker::trackTemporal() {
     stats_.rotation_prior = true;
   }
   has_rotation_prior_ = false;
-  const FbFlow fb = forwardBackwardKlt(prev_pyr_, cur_pyr_, p0, &p1, win_, opt_);
+  batch->fb.resize(n);
+  return true;
+}
+
+void StereoTracker::temporalKlt(KltBatch* batch, size_t begin, size_t end) const {
+  forwardBackwardKlt(prev_pyr_, cur_pyr_, batch->p0, &batch->p1, &batch->fb, begin, end, win_,
+                     opt_);
+}
+
+void StereoTracker::finishTemporal(const KltBatch& batch) {
+  const size_t n = tracks_.size();
+  const std::vector<cv::Point2f>& p0 = batch.p0;
+  const std::vector<cv::Point2f>& p1 = batch.p1;
+  const FbFlow& fb = batch.fb;
   const float err_limit = errorLimit(fb.err, fb.status, opt_.klt_error_ratio);
   std::vector<Track> kept;
   std::vector<cv::Point2f> kept_prev;  // position in the previous frame of each kept track
@@ -469,6 +548,7 @@ StereoTracker::StereoBatch StereoTracker::stereoGuesses(size_t begin, size_t end
   s.pr.resize(n);
   s.xl.resize(n);
   s.valid.assign(n, 1);
+  s.fb.resize(n);
   for (size_t k = 0; k < n; ++k) {
     const Track& tr = tracks_[begin + k];
     s.pl[k] = tr.uv;
@@ -483,10 +563,8 @@ StereoTracker::StereoBatch StereoTracker::stereoGuesses(size_t begin, size_t end
   return s;
 }
 
-void StereoTracker::stereoKlt(StereoBatch* s) const {
-  // Each point's KLT is independent of the others in the call, so tracks matched in two calls
-  // get the same results as in one.
-  if (!s->pl.empty()) s->fb = forwardBackwardKlt(cur_pyr_, right_pyr_, s->pl, &s->pr, win_, opt_);
+void StereoTracker::stereoKlt(StereoBatch* s, size_t begin, size_t end) const {
+  forwardBackwardKlt(cur_pyr_, right_pyr_, s->pl, &s->pr, &s->fb, begin, end, win_, opt_);
 }
 
 void StereoTracker::matchStereo() {
@@ -494,7 +572,7 @@ void StereoTracker::matchStereo() {
   if (!opt_.stereo || tracks_.empty()) return;
   if (!right_pyr_ready_) buildPyramid(work_[1], &right_pyr_);
   StereoBatch all = stereoGuesses(0, tracks_.size());
-  stereoKlt(&all);
+  stereoKlt(&all, 0, all.pl.size());
   finishStereo(all);
 }
 

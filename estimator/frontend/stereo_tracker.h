@@ -137,8 +137,9 @@ class StereoTracker {
   void setRotationPrior(const core::Mat3& R_CprevToCcur);
 
   /// 1 (the default), or 2: track() computes the detector's corner response (left) and the right
-  /// pyramid on a second thread while the temporal KLT runs, and the stereo KLT of the tracks
-  /// carried over while new ones are detected; none depends on what it overlaps, so the tracks
+  /// pyramid on a second thread, which then joins the temporal KLT, and starts the stereo KLT of
+  /// the tracks carried over there while new ones are detected; the KLT batches are shared
+  /// chunk by chunk. Nothing depends on what it overlaps or on who ran a chunk, so the tracks
   /// are bit-identical. EventFrontend sets it from frontend.threads. Throws std::invalid_argument
   /// for anything else.
   void setThreads(int threads);
@@ -179,6 +180,14 @@ class StereoTracker {
   /// The detector's Shi-Tomasi response of the working left image into corners_
   /// (response_ready_ after it).
   void cornerResponse();
+  /// The temporal KLT in three parts, so that track() can share the KLT between two threads:
+  /// the starting points and guesses of every track (false, and no tracks, when there is no
+  /// previous frame or nothing to track); the forward-backward KLT of points [begin, end)
+  /// (reads only the batch and the two left pyramids); then the checks.
+  struct KltBatch;
+  bool beginTemporal(KltBatch* batch);
+  void temporalKlt(KltBatch* batch, size_t begin, size_t end) const;
+  void finishTemporal(const KltBatch& batch);
   /// Stereo matching in three parts, so that track() can match the tracks carried over while
   /// new ones are detected: the first right guesses of tracks [begin, end) (reads tracks_); the
   /// KLT left -> right and back of a batch (reads only the batch and the two pyramids, so it may
@@ -186,7 +195,7 @@ class StereoTracker {
   /// median over all of them).
   struct StereoBatch;
   StereoBatch stereoGuesses(size_t begin, size_t end) const;
-  void stereoKlt(StereoBatch* batch) const;
+  void stereoKlt(StereoBatch* batch, size_t begin, size_t end) const;
   void finishStereo(const StereoBatch& all);
   bool inside(const cv::Point2f& p) const;
   /// Where a feature at uv (working left image) goes under rotation_prior_; uv when it cannot.
