@@ -40,6 +40,21 @@ void TimeSurface::addEvents(const core::EventArray& events) {
 }
 
 void TimeSurface::addEvents(const core::EventArray& ev, std::size_t begin, std::size_t end) {
+  // The unsigned surface never reads the polarity: not storing it saves a second random
+  // memory access per event (the time and polarity arrays are 2.4 MB and 0.3 MB at VGA, far
+  // from cache for events that land anywhere on the sensor).
+  if (!opt_.polarity) {
+    for (std::size_t k = begin; k < end; ++k) {
+      const int x = ev.x[k], y = ev.y[k];
+      if (x >= width_ || y >= height_) {
+        ++skipped_;
+        continue;
+      }
+      double& tl = t_last_[static_cast<size_t>(y) * width_ + x];
+      if (ev.t[k] >= tl) tl = ev.t[k];
+    }
+    return;
+  }
   for (std::size_t k = begin; k < end; ++k) {
     const int x = ev.x[k], y = ev.y[k];
     if (x >= width_ || y >= height_) {
