@@ -180,7 +180,14 @@ StereoTrackerOptions StereoTrackerOptions::forImageWidth(int width) {
   o.min_distance = std::max(6.0, o.min_distance * s);
   const int win = static_cast<int>(std::lround(o.klt_window * s)) | 1;
   o.klt_window = std::clamp(win, 15, 101);  // within validate()'s range for any sensor
-  o.klt_levels = width >= 480 ? 3 : 2;
+  // Two levels above the base up to VGA: with the gyro's rotation prediction (and the stereo
+  // depth guess) the KLT starts within a few pixels, and a third level (80x60 at VGA, where a
+  // 21 px window covers a quarter of the image) made tracks worse, not longer (office s2 track
+  // report, the choice: temporal mean 1.353 -> 1.241 px; end to end on events, 10-15 s, auto
+  // init, 3 -> 2 levels: office s4/s5/s6 0.379/0.396/0.265 -> 0.364/0.345/0.246 %, street
+  // s4/s5/s6 0.119/0.119/0.183 -> 0.112/0.175/0.136 %) at a quarter more KLT cost. Wider
+  // sensors see the same motion as proportionally more pixels: one more level from 960 px.
+  o.klt_levels = width >= 960 ? 3 : 2;
   o.max_features = std::clamp(static_cast<int>(std::lround(o.max_features * s)), 60, 10000);
   return o;
 }

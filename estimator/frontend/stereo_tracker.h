@@ -46,7 +46,7 @@ struct StereoTrackerOptions {
   /// px, square. 21 rather than 15: time-surface patches are smooth ramps with little
   /// structure, and the larger window cut the office scene's stereo outliers by a sixth.
   int klt_window = 21;
-  int klt_levels = 3;  ///< pyramid levels above the base
+  int klt_levels = 2;  ///< pyramid levels above the base (forImageWidth: 3 from 960 px)
   int klt_iterations = 30;
   double klt_epsilon = 0.01;
   /// Forward-backward distance [px]. 0.5 rather than 1: the tracks that come back within 1 px
