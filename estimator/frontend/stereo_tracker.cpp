@@ -182,11 +182,13 @@ StereoTrackerOptions StereoTrackerOptions::forImageWidth(int width) {
   o.klt_window = std::clamp(win, 15, 101);  // within validate()'s range for any sensor
   // Two levels above the base up to VGA: with the gyro's rotation prediction (and the stereo
   // depth guess) the KLT starts within a few pixels, and a third level (80x60 at VGA, where a
-  // 21 px window covers a quarter of the image) made tracks worse, not longer (office s2 track
-  // report, the choice: temporal mean 1.353 -> 1.241 px; end to end on events, 10-15 s, auto
-  // init, 3 -> 2 levels: office s4/s5/s6 0.379/0.396/0.265 -> 0.364/0.345/0.246 %, street
-  // s4/s5/s6 0.119/0.119/0.183 -> 0.112/0.175/0.136 %) at a quarter more KLT cost. Wider
-  // sensors see the same motion as proportionally more pixels: one more level from 960 px.
+  // 21 px window covers a quarter of the image) did not make tracks longer or better (office s2
+  // track report, the choice: temporal mean 1.353 -> 1.241 px) for a third more KLT work. End
+  // to end on events (10-15 s, 3 -> 2 levels) it is a wash: auto init office s4/s5/s6
+  // 0.379/0.396/0.265 -> 0.364/0.345/0.246 %, street 0.119/0.119/0.183 -> 0.112/0.175/0.136 %;
+  // ground-truth init office 0.367/0.232/0.117 -> 0.321/0.324/0.126 %, street
+  // 0.068/0.080/0.066 -> 0.069/0.046/0.107 %. Wider sensors see the same motion as
+  // proportionally more pixels: one more level from 960 px.
   o.klt_levels = width >= 960 ? 3 : 2;
   o.max_features = std::clamp(static_cast<int>(std::lround(o.max_features * s)), 60, 10000);
   return o;
