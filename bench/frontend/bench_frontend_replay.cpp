@@ -12,6 +12,8 @@
 // Stages per frame, with esvio_run's front-end options for the rig (30 Hz, features and KLT
 // window scaled to the image width, gyro prediction on):
 //   ReplayAddEvents   recording one frame's events of both cameras in their time surfaces
+//   ReplayAddEventsCacheCold/D  the same with the caches flushed before each frame (as the
+//                     tracker and filter do in esvio_run), prefetch distance D (0: baseline)
 //   ReplayRender      rendering both 8-bit time-surface images
 //   ReplayFullFrame/1 EventFrontend::process for one frame (all of it: (a) + (b) of Table III),
 //                     frontend.threads = 1
@@ -139,6 +141,39 @@ void timeSurfaceBench(benchmark::State& state, bool record) {
 }
 
 void BM_ReplayAddEvents(benchmark::State& state) { timeSurfaceBench(state, true); }
+
+/// Recording as in esvio_run, where the tracker and the filter run between two frames and push
+/// the time surfaces out of cache: before each frame (untimed) a 64 MB buffer is written (an
+/// 8 MB one, 8x this machine's per-core L2, left the surfaces in the shared L3: no miss to
+/// hide). Argument: TimeSurface::setPrefetchDistance (0 = no prefetch,
+/// the baseline in the same binary).
+void BM_ReplayAddEventsCacheCold(benchmark::State& state) {
+  if (!ready(state)) return;
+  const Window& w = window();
+  std::array<TimeSurface, 2> ts{
+      TimeSurface(w.rig.cam[0].model.width(), w.rig.cam[0].model.height(), w.options.time_surface),
+      TimeSurface(w.rig.cam[1].model.width(), w.rig.cam[1].model.height(), w.options.time_surface)};
+  for (TimeSurface& s : ts) s.setPrefetchDistance(static_cast<int>(state.range(0)));
+  std::vector<uint64_t> evict(8 << 20);
+  size_t f = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    for (size_t k = 0; k < evict.size(); k += 8) evict[k] += k;
+    benchmark::DoNotOptimize(evict.data());
+    state.ResumeTiming();
+    for (int c = 0; c < 2; ++c)
+      ts[c].addEvents(w.events[c], f == 0 ? 0 : w.frame_end[f - 1][c], w.frame_end[f][c]);
+    benchmark::DoNotOptimize(ts[0].lastTime(0, 0));
+    if (++f == w.frame_t.size()) {
+      state.PauseTiming();
+      f = 0;
+      ts[0].reset();
+      ts[1].reset();
+      state.ResumeTiming();
+    }
+  }
+  counters(state);
+}
 void BM_ReplayRender(benchmark::State& state) { timeSurfaceBench(state, false); }
 
 /// Argument: frontend.threads (1: all on one core; 2: the right time surface on a second thread).
@@ -175,6 +210,17 @@ void BM_ReplayFullFrame(benchmark::State& state) {
 
 // Iterations: a multiple of the 45 frames of the default window.
 BENCHMARK(BM_ReplayAddEvents)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(90)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_ReplayAddEventsCacheCold)
+    ->Arg(0)
+    ->Arg(32)
+    ->Arg(64)
+    ->Arg(128)
+    ->Arg(256)
+    ->Arg(512)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(90)
     ->Repetitions(5)

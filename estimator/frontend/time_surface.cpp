@@ -29,6 +29,13 @@ TimeSurface::TimeSurface(int width, int height, const TimeSurfaceOptions& option
   lut_scale_ = kLutPerEta / opt_.eta;
 }
 
+void TimeSurface::setPrefetchDistance(int events) {
+  if (events < 0 || events > 4096)
+    throw std::invalid_argument("TimeSurface::setPrefetchDistance: 0..4096 events, got " +
+                                std::to_string(events));
+  prefetch_ = events;
+}
+
 void TimeSurface::reset() {
   std::fill(t_last_.begin(), t_last_.end(), -std::numeric_limits<double>::infinity());
   std::fill(p_last_.begin(), p_last_.end(), 0);
@@ -44,7 +51,16 @@ void TimeSurface::addEvents(const core::EventArray& ev, std::size_t begin, std::
   // memory access per event (the time and polarity arrays are 2.4 MB and 0.3 MB at VGA, far
   // from cache for events that land anywhere on the sensor).
   if (!opt_.polarity) {
+    // Each event's pixel is a cache miss once the tracker and the filter have run since the
+    // previous frame, and the misses are independent: asking for the line of the event
+    // prefetch_ places ahead keeps several in flight (bench_frontend_replay, cache-cold).
+    const std::size_t D = static_cast<std::size_t>(prefetch_);
+    const unsigned W = static_cast<unsigned>(width_), H = static_cast<unsigned>(height_);
     for (std::size_t k = begin; k < end; ++k) {
+      if (D > 0 && k + D < end) {
+        const unsigned px = ev.x[k + D], py = ev.y[k + D];
+        if (px < W && py < H) __builtin_prefetch(&t_last_[static_cast<size_t>(py) * W + px], 1);
+      }
       const int x = ev.x[k], y = ev.y[k];
       if (x >= width_ || y >= height_) {
         ++skipped_;

@@ -57,6 +57,10 @@ class TimeSurface {
   double lastTime(int x, int y) const { return t_last_[static_cast<size_t>(y) * width_ + x]; }
   std::size_t eventsSkipped() const { return skipped_; }
   void reset();
+  /// Software prefetch in addEvents (unsigned surface): the time of the event this many places
+  /// ahead is requested while the current one is recorded (0 = off, the benchmark's baseline).
+  /// The recorded times are the same for any distance.
+  void setPrefetchDistance(int events);
 
  private:
   int width_, height_;
@@ -66,6 +70,7 @@ class TimeSurface {
   std::vector<uint8_t> lut_;  ///< value of 255 exp(-a/eta) at a = (i + 0.5) eta / kLutPerEta
   double lut_scale_;          ///< entries per second of age
   std::size_t skipped_ = 0;
+  int prefetch_ = 128;  // best of 0-512 on office s2 (street s3 agrees; bench_frontend_replay)
 };
 
 }  // namespace esvio::frontend

@@ -134,6 +134,34 @@ TEST(TimeSurface, LookupMatchesExpWithinOneLevel) {
   }
 }
 
+TEST(TimeSurface, PrefetchChangesNoRecordedTime) {
+  // Unsorted times, repeated pixels and events outside the sensor (also among the prefetched
+  // ones): every distance records the same times and skips the same events as none.
+  std::mt19937 rng(9);
+  std::uniform_int_distribution<int> X(0, 70), Y(0, 50), P(0, 1);
+  std::uniform_real_distribution<double> T(0.0, 1.0);
+  core::EventArray ev;
+  for (int k = 0; k < 20000; ++k)
+    ev.push_back(core::Event{T(rng), static_cast<uint16_t>(X(rng)), static_cast<uint16_t>(Y(rng)),
+                             static_cast<int8_t>(P(rng) ? 1 : -1)});
+  TimeSurface ref(64, 48);
+  ref.setPrefetchDistance(0);
+  ref.addEvents(ev);
+  for (int d : {1, 7, 128, 4096}) {
+    TimeSurface ts(64, 48);
+    ts.setPrefetchDistance(d);
+    ts.addEvents(ev, 0, 12345);
+    ts.addEvents(ev, 12345, ev.size());
+    EXPECT_EQ(ts.eventsSkipped(), ref.eventsSkipped());
+    for (int y = 0; y < 48; ++y)
+      for (int x = 0; x < 64; ++x) ASSERT_EQ(ts.lastTime(x, y), ref.lastTime(x, y)) << d;
+  }
+  EXPECT_GT(ref.eventsSkipped(), 1000u);
+  TimeSurface ts(64, 48);
+  EXPECT_THROW(ts.setPrefetchDistance(-1), std::invalid_argument);
+  EXPECT_THROW(ts.setPrefetchDistance(5000), std::invalid_argument);
+}
+
 TEST(TimeSurface, BadOptionsNameTheField) {
   try {
     TimeSurface ts(10, 10, TimeSurfaceOptions{-1.0, false});
