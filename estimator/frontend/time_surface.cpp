@@ -1,6 +1,10 @@
 #include "estimator/frontend/time_surface.h"
 
 #include <cmath>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include <limits>
 #include <stdexcept>
 
@@ -23,9 +27,10 @@ TimeSurface::TimeSurface(int width, int height, const TimeSurfaceOptions& option
   p_last_.assign(t_last_.size(), 0);
   // Table up to the age where 255 e^-a rounds to 0, i.e. a > ln(510) eta.
   const int n = static_cast<int>(std::ceil(std::log(510.0) * kLutPerEta)) + 1;
-  lut_.resize(n);
+  lut_.resize(n + 1);  // + a sentinel 0 for ages >= n (render's vector path clamps to n)
   for (int i = 0; i < n; ++i)
     lut_[i] = static_cast<uint8_t>(std::lround(255.0 * std::exp(-(i + 0.5) / kLutPerEta)));
+  lut_[n] = 0;
   lut_scale_ = kLutPerEta / opt_.eta;
 }
 
@@ -87,14 +92,34 @@ void TimeSurface::addEvents(const core::EventArray& ev, std::size_t begin, std::
 
 void TimeSurface::render(double t, cv::Mat* image) const {
   image->create(height_, width_, CV_8UC1);
-  const int n = static_cast<int>(lut_.size());
+  const int n = static_cast<int>(lut_.size()) - 1;  // entries before the sentinel
   const uint8_t* lut = lut_.data();
   // Age in table entries: idx = (t - t_last) * scale; t_last = -inf gives +inf, > n.
   for (int y = 0; y < height_; ++y) {
     uint8_t* row = image->ptr<uint8_t>(y);
     const double* tl = t_last_.data() + static_cast<size_t>(y) * width_;
     if (!opt_.polarity) {
-      for (int x = 0; x < width_; ++x) {
+      int x = 0;
+#if defined(__SSE2__)
+      // Two ages per register: clamped to [0, n] in double (so +inf and ages past the table
+      // become n, the sentinel 0) before the truncating conversion, which then equals the
+      // scalar loop's static_cast<int> on every pixel.
+      const __m128d vt = _mm_set1_pd(t), vs = _mm_set1_pd(lut_scale_), vzero = _mm_setzero_pd(),
+                    vn = _mm_set1_pd(static_cast<double>(n));
+      alignas(16) int32_t idx[4];
+      for (; x + 4 <= width_; x += 4) {
+        const __m128d a0 = _mm_mul_pd(_mm_sub_pd(vt, _mm_loadu_pd(tl + x)), vs);
+        const __m128d a1 = _mm_mul_pd(_mm_sub_pd(vt, _mm_loadu_pd(tl + x + 2)), vs);
+        const __m128i i0 = _mm_cvttpd_epi32(_mm_min_pd(_mm_max_pd(a0, vzero), vn));
+        const __m128i i1 = _mm_cvttpd_epi32(_mm_min_pd(_mm_max_pd(a1, vzero), vn));
+        _mm_store_si128(reinterpret_cast<__m128i*>(idx), _mm_unpacklo_epi64(i0, i1));
+        row[x] = lut[idx[0]];
+        row[x + 1] = lut[idx[1]];
+        row[x + 2] = lut[idx[2]];
+        row[x + 3] = lut[idx[3]];
+      }
+#endif
+      for (; x < width_; ++x) {
         const double a = (t - tl[x]) * lut_scale_;
         row[x] = a < n ? lut[a > 0.0 ? static_cast<int>(a) : 0] : 0;
       }

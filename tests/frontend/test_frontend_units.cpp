@@ -134,6 +134,41 @@ TEST(TimeSurface, LookupMatchesExpWithinOneLevel) {
   }
 }
 
+TEST(TimeSurface, RenderEqualsItsTableDefinitionOnEveryPixel) {
+  // The table's definition (time_surface.h): age a = (t - t_last) / eta * 1024 entries, value
+  // round(255 exp(-(floor(a) + 0.5) / 1024)) for 0 <= a < n = ceil(1024 ln 510) + 1, 0 beyond;
+  // a future event counts as age 0. On a 37-wide image (the 4-wide loop's remainder too), with
+  // pixels that never fired, future events and ages on both sides of every table boundary.
+  const int W = 37, H = 9;
+  const double eta = 0.025, t = 2.0;
+  TimeSurfaceOptions o;
+  o.eta = eta;
+  TimeSurface ts(W, H, o);
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> age(-0.01, 7.0 * eta);
+  core::EventArray ev;
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x)
+      if ((x + y) % 5 != 0) ev.push_back(core::Event{t - age(rng), static_cast<uint16_t>(x),
+                                                     static_cast<uint16_t>(y), 1});
+  ts.addEvents(ev);
+  const cv::Mat img = ts.render(t);
+  const int n = static_cast<int>(std::ceil(std::log(510.0) * 1024)) + 1;
+  int lit = 0, dark = 0;
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const double tl = ts.lastTime(x, y);
+      const double a = std::max(0.0, (t - tl) * (1024 / eta));
+      const int want =
+          a < n ? static_cast<int>(std::lround(255.0 * std::exp(-(std::floor(a) + 0.5) / 1024)))
+                : 0;
+      ASSERT_EQ(img.at<uint8_t>(y, x), want) << x << "," << y;
+      (want > 0 ? lit : dark) += 1;
+    }
+  EXPECT_GT(lit, 200);
+  EXPECT_GT(dark, 60);  // never fired (1 in 5) and older than the table
+}
+
 TEST(TimeSurface, PrefetchChangesNoRecordedTime) {
   // Unsorted times, repeated pixels and events outside the sensor (also among the prefetched
   // ones): every distance records the same times and skips the same events as none.
