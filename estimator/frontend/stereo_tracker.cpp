@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cmath>
 #include <future>
+#include <latch>
 #include <limits>
 #include <stdexcept>
 
@@ -252,28 +253,44 @@ bool StereoTracker::stereoDepth(const core::Vec2& xn0, const core::Vec2& xn1, do
 }
 
 TrackedFrame StereoTracker::track(double t, const cv::Mat& left, const cv::Mat& right) {
-  beginFrame(t, left, right);
   if (threads_ == 1) {
+    beginFrame(t, left, right);
     trackTemporal();
     detectNew();
     matchStereo();
     return endFrame();
   }
-  // Two threads. The corner response needs only the working left image and the right pyramid
-  // only the right one: both are ready after beginFrame and untouched by the temporal KLT, so
-  // the second thread makes them and then joins the temporal KLT, chunk by chunk. The futures'
-  // destructors wait if anything throws, and what their lambdas use is declared before them.
+  // Two threads. The second one builds the left pyramid and starts the temporal KLT, while
+  // this one makes the right working image, the right pyramid and the detector's corner response
+  // (none touches what the others read or write) and then joins the KLT, chunk by chunk, once
+  // the left pyramid is there. The futures' destructors wait if anything throws, and what their
+  // lambdas use is declared before them; the latch is counted down however the pyramid step
+  // ends, and a pyramid that was not built stops this thread's KLT (side.get() then rethrows).
+  startFrame(t, left, right);
   {
     KltBatch temporal;
     const bool has_temporal = beginTemporal(&temporal);
     ChunkQueue queue(has_temporal ? temporal.p0.size() : 0, kKltChunk);
     const auto klt = [this, &temporal](size_t b, size_t e) { temporalKlt(&temporal, b, e); };
-    std::future<void> side = std::async(std::launch::async, [this, &queue, &klt] {
-      cornerResponse();
-      if (opt_.stereo) buildPyramid(work_[1], &right_pyr_);
+    std::latch left_pyramid(1);
+    std::atomic<bool> left_pyramid_built{false};
+    std::future<void> side = std::async(std::launch::async, [&] {
+      struct CountDown {
+        std::latch& l;
+        ~CountDown() { l.count_down(); }
+      };
+      {
+        CountDown done{left_pyramid};
+        buildPyramid(work_[0], &cur_pyr_);
+        left_pyramid_built = true;
+      }
       queue.work(klt);
     });
-    queue.work(klt);
+    prepareWorking(1, right);
+    if (opt_.stereo) buildPyramid(work_[1], &right_pyr_);
+    cornerResponse();
+    left_pyramid.wait();
+    if (left_pyramid_built) queue.work(klt);
     side.get();
     if (has_temporal) finishTemporal(temporal);
   }
@@ -305,21 +322,30 @@ TrackedFrame StereoTracker::track(double t, const cv::Mat& left, const cv::Mat& 
 }
 
 void StereoTracker::beginFrame(double t, const cv::Mat& left, const cv::Mat& right) {
+  startFrame(t, left, right);
+  prepareWorking(1, right);
+  buildPyramid(work_[0], &cur_pyr_);
+}
+
+void StereoTracker::startFrame(double t, const cv::Mat& left, const cv::Mat& right) {
   for (int i = 0; i < 2; ++i) {
     const cv::Mat& raw = i == 0 ? left : right;
     if (raw.type() != CV_8UC1 || raw.cols != geom_[i].width() || raw.rows != geom_[i].height())
       throw std::invalid_argument("StereoTracker::track: " + std::string(i ? "right" : "left") +
                                   " image must be CV_8UC1 of the camera's size");
-    geom_[i].toWorking(raw, &work_[i]);
-    if (opt_.smoothing_kernel > 1)
-      cv::GaussianBlur(work_[i], work_[i], cv::Size(opt_.smoothing_kernel, opt_.smoothing_kernel),
-                       0);
   }
+  prepareWorking(0, left);
   t_ = t;
   ++frame_;
   stats_ = TrackerStats{};
   response_ready_ = right_pyr_ready_ = false;
-  buildPyramid(work_[0], &cur_pyr_);
+}
+
+void StereoTracker::prepareWorking(int cam, const cv::Mat& raw) {
+  geom_[cam].toWorking(raw, &work_[cam]);
+  if (opt_.smoothing_kernel > 1)
+    cv::GaussianBlur(work_[cam], work_[cam],
+                     cv::Size(opt_.smoothing_kernel, opt_.smoothing_kernel), 0);
 }
 
 void StereoTracker::cornerResponse() {

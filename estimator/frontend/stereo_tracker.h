@@ -176,6 +176,11 @@ class StereoTracker {
     cv::Point2f birth_uv;  ///< position at detection
   };
   void refineOnAnchors(std::vector<Track>* tracks, float err_limit);
+  /// beginFrame in parts, so that track() can make the right image on a second thread: the
+  /// checks of both images, the left working image and the frame's bookkeeping; one camera's
+  /// working image (undistorted, smoothed).
+  void startFrame(double t, const cv::Mat& left, const cv::Mat& right);
+  void prepareWorking(int cam, const cv::Mat& raw);
   void buildPyramid(const cv::Mat& work, std::vector<cv::Mat>* pyr) const;
   /// The detector's Shi-Tomasi response of the working left image into corners_
   /// (response_ready_ after it).
