@@ -110,20 +110,35 @@ void counters(benchmark::State& state) {
   state.counters["events_per_s_per_cam"] = window().rate_per_camera;
 }
 
-/// Time-surface work frame after frame: recording (and with `render`, rendering only).
-void timeSurfaceBench(benchmark::State& state, bool record) {
+/// Time-surface work frame after frame. kRecord: recording; kRender: rendering only (the
+/// recording untimed); kRecordCacheCold: recording as in esvio_run, where the tracker and the
+/// filter run between two frames and push the time surfaces out of cache: before each frame
+/// (untimed) a 64 MB buffer is written (an 8 MB one, 8x this machine's per-core L2, left the
+/// surfaces in the shared L3: no miss to hide), with the benchmark's argument as
+/// TimeSurface::setPrefetchDistance (0 = no prefetch, the baseline in the same binary).
+enum class SurfaceStage { kRecord, kRender, kRecordCacheCold };
+void timeSurfaceBench(benchmark::State& state, SurfaceStage stage) {
   if (!ready(state)) return;
   const Window& w = window();
   std::array<TimeSurface, 2> ts{
       TimeSurface(w.rig.cam[0].model.width(), w.rig.cam[0].model.height(), w.options.time_surface),
       TimeSurface(w.rig.cam[1].model.width(), w.rig.cam[1].model.height(), w.options.time_surface)};
+  const bool cold = stage == SurfaceStage::kRecordCacheCold;
+  if (cold)
+    for (TimeSurface& s : ts) s.setPrefetchDistance(static_cast<int>(state.range(0)));
+  std::vector<uint64_t> evict(cold ? 8 << 20 : 0);
   std::array<cv::Mat, 2> img;
   size_t f = 0;
   for (auto _ : state) {
-    if (!record) state.PauseTiming();
+    if (stage != SurfaceStage::kRecord) state.PauseTiming();
+    if (cold) {
+      for (size_t k = 0; k < evict.size(); k += 8) evict[k] += k;
+      benchmark::DoNotOptimize(evict.data());
+      state.ResumeTiming();
+    }
     for (int c = 0; c < 2; ++c)
       ts[c].addEvents(w.events[c], f == 0 ? 0 : w.frame_end[f - 1][c], w.frame_end[f][c]);
-    if (!record) {
+    if (stage == SurfaceStage::kRender) {
       state.ResumeTiming();
       for (int c = 0; c < 2; ++c) ts[c].render(w.frame_t[f], &img[c]);
       benchmark::DoNotOptimize(img[0].data);
@@ -140,41 +155,13 @@ void timeSurfaceBench(benchmark::State& state, bool record) {
   counters(state);
 }
 
-void BM_ReplayAddEvents(benchmark::State& state) { timeSurfaceBench(state, true); }
-
-/// Recording as in esvio_run, where the tracker and the filter run between two frames and push
-/// the time surfaces out of cache: before each frame (untimed) a 64 MB buffer is written (an
-/// 8 MB one, 8x this machine's per-core L2, left the surfaces in the shared L3: no miss to
-/// hide). Argument: TimeSurface::setPrefetchDistance (0 = no prefetch,
-/// the baseline in the same binary).
-void BM_ReplayAddEventsCacheCold(benchmark::State& state) {
-  if (!ready(state)) return;
-  const Window& w = window();
-  std::array<TimeSurface, 2> ts{
-      TimeSurface(w.rig.cam[0].model.width(), w.rig.cam[0].model.height(), w.options.time_surface),
-      TimeSurface(w.rig.cam[1].model.width(), w.rig.cam[1].model.height(), w.options.time_surface)};
-  for (TimeSurface& s : ts) s.setPrefetchDistance(static_cast<int>(state.range(0)));
-  std::vector<uint64_t> evict(8 << 20);
-  size_t f = 0;
-  for (auto _ : state) {
-    state.PauseTiming();
-    for (size_t k = 0; k < evict.size(); k += 8) evict[k] += k;
-    benchmark::DoNotOptimize(evict.data());
-    state.ResumeTiming();
-    for (int c = 0; c < 2; ++c)
-      ts[c].addEvents(w.events[c], f == 0 ? 0 : w.frame_end[f - 1][c], w.frame_end[f][c]);
-    benchmark::DoNotOptimize(ts[0].lastTime(0, 0));
-    if (++f == w.frame_t.size()) {
-      state.PauseTiming();
-      f = 0;
-      ts[0].reset();
-      ts[1].reset();
-      state.ResumeTiming();
-    }
-  }
-  counters(state);
+void BM_ReplayAddEvents(benchmark::State& state) {
+  timeSurfaceBench(state, SurfaceStage::kRecord);
 }
-void BM_ReplayRender(benchmark::State& state) { timeSurfaceBench(state, false); }
+void BM_ReplayAddEventsCacheCold(benchmark::State& state) {
+  timeSurfaceBench(state, SurfaceStage::kRecordCacheCold);
+}
+void BM_ReplayRender(benchmark::State& state) { timeSurfaceBench(state, SurfaceStage::kRender); }
 
 /// Argument: frontend.threads (1: all on one core; 2: the right time surface on a second thread).
 void BM_ReplayFullFrame(benchmark::State& state) {
