@@ -45,6 +45,19 @@ Percentiles percentiles(std::vector<double> v) {
   return p;
 }
 
+bool visibleProjection(const core::CameraModel& model, const core::Vec3& p_inC, core::Vec2* uv) {
+  if (!model.project(p_inC, uv)) return false;
+  if (!(uv->x() >= 0.0 && uv->y() >= 0.0 && uv->x() <= model.width() - 1.0 &&
+        uv->y() <= model.height() - 1.0))
+    return false;
+  // Far off axis a polynomial lens model folds back (the distorted radius shrinks again), and a
+  // point outside the field of view lands inside the image; the inverse then finds the inner
+  // radius, not the point's.
+  const core::Vec2 xn_true = p_inC.head<2>() / p_inC.z();
+  core::Vec2 xn;
+  return model.undistort(*uv, &xn) && (xn - xn_true).norm() <= 1e-6 * (1.0 + xn_true.norm());
+}
+
 bool depthAt(const cv::Mat& depth, const core::Vec2& uv, double edge_ratio, double* z,
              int edge_radius) {
   if (!std::isfinite(uv.x()) || !std::isfinite(uv.y())) return false;
@@ -99,9 +112,11 @@ void TrackEvaluator::addFrame(const TrackedFrame& f, const std::array<core::Pose
       it = landmark_.emplace(feat.id, lm).first;
     } else if (it->second.valid) {
       core::Vec2 uv;
-      if (rig_.cam[0].model.project(T_WtoC0 * it->second.p_inW, &uv)) {
+      if (visibleProjection(rig_.cam[0].model, T_WtoC0 * it->second.p_inW, &uv)) {
         temporal_.push_back((uv - feat.uv[0]).norm());
         temporal_by_age_[temporalAgeBin(feat.age)].push_back(temporal_.back());
+      } else {
+        ++temporal_out_of_view_;
       }
     }
     if (feat.has_right) {
@@ -109,9 +124,13 @@ void TrackEvaluator::addFrame(const TrackedFrame& f, const std::array<core::Pose
       core::Vec2 xn, uv1;
       double z = 0;
       if (rig_.cam[0].model.undistort(feat.uv[0], &xn) &&
-          depthAt(depth_left, feat.uv[0], opt_.depth_edge_ratio, &z, opt_.edge_radius) &&
-          rig_.cam[1].model.project(T_C0toC1 * core::Vec3(xn.x() * z, xn.y() * z, z), &uv1))
-        stereo_.push_back((uv1 - feat.uv[1]).norm());
+          depthAt(depth_left, feat.uv[0], opt_.depth_edge_ratio, &z, opt_.edge_radius)) {
+        if (visibleProjection(rig_.cam[1].model, T_C0toC1 * core::Vec3(xn.x() * z, xn.y() * z, z),
+                              &uv1))
+          stereo_.push_back((uv1 - feat.uv[1]).norm());
+        else
+          ++stereo_out_of_view_;
+      }
     }
   }
 }
@@ -134,6 +153,8 @@ TrackQuality TrackEvaluator::summary() const {
   q.tracks = length_.size();
   q.features_per_frame = frames_ ? static_cast<double>(features_) / frames_ : 0.0;
   q.no_truth = no_truth_;
+  q.temporal_out_of_view = temporal_out_of_view_;
+  q.stereo_out_of_view = stereo_out_of_view_;
   return q;
 }
 

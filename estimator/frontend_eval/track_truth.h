@@ -69,7 +69,18 @@ struct TrackQuality {
   std::size_t frames = 0;
   std::size_t tracks = 0;
   std::size_t no_truth = 0;        ///< detections without ground truth (depth edge / no surface)
+  /// Samples not scored because the true point is not in view (visibleProjection): a temporal
+  /// sample whose landmark has left the image while the track goes on (a track on something
+  /// else), a right match whose true point is outside the right image. Scoring them would
+  /// measure the lens model far outside its field of view (errors of 10^5 px were seen).
+  std::size_t temporal_out_of_view = 0;
+  std::size_t stereo_out_of_view = 0;
 };
+
+/// The pixel of a camera-frame point when it is in view: in front of the camera, inside the
+/// image, and where the lens model is one-to-one (the undistorted pixel gives the point's
+/// direction back to 1e-6).
+bool visibleProjection(const core::CameraModel& model, const core::Vec3& p_inC, core::Vec2* uv);
 
 /// Depth at a raw pixel (bilinear in a CV_32FC1 depth image), false at depth edges, near the
 /// image border or where no surface is hit (non-finite or non-positive depth).
@@ -105,6 +116,7 @@ class TrackEvaluator {
   std::vector<double> temporal_, stereo_;
   std::array<std::vector<double>, kTemporalAgeBinCount> temporal_by_age_;  ///< temporal_ by bin
   std::size_t frames_ = 0, features_ = 0, right_ = 0, no_truth_ = 0;
+  std::size_t temporal_out_of_view_ = 0, stereo_out_of_view_ = 0;
 };
 
 }  // namespace esvio::frontend::truth

@@ -147,6 +147,41 @@ TEST(TrackTruth, FeaturesDetectedOnDepthEdgesAreCountedNotScored) {
   EXPECT_EQ(ev.summary().no_truth, 1u);
 }
 
+TEST(TrackTruth, TracksWhosePointLeftTheViewAreCountedNotScored) {
+  // A point 2 m ahead near the image's right edge (u = 180); the camera then moves 0.5 m to the
+  // left, so the point is at u = 205, beyond the border (199), while the tracker still reports
+  // the feature inside.
+  cv::Mat depth(kH, kW, CV_32FC1, cv::Scalar(kZ));
+  truth::TrackEvaluator ev(rig());
+  TrackedFrame f0;
+  f0.features = {feature(3, 1, {180.0, 50.0}), feature(4, 1, {60.0, 50.0})};
+  ev.addFrame(f0, poses(core::Vec3::Zero()), depth);
+  TrackedFrame f1;
+  f1.features = {feature(3, 2, {190.0, 50.0}), feature(4, 2, {70.0, 50.0})};
+  ev.addFrame(f1, poses(core::Vec3(-0.5, 0, 0)), depth);
+  // Feature 4's point is at 60 + 25 = 85 px: scored (error 15 px); feature 3's at 205 px: not.
+  ASSERT_EQ(ev.temporalErrors().size(), 1u);
+  EXPECT_NEAR(ev.temporalErrors()[0], 15.0, 1e-9);
+  EXPECT_EQ(ev.summary().temporal_out_of_view, 1u);
+  EXPECT_EQ(ev.summary().temporal_error.n, 1u);
+}
+
+TEST(TrackTruth, ProjectionIsVisibleOnlyWhereTheLensModelIsOneToOne) {
+  // Strong barrel distortion (k1 = -0.4): the distorted radius r (1 + k1 r^2) peaks at
+  // r = 1 / sqrt(3 |k1|) = 0.913 and folds back, so a point far off axis lands inside the image.
+  const core::CameraModel m(640, 480, core::Vec4(300, 300, 319.5, 239.5),
+                            core::DistortionModel::kRadTan, core::Vec4(-0.4, 0, 0, 0));
+  core::Vec2 uv;
+  EXPECT_TRUE(truth::visibleProjection(m, core::Vec3(0.3, 0.1, 1.0), &uv));
+  const core::Vec3 folded(1.6, 0.0, 1.0);  // r = 1.6: r_d = 1.6 (1 - 0.4 * 2.56) = -0.038
+  ASSERT_TRUE(m.project(folded, &uv));
+  EXPECT_GT(uv.x(), 0.0);
+  EXPECT_LT(uv.x(), 639.0);  // inside the image ...
+  EXPECT_FALSE(truth::visibleProjection(m, folded, &uv));  // ... but not where the point is
+  EXPECT_FALSE(truth::visibleProjection(m, core::Vec3(0.0, 0.0, -1.0), &uv));  // behind
+  EXPECT_FALSE(truth::visibleProjection(m, core::Vec3(2.0, 0.0, 1.0), &uv));   // r_d < 0: outside
+}
+
 TEST(TrackTruth, BadInputThrowsNamingTheProblem) {
   truth::TruthOptions o;
   o.stereo_tolerance = 0.0;

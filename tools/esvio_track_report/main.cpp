@@ -358,6 +358,8 @@ int main(int argc, char** argv) {
                                                       fmt(q.stereo_error.max));
       row("stereo samples", std::to_string(q.stereo_error.n));
       row("detections without truth (depth edge)", std::to_string(q.no_truth));
+      row("samples not scored: true point out of view (temporal / stereo)",
+          std::to_string(q.temporal_out_of_view) + " / " + std::to_string(q.stereo_out_of_view));
     }
     row("stereo match ratio", fmt(q.stereo_ratio));
     row("track length mean [frames]", fmt(q.track_length.mean, 2));
@@ -437,6 +439,8 @@ int main(int argc, char** argv) {
                      {"stereo_epipolar", lost.stereo_lost_epipolar},
                      {"stereo_depth", lost.stereo_lost_depth}};
       j["no_truth"] = q.no_truth;
+      j["out_of_view"] = {{"temporal", q.temporal_out_of_view},
+                          {"stereo", q.stereo_out_of_view}};
       j["gyro_prediction"] = {{"enabled", fo.gyro_prediction},
                               {"frames_with", fe.framesWithGyroPrior()},
                               {"frames_without", fe.framesWithoutGyroPrior()}};
