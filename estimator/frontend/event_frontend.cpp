@@ -153,8 +153,11 @@ std::vector<TrackedFrame> EventFrontend::process(const core::EventArray& left,
     }
     left_since_frame_ += static_cast<long>(left.size() - cur[0]);
   }
-  timed(
-      [&] { forBothCameras([&](int i) { advance(i, std::numeric_limits<double>::infinity()); }); });
+  // The events after the last frame (none when the caller cut the batch at the frame time).
+  if (cur[0] < left.size() || cur[1] < right.size())
+    timed([&] {
+      forBothCameras([&](int i) { advance(i, std::numeric_limits<double>::infinity()); });
+    });
   return frames;
 }
 

@@ -342,10 +342,13 @@ void StereoTracker::startFrame(double t, const cv::Mat& left, const cv::Mat& rig
 }
 
 void StereoTracker::prepareWorking(int cam, const cv::Mat& raw) {
+  const cv::Size k(opt_.smoothing_kernel, opt_.smoothing_kernel);
+  if (!geom_[cam].undistorts() && opt_.smoothing_kernel > 1) {
+    cv::GaussianBlur(raw, work_[cam], k, 0);  // the same as a copy blurred in place
+    return;
+  }
   geom_[cam].toWorking(raw, &work_[cam]);
-  if (opt_.smoothing_kernel > 1)
-    cv::GaussianBlur(work_[cam], work_[cam],
-                     cv::Size(opt_.smoothing_kernel, opt_.smoothing_kernel), 0);
+  if (opt_.smoothing_kernel > 1) cv::GaussianBlur(work_[cam], work_[cam], k, 0);
 }
 
 void StereoTracker::cornerResponse() {
@@ -498,7 +501,9 @@ void StereoTracker::detectNew() {
   const int want = opt_.max_features - static_cast<int>(tracks_.size());
   if (want <= 0) return;
   const int w = work_[0].cols, h = work_[0].rows;
-  cv::Mat mask(h, w, CV_8UC1, cv::Scalar(0));
+  mask_.create(h, w, CV_8UC1);  // reused: no image-sized allocation per frame
+  mask_.setTo(0);
+  cv::Mat& mask = mask_;
   const int b = opt_.border;
   if (w - 2 * b <= 0 || h - 2 * b <= 0) return;
   mask(cv::Rect(b, b, w - 2 * b, h - 2 * b)).setTo(255);

@@ -216,6 +216,7 @@ class StereoTracker {
   double t_ = 0.0;
   std::array<cv::Mat, 2> work_;
   ShiTomasiResponse corners_;  ///< the detector's response
+  cv::Mat mask_;               ///< the detector's mask (tracked features excluded)
   int threads_ = 1;
   bool response_ready_ = false;   ///< corners_ is this frame's
   bool right_pyr_ready_ = false;  ///< right_pyr_ is this frame's
