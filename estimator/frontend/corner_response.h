@@ -7,9 +7,8 @@
 // the same reflect-101 borders, so thresholds and responses read the same. It differs from
 // OpenCV's only in rounding (below 1e-6 of the image's maximum response; tested).
 //
-// Why not OpenCV's: on this project's time surfaces cv::cornerMinEigenVal + cv::minMaxLoc +
-// cv::dilate cost 2.3-2.7 ms per VGA image in esvio_run, the largest single item of a frame's
-// tracking. Here the derivatives and window sums stay in integers (exact), one pass writes the
+// Why not OpenCV's: cv::cornerMinEigenVal + cv::minMaxLoc + cv::dilate cost 1.6 ms per VGA
+// time surface (bench_frontend's baseline, one thread), against 0.5 ms here. Here the derivatives and window sums stay in integers (exact), one pass writes the
 // response and its maximum, and the 3x3 non-maximum test is done only where a caller asks
 // (a candidate above threshold), not as a dilation of the whole image.
 #include <opencv2/core.hpp>
