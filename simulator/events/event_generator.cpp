@@ -187,7 +187,8 @@ inline float bicubic(const float* img, int w, int h, float x, float y) {
 
 void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv::Mat& L1m,
                                 const cv::Mat& d1m, const cv::Mat& intensity1, double sample_px,
-                                int max_samples, double t, core::EventArray* out) {
+                                int max_samples, double t, core::EventArray* out,
+                                const cv::Mat* H0m, const cv::Mat* H1m) {
   checkImage(intensity1);
   if (!initialized_) throw std::logic_error("EventGenerator::stepWarped before reset");
   if (!(t > t_)) throw std::invalid_argument("EventGenerator: time must increase");
@@ -199,6 +200,16 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
   check(L1m, CV_32FC1, "L1");
   check(d0m, CV_32FC2, "d0");
   check(d1m, CV_32FC2, "d1");
+  const bool half = H0m != nullptr || H1m != nullptr;
+  const int hw = 2 * width_ - 1, hh = 2 * height_ - 1;
+  if (half) {
+    if (!H0m || !H1m) throw std::invalid_argument("EventGenerator::stepWarped: H0 without H1");
+    for (const cv::Mat* H : {H0m, H1m})
+      if (H->type() != CV_32FC1 || H->cols != hw || H->rows != hh || !H->isContinuous())
+        throw std::invalid_argument("EventGenerator::stepWarped: bad half-pixel image");
+  }
+  const float* H0 = half ? H0m->ptr<float>() : nullptr;
+  const float* H1 = half ? H1m->ptr<float>() : nullptr;
   if (!(sample_px > 0.0) || max_samples < 1)
     throw std::invalid_argument("EventGenerator::stepWarped: sample_px must be > 0, max_samples >= 1");
   const double t0 = t_, dt = t - t_;
@@ -227,11 +238,31 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
   const bool can_skip = !lowpass && std::isfinite(r_f) && r_f <= 63.0f;
   const int R = can_skip ? static_cast<int>(std::ceil(r_f)) + 1 : 1;
   const cv::Mat window = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * R + 1, 2 * R + 1));
+  // With half-pixel images a lookup within R - 1 px of x reads half pixels within 2 R - 1 of
+  // (2x, 2y); those lie in the 3 x 3 half-pixel blocks around (2x', 2y') of the pixels x'
+  // within R of x: the range is taken per block first, then over the window as without them.
+  auto blockRange = [&](const cv::Mat& H, bool max) {
+    cv::Mat e, out(height_, width_, CV_32FC1);
+    const cv::Mat k3 = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3));
+    if (max)
+      cv::dilate(H, e, k3, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+    else
+      cv::erode(H, e, k3, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+    for (int y = 0; y < height_; ++y)
+      for (int x = 0; x < width_; ++x) out.at<float>(y, x) = e.at<float>(2 * y, 2 * x);
+    return out;
+  };
   cv::Mat lo0, hi0, lo1, hi1;
-  cv::erode(L0m, lo0, window, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
-  cv::dilate(L0m, hi0, window, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
-  cv::erode(L1m, lo1, window, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
-  cv::dilate(L1m, hi1, window, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+  if (can_skip) {
+    cv::erode(half ? blockRange(*H0m, false) : L0m, lo0, window, cv::Point(-1, -1), 1,
+              cv::BORDER_REPLICATE);
+    cv::dilate(half ? blockRange(*H0m, true) : L0m, hi0, window, cv::Point(-1, -1), 1,
+               cv::BORDER_REPLICATE);
+    cv::erode(half ? blockRange(*H1m, false) : L1m, lo1, window, cv::Point(-1, -1), 1,
+              cv::BORDER_REPLICATE);
+    cv::dilate(half ? blockRange(*H1m, true) : L1m, hi1, window, cv::Point(-1, -1), 1,
+               cv::BORDER_REPLICATE);
+  }
   const float* plo0 = lo0.ptr<float>();
   const float* phi0 = hi0.ptr<float>();
   const float* plo1 = lo1.ptr<float>();
@@ -265,8 +296,12 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
           Lk = L1[i];
         } else {
           const float a = static_cast<float>(k) / static_cast<float>(n);
-          const float s0 = bicubic(L0, width_, height_, x - a * d0x, y - a * d0y);
-          const float s1 = bicubic(L1, width_, height_, x + (1 - a) * d1x, y + (1 - a) * d1y);
+          const float s0 =
+              half ? bicubic(H0, hw, hh, 2 * (x - a * d0x), 2 * (y - a * d0y))
+                   : bicubic(L0, width_, height_, x - a * d0x, y - a * d0y);
+          const float s1 =
+              half ? bicubic(H1, hw, hh, 2 * (x + (1 - a) * d1x), 2 * (y + (1 - a) * d1y))
+                   : bicubic(L1, width_, height_, x + (1 - a) * d1x, y + (1 - a) * d1y);
           Lk = (1 - a) * s0 + a * s1;
         }
         if (lowpass) Lk = Lprev + fc_decay * (Lk - Lprev);

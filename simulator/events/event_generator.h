@@ -63,9 +63,17 @@ class EventGenerator {
   /// linear in time between samples, as in step(). The
   /// pixel state must be that of L0 (after reset()/step()/stepWarped() on the render at t_).
   /// `intensity1` drives the low-pass cut-off. Output as step().
+  ///
+  /// H0, H1 (optional, both or neither): the log of the renders' half-pixel images
+  /// (render::RenderResult::intensity_half, (2 height - 1) x (2 width - 1)). With them the warped
+  /// lookups read the pixel-sized box average at the shifted position from the half-pixel grid
+  /// instead of interpolating L0 / L1, whose pixels are already box averages: a cubic through
+  /// box-filtered samples loses the texture between them, so that warped pixels fire fewer and
+  /// later events the further renders are apart (simulator/README.md, fidelity).
   void stepWarped(const cv::Mat& L0, const cv::Mat& d0, const cv::Mat& L1, const cv::Mat& d1,
                   const cv::Mat& intensity1, double sample_px, int max_samples, double t,
-                  core::EventArray* out);
+                  core::EventArray* out, const cv::Mat* H0 = nullptr,
+                  const cv::Mat* H1 = nullptr);
 
   /// L = log(log_eps + max(I, 0)) in single precision (cv::log: SIMD polynomial; measured error
   /// against std::log in double < 1e-6 log units on [0, 1], test LogImageMatchesStdLog), i.e.

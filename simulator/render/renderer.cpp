@@ -174,6 +174,9 @@ struct Renderer::UndistortMap {
   int width = 0, height = 0;  ///< of the undistorted (virtual pinhole) image
   core::Vec4 F = core::Vec4::Zero();
   cv::Mat map;  ///< CV_32FC2 per output pixel: position in the virtual image, NaN = none
+  /// With fine_resampling: CV_32FC2 per half output pixel ((2h - 1) x (2w - 1)): position in
+  /// the virtual image's half-pixel grid (twice the virtual pixel position), NaN = none.
+  cv::Mat map_half;
 };
 
 Renderer::Renderer(std::shared_ptr<GlContext> context, const Scene& scene,
@@ -353,12 +356,55 @@ inline float planeDepth(const cv::Vec4f& plane, float z_sample, double xn, doubl
 
 struct Renderer::Samples {
   cv::Mat intensity;  ///< CV_32FC1
+  cv::Mat half;       ///< CV_32FC1 (2h - 1) x (2w - 1) when asked for, else empty
   cv::Mat depth;      ///< CV_32FC1, +inf = none
   cv::Mat plane;      ///< CV_32FC4 (n, d) of the representative sample
 };
 
+namespace {
+// Box averages of k x k fine samples (k even) starting at every (k/2)-th fine sample: the
+// footprint of an output pixel centred at each half output pixel. Fine sample i covers output
+// coordinates centred at (i + 0.5) / k - 0.5, so the box starting at fine (k/2) i is centred at
+// ((k/2) i + k/2) / k - 0.5 = i / 2. Summed in float in a fixed order (deterministic).
+void halfPixelBoxes(const cv::Mat& fine, int k, int width, int height, cv::Mat* half) {
+  const int s = k / 2, hw = 2 * width - 1, hh = 2 * height - 1;
+  cv::Mat rows(fine.rows, hw, CV_32FC1);  // horizontal k-sums at stride s
+  for (int y = 0; y < fine.rows; ++y) {
+    const float* f = fine.ptr<float>(y);
+    float* r = rows.ptr<float>(y);
+    for (int i = 0; i < hw; ++i) {
+      float sum = 0.0f;
+      for (int d = 0; d < k; ++d) sum += f[s * i + d];
+      r[i] = sum;
+    }
+  }
+  half->create(hh, hw, CV_32FC1);
+  const float inv = 1.0f / static_cast<float>(k * k);
+  for (int j = 0; j < hh; ++j) {
+    float* o = half->ptr<float>(j);
+    for (int i = 0; i < hw; ++i) o[i] = 0.0f;
+    for (int d = 0; d < k; ++d) {
+      const float* r = rows.ptr<float>(s * j + d);
+      for (int i = 0; i < hw; ++i) o[i] += r[i];
+    }
+    for (int i = 0; i < hw; ++i) o[i] *= inv;
+  }
+}
+
+// The output image at the even positions of the half-pixel image.
+void evenPositions(const cv::Mat& half, cv::Mat* out) {
+  const int w = (half.cols + 1) / 2, h = (half.rows + 1) / 2;
+  out->create(h, w, CV_32FC1);
+  for (int y = 0; y < h; ++y) {
+    const float* src = half.ptr<float>(2 * y);
+    float* dst = out->ptr<float>(y);
+    for (int x = 0; x < w; ++x) dst[x] = src[2 * x];
+  }
+}
+}  // namespace
+
 Renderer::Samples Renderer::renderSamples(const core::Pose& T_CtoW, int width, int height,
-                                          const core::Vec4& F) {
+                                          const core::Vec4& F, bool want_half) {
   if (width <= 0 || height <= 0) throw std::invalid_argument("Renderer: image size must be > 0");
   if (!(F.allFinite() && F[0] > 0.0 && F[1] > 0.0))
     throw std::invalid_argument("Renderer: intrinsics must be finite with fx, fy > 0");
@@ -503,6 +549,10 @@ Renderer::Samples Renderer::renderSamples(const core::Pose& T_CtoW, int width, i
             planeDepth(pl, fine_depth.at<float>(ry, rx), (x - F[2]) / F[0], yn);
       }
     }
+    if (want_half && k % 2 == 0) {
+      halfPixelBoxes(g.fine_intensity, k, width, height, &out.half);
+      evenPositions(out.half, &out.intensity);
+    }
   } else {
     // Intensity needs the k x k samples; depth and plane are taken at the output pixel centre,
     // so they come from a second, light pass at output resolution (the geometry stage that
@@ -521,7 +571,12 @@ Renderer::Samples Renderer::renderSamples(const core::Pose& T_CtoW, int width, i
     read(GL_COLOR_ATTACHMENT0, GL_RED, out.depth);
     read(GL_COLOR_ATTACHMENT1, GL_RGBA, out.plane);
     // k x k box average (an integer factor: INTER_AREA is the exact box filter).
-    cv::resize(g.fine_intensity, out.intensity, cv::Size(width, height), 0, 0, cv::INTER_AREA);
+    if (want_half && k % 2 == 0) {
+      halfPixelBoxes(g.fine_intensity, k, width, height, &out.half);
+      evenPositions(out.half, &out.intensity);
+    } else {
+      cv::resize(g.fine_intensity, out.intensity, cv::Size(width, height), 0, 0, cv::INTER_AREA);
+    }
   }
   checkGl("render");
   out.depth.setTo(kInf, out.depth <= 0.0f);
@@ -530,8 +585,8 @@ Renderer::Samples Renderer::renderSamples(const core::Pose& T_CtoW, int width, i
 
 RenderResult Renderer::renderPinhole(const core::Pose& T_CtoW, int width, int height,
                                      const core::Vec4& F) {
-  Samples s = renderSamples(T_CtoW, width, height, F);
-  return {s.intensity, s.depth};
+  Samples s = renderSamples(T_CtoW, width, height, F, options_.half_pixel_intensity);
+  return {s.intensity, s.depth, s.half};
 }
 
 const Renderer::UndistortMap& Renderer::undistortMap(const core::CameraModel& cam) {
@@ -578,6 +633,27 @@ const Renderer::UndistortMap& Renderer::undistortMap(const core::CameraModel& ca
                            static_cast<float>(m->F[1] * xn[i].y() + m->F[3]));
       }
     }
+    if (options_.fine_resampling && options_.supersampling % 2 == 0) {
+      // Half output pixel (i / 2, j / 2) -> twice its virtual pixel position (the virtual
+      // image's half-pixel grid); the even positions are the output pixels' own rays.
+      m->map_half.create(2 * h - 1, 2 * w - 1, CV_32FC2);
+      m->map_half.setTo(cv::Scalar::all(std::numeric_limits<float>::quiet_NaN()));
+      for (int j = 0; j < 2 * h - 1; ++j) {
+        auto* row = m->map_half.ptr<cv::Vec2f>(j);
+        for (int i = 0; i < 2 * w - 1; ++i) {
+          core::Vec2 x;
+          if (i % 2 == 0 && j % 2 == 0) {
+            const size_t e = static_cast<size_t>(j / 2) * w + i / 2;
+            if (!ok[e]) continue;
+            x = xn[e];
+          } else if (!cam.undistort(core::Vec2(0.5 * i, 0.5 * j), &x) || !x.allFinite()) {
+            continue;
+          }
+          row[i] = cv::Vec2f(static_cast<float>(2.0 * (m->F[0] * x.x() + m->F[2])),
+                             static_cast<float>(2.0 * (m->F[1] * x.y() + m->F[3])));
+        }
+      }
+    }
   }
   return *(maps_[key] = std::move(m));
 }
@@ -595,7 +671,34 @@ RenderResult Renderer::render(const core::Pose& T_CtoW, const core::CameraModel&
   out.intensity = cv::Mat(cam.height(), cam.width(), CV_32FC1, cv::Scalar(0.0f));
   out.depth = cv::Mat(cam.height(), cam.width(), CV_32FC1, cv::Scalar(kInf));
   if (m.width == 0) return out;
-  const Samples v = renderSamples(T_CtoW, m.width, m.height, m.F);
+  const bool fine = !m.map_half.empty();  // fine_resampling with an even k
+  const Samples v = renderSamples(T_CtoW, m.width, m.height, m.F, fine);
+  if (fine) {
+    // Output pixels (the even positions) and, with half_pixel_intensity, the half pixels between
+    // them resampled (bilinear, double) from the virtual image's half-pixel grid: a pixel-sized
+    // footprint blurred by half a pixel's bilinear resampling instead of a whole pixel's. Depth
+    // as below.
+    cv::Mat fine_out(2 * cam.height() - 1, 2 * cam.width() - 1, CV_32FC1, cv::Scalar(0.0f));
+    const int step = options_.half_pixel_intensity ? 1 : 2;
+    const int vw = v.half.cols, vh = v.half.rows;
+    for (int j = 0; j < fine_out.rows; j += step) {
+      const auto* mp = m.map_half.ptr<cv::Vec2f>(j);
+      float* oi = fine_out.ptr<float>(j);
+      for (int i = 0; i < fine_out.cols; i += step) {
+        const double px = mp[i][0], py = mp[i][1];
+        if (!(std::isfinite(px) && std::isfinite(py))) continue;
+        const int x0 = std::clamp(static_cast<int>(std::floor(px)), 0, vw - 2);
+        const int y0 = std::clamp(static_cast<int>(std::floor(py)), 0, vh - 2);
+        const double a = std::clamp(px - x0, 0.0, 1.0), b = std::clamp(py - y0, 0.0, 1.0);
+        const float* i0 = v.half.ptr<float>(y0);
+        const float* i1 = v.half.ptr<float>(y0 + 1);
+        oi[i] = static_cast<float>((1 - a) * (1 - b) * i0[x0] + a * (1 - b) * i0[x0 + 1] +
+                                   (1 - a) * b * i1[x0] + a * b * i1[x0 + 1]);
+      }
+    }
+    evenPositions(fine_out, &out.intensity);
+    if (options_.half_pixel_intensity) out.intensity_half = fine_out;
+  }
   // Intensity: bilinear, in double precision (cv::remap quantises positions to 1/32 px). Depth:
   // plane of the nearest virtual pixel evaluated on this pixel's own ray (xn, 1), which the map
   // encodes as xn = (p - c_v) / f_v.
@@ -611,8 +714,9 @@ RenderResult Renderer::render(const core::Pose& T_CtoW, const core::CameraModel&
       const double a = std::clamp(px - x0, 0.0, 1.0), b = std::clamp(py - y0, 0.0, 1.0);
       const float* i0 = v.intensity.ptr<float>(y0);
       const float* i1 = v.intensity.ptr<float>(y0 + 1);
-      oi[x] = static_cast<float>((1 - a) * (1 - b) * i0[x0] + a * (1 - b) * i0[x0 + 1] +
-                                 (1 - a) * b * i1[x0] + a * b * i1[x0 + 1]);
+      if (!fine)
+        oi[x] = static_cast<float>((1 - a) * (1 - b) * i0[x0] + a * (1 - b) * i0[x0 + 1] +
+                                   (1 - a) * b * i1[x0] + a * b * i1[x0 + 1]);
       const int nx = x0 + (a >= 0.5 ? 1 : 0), ny = y0 + (b >= 0.5 ? 1 : 0);
       oz[x] = planeDepth(v.plane.at<cv::Vec4f>(ny, nx), v.depth.at<float>(ny, nx),
                          (px - m.F[2]) / m.F[0], (py - m.F[3]) / m.F[1]);

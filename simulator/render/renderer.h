@@ -52,6 +52,19 @@ struct RendererOptions {
   /// (k/2, k/2) gives the pixel its depth (for even k a quarter pixel off centre). That was the
   /// only path before 2026-12-23; bench_render keeps it as the baseline.
   bool separate_depth_pass = true;
+  /// With an even supersampling k: also return RenderResult::intensity_half, the box average of
+  /// a pixel-sized footprint at every half output pixel (what a pixel shifted by half a pixel
+  /// would see), from the same k x k samples, and take the output intensity from its even
+  /// positions. The motion-compensated event synthesis warps it: between renders it needs the
+  /// image at sub-pixel shifts, which interpolating the output image (already box-filtered)
+  /// blurs (simulator/README.md, fidelity). Ignored for odd k.
+  bool half_pixel_intensity = false;
+  /// Lens distortion with an even supersampling k: an output pixel is resampled (bilinear) from
+  /// the virtual image's half-pixel grid (box averages of k x k samples every k/2 samples)
+  /// instead of its pixel grid, so that the resampling adds half a pixel of blur, not a whole
+  /// pixel's, to the pixel footprint. false = the former resampling (before 2026-12-24; 5-6 %
+  /// fewer events on the desk with the rpg rig, simulator/README.md).
+  bool fine_resampling = true;
   /// Empty when valid, else "field: reason".
   std::string validate() const;
 };
@@ -66,6 +79,10 @@ struct RenderStats {
 struct RenderResult {
   cv::Mat intensity;  ///< CV_32FC1, linear, [0, 1]
   cv::Mat depth;      ///< CV_32FC1, camera-frame Z [m], +inf where no surface is hit
+  /// With RendererOptions::half_pixel_intensity (and an even supersampling): CV_32FC1 of
+  /// (2 height - 1) x (2 width - 1), element (j, i) the intensity a pixel centred at output
+  /// coordinates (i / 2, j / 2) sees; intensity(y, x) = intensity_half(2 y, 2 x). Else empty.
+  cv::Mat intensity_half;
 };
 
 class Renderer {
@@ -93,7 +110,10 @@ class Renderer {
   struct Gpu;
   struct UndistortMap;
   struct Samples;
-  Samples renderSamples(const core::Pose& T_CtoW, int width, int height, const core::Vec4& F);
+  /// want_half (even supersampling only): also the half-pixel box averages (Samples::half), and
+  /// the intensity from their even positions.
+  Samples renderSamples(const core::Pose& T_CtoW, int width, int height, const core::Vec4& F,
+                        bool want_half);
   const UndistortMap& undistortMap(const core::CameraModel& cam);
 
   std::shared_ptr<GlContext> context_;

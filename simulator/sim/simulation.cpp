@@ -26,6 +26,7 @@ SimulationOptions baselineOptions(SimulationOptions o) {
   o.sampling.max_log_change = 0.5;
   o.render.supersampling = 2;
   o.render.separate_depth_pass = false;
+  o.render.fine_resampling = false;
   return o;
 }
 
@@ -34,6 +35,8 @@ std::string SimulationOptions::validate() const {
   if (threads < 1 || threads > 2) return "threads: must be 1 or 2";
   if (!(mc_render_pixel_motion > 0.0) || !std::isfinite(mc_render_pixel_motion))
     return "mc_render_pixel_motion: must be > 0";
+  if (!(mc_min_rate_hz > 0.0) || !std::isfinite(mc_min_rate_hz))
+    return "mc_min_rate_hz: must be > 0";
   if (!std::isfinite(t_start)) return "t_start: not finite";
   if (!std::isfinite(duration) || duration <= 0.0) return "duration: must be > 0";
   if (std::string e = events.validate(); !e.empty()) return "events." + e;
@@ -111,15 +114,21 @@ Simulation::Simulation(const SimulationOptions& options, const render::Scene& sc
                        Se3Spline trajectory)
     : opt_(options), traj_(std::move(trajectory)), sampler_([&] {
         AdaptiveSamplingOptions s = options.sampling;
-        if (options.interpolation == Interpolation::kMotionCompensated)
+        if (options.interpolation == Interpolation::kMotionCompensated) {
           s.max_pixel_motion = options.mc_render_pixel_motion;
+          s.min_rate_hz = options.mc_min_rate_hz;
+        }
         return s;
       }()) {
   checkOptionsAndRange(opt_, traj_);
   t_ = opt_.t_start;
   t_end_ = opt_.t_start + opt_.duration;
   gl_ = std::make_shared<render::GlContext>();
-  renderer_ = std::make_unique<render::Renderer>(gl_, scene, opt_.render);
+  render::RendererOptions ro = opt_.render;
+  // The warp reads the image at sub-pixel shifts (EventGenerator::stepWarped, H0 / H1).
+  ro.half_pixel_intensity =
+      opt_.interpolation == Interpolation::kMotionCompensated && opt_.warp_half_pixel;
+  renderer_ = std::make_unique<render::Renderer>(gl_, scene, ro);
   imu_ = synthesizeImu(opt_, traj_);
 
   const double td = opt_.rig.timeshift_cam_imu;
@@ -147,6 +156,9 @@ Simulation::Simulation(const SimulationOptions& options, const render::Scene& sc
     if (opt_.interpolation == Interpolation::kMotionCompensated) {
       precomputeRays(cam, &xn_[i], &J_[i]);
       EventGenerator::logImage(last_[i].intensity, opt_.events.log_eps, &log_last_[i]);
+      if (!last_[i].intensity_half.empty())
+        EventGenerator::logImage(last_[i].intensity_half, opt_.events.log_eps,
+                                 &log_half_last_[i]);
     }
   }
 }
@@ -281,9 +293,14 @@ bool Simulation::next(SimPacket* packet) {
       displacementField(i, t_, t1, last_[i].depth, &d0);
       displacementField(i, t1, t_, r[i].depth, &d1);
       d1 = -d1;
+      cv::Mat H1;
+      const bool half = !r[i].intensity_half.empty() && !log_half_last_[i].empty();
+      if (half) EventGenerator::logImage(r[i].intensity_half, opt_.events.log_eps, &H1);
       gen_[i]->stepWarped(log_last_[i], d0, L1, d1, r[i].intensity, opt_.sampling.max_pixel_motion,
-                          kMaxWarpSamples, t1 - td, &packet->events[i]);
+                          kMaxWarpSamples, t1 - td, &packet->events[i],
+                          half ? &log_half_last_[i] : nullptr, half ? &H1 : nullptr);
       log_last_[i] = L1;
+      log_half_last_[i] = H1;
     } else {
       const cv::Mat L_before = gen_[i]->logIntensity().clone();
       gen_[i]->step(r[i].intensity, t1 - td, &packet->events[i]);

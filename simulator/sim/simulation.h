@@ -50,6 +50,11 @@ struct SimulationOptions {
   /// kMotionCompensated: largest image motion [px] between two renders (the adaptive sampler's
   /// pixel-motion bound for renders; sampling.max_pixel_motion is then the warped-sample spacing).
   double mc_render_pixel_motion = 4.0;
+  /// kMotionCompensated: renders per second at least (sampling.min_rate_hz is the linear mode's).
+  double mc_min_rate_hz = 200.0;
+  /// kMotionCompensated: warp the renders' half-pixel images (RendererOptions::
+  /// half_pixel_intensity; needs an even supersampling, else the output images are warped).
+  bool warp_half_pixel = true;
   double t_start = 0.0;    ///< s, IMU clock; must lie in the trajectory's range
   double duration = 10.0;  ///< s
   EventGeneratorOptions events;
@@ -128,6 +133,7 @@ class Simulation {
   /// d(pixel)/d(normalised) (CV_32FC4, row-major 2x2) of every pixel; NaN where undistortion fails.
   std::array<cv::Mat, 2> xn_, J_;
   std::array<cv::Mat, 2> log_last_;  ///< log intensity of last_ (CV_32FC1, kMotionCompensated)
+  std::array<cv::Mat, 2> log_half_last_;  ///< log of last_'s intensity_half (may be empty)
 
   SimulationOptions opt_;
   Se3Spline traj_;

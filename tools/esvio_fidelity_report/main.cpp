@@ -18,6 +18,11 @@
 using namespace esvio;
 
 namespace {
+std::string fmtRate(double hz) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%g", hz);
+  return buf;
+}
 void printRow(const char* name, const sim::RunRecord& run, const sim::RunRecord* ref,
               const core::RigCalibration& rig, double duration) {
   std::printf("%-9s renders %6zu  wall %8.2f s  rtf %7.4f", name, run.renders, run.wall_s,
@@ -82,9 +87,14 @@ int main(int argc, char** argv) {
   app.add_option("--sample-px", sample_px,
                  "fast run: image motion between log-intensity samples [px] (linear: renders)")
       ->capture_default_str();
-  double min_rate = defaults.sampling.min_rate_hz;
-  app.add_option("--min-rate", min_rate, "fast run: renders per second at least")
-      ->capture_default_str();
+  double min_rate = 0.0;  // 0: the mode's default
+  app.add_option("--min-rate", min_rate,
+                 "fast run: renders per second at least (default: linear " +
+                     fmtRate(defaults.sampling.min_rate_hz) + ", warp " +
+                     fmtRate(defaults.mc_min_rate_hz) + ")");
+  bool no_half_pixel = false;
+  app.add_flag("--no-half-pixel", no_half_pixel,
+               "fast run, warp: warp the output images, not the renders' half-pixel images");
   app.add_flag("--baseline", baseline, "also run today's baseline path (linear, 0.5 px, ss2)");
   bool track = false;
   double frame_rate = 30.0;
@@ -110,7 +120,13 @@ int main(int argc, char** argv) {
     else
       throw std::invalid_argument("--interpolation: warp or linear");
     opt.mc_render_pixel_motion = render_px;
-    opt.sampling.min_rate_hz = min_rate;
+    if (min_rate != 0.0) {
+      if (opt.interpolation == sim::Interpolation::kLinear)
+        opt.sampling.min_rate_hz = min_rate;
+      else
+        opt.mc_min_rate_hz = min_rate;
+    }
+    opt.warp_half_pixel = !no_half_pixel;
     opt.sampling.max_pixel_motion = sample_px;
     const render::Scene scene = render::Scene::load(scene_file);
     const sim::Se3Spline traj =

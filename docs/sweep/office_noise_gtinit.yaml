@@ -1,0 +1,19 @@
+# office_noise.yaml's datasets with the filter started at the ground truth (esvio_run --init
+# groundtruth, test-only): what the estimator does at each noise level once it is initialised,
+# so that a failure of the initialisation is told apart from a failure of tracking.
+#   build/release/bin/esvio_sweep docs/sweep/office_noise_gtinit.yaml --out /tmp/sweep_office_gtinit \
+#       --datasets /tmp/sweep_office/datasets -j 2
+name: office-noise-gtinit
+scenes: [office]
+trajectories:
+  - {motion: handheld, seed: 1, duration: 5}
+rigs: [vector]
+noise: [clean, default, noisy, extreme]
+seeds: [1, 2, 3]
+variants: [full, no_management, no_map_points]
+simulation: {interpolation: warp, supersampling: 1}
+run:
+  init: groundtruth
+  config: {msckf.max_clones: 5}
+report:
+  trajectory: {noise: extreme, seed: 1, variant: full}
