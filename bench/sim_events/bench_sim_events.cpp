@@ -2,11 +2,11 @@
 //  BM_EventGeneratorStep : one VGA log-intensity update + crossings (pixel updates/s, events/s),
 //                          on a drifting grating (a dense, realistic event load).
 //  BM_NoiseInjector      : noise of the "default"/"noisy" presets for a 1 ms interval at VGA.
-//  BM_SimulateBaseline / BM_SimulateLinear2Threads / BM_SimulateWarp : the whole stream (stereo
-//  render + events + noise + IMU),
+//  BM_SimulateBaseline / BM_SimulateLinear2Threads / BM_SimulateWarp /
+//  BM_SimulateWarpBeforeHalfPixels : the whole stream (stereo render + events + noise + IMU),
 //                          office / vector (VGA) and desk / rpg (240 x 180), today's path, its
-//                          two-thread form, and the motion-compensated path; counter "rtf" =
-//                          simulated seconds per wall second.
+//                          two-thread form, the motion-compensated path and that path before
+//                          half-pixel images; counter "rtf" = simulated seconds per wall second.
 // The generator step on a static image is the baseline of the first family (same binary).
 #include <benchmark/benchmark.h>
 
@@ -91,8 +91,11 @@ struct SimCase {
 const SimCase kSimCases[] = {{"office", "vector", 0.1}, {"desk", "rpg", 0.3}};
 
 // mode 0: today's path (linear, 0.5 px, supersampling 2, one thread); 1: the same with the
-// second thread (identical events); 2: motion-compensated interpolation (renders 4 px apart),
-// supersampling 2 with the renderer's separate depth pass (its default), two threads.
+// second thread (identical events); 2: motion-compensated interpolation with its defaults (renders
+// 4 px apart, at least 50 Hz, half-pixel images, fine resampling of distorted cameras),
+// supersampling 2 with the renderer's separate depth pass (its default), two threads; 3: the
+// motion-compensated path before half-pixel images (2026-12-23: at least 200 Hz, output images
+// warped, former resampling).
 void simulateCase(benchmark::State& state, int mode) {
   const SimCase& c = kSimCases[state.range(0)];
   const render::Scene scene =
@@ -103,9 +106,13 @@ void simulateCase(benchmark::State& state, int mode) {
   sim::noisePreset("default", &opt.noise);
   opt = sim::baselineOptions(opt);
   opt.threads = mode == 0 ? 1 : 2;
-  if (mode == 2) {
+  if (mode >= 2) {
+    const sim::SimulationOptions defaults;
     opt.interpolation = sim::Interpolation::kMotionCompensated;
     opt.render.separate_depth_pass = true;
+    opt.render.fine_resampling = mode == 2;
+    opt.warp_half_pixel = mode == 2;
+    opt.mc_min_rate_hz = mode == 2 ? defaults.mc_min_rate_hz : 200.0;
   }
   opt.duration = c.duration;
   const sim::Se3Spline traj =
@@ -129,7 +136,8 @@ void simulateCase(benchmark::State& state, int mode) {
   state.counters["rtf"] = benchmark::Counter(sim_seconds, benchmark::Counter::kIsRate);
   state.counters["renders/sim_s"] = double(renders) / sim_seconds;
   state.counters["Mev/sim_s"] = double(events) / sim_seconds / 1e6;
-  const char* names[] = {" baseline (linear, 1 thread)", " linear, 2 threads", " warp, 2 threads"};
+  const char* names[] = {" baseline (linear, 1 thread)", " linear, 2 threads", " warp, 2 threads",
+                         " warp before half pixels, 2 threads"};
   state.SetLabel(std::string(c.scene) + " " + c.rig + names[mode]);
 }
 }  // namespace
@@ -137,6 +145,7 @@ void simulateCase(benchmark::State& state, int mode) {
 static void BM_SimulateBaseline(benchmark::State& state) { simulateCase(state, 0); }
 static void BM_SimulateLinear2Threads(benchmark::State& state) { simulateCase(state, 1); }
 static void BM_SimulateWarp(benchmark::State& state) { simulateCase(state, 2); }
+static void BM_SimulateWarpBeforeHalfPixels(benchmark::State& state) { simulateCase(state, 3); }
 BENCHMARK(BM_SimulateBaseline)
     ->DenseRange(0, 1)
     ->Unit(benchmark::kSecond)
@@ -148,6 +157,11 @@ BENCHMARK(BM_SimulateLinear2Threads)
     ->Iterations(1)
     ->UseRealTime();
 BENCHMARK(BM_SimulateWarp)
+    ->DenseRange(0, 1)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime();
+BENCHMARK(BM_SimulateWarpBeforeHalfPixels)
     ->DenseRange(0, 1)
     ->Unit(benchmark::kSecond)
     ->Iterations(1)

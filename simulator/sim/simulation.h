@@ -51,7 +51,7 @@ struct SimulationOptions {
   /// pixel-motion bound for renders; sampling.max_pixel_motion is then the warped-sample spacing).
   double mc_render_pixel_motion = 4.0;
   /// kMotionCompensated: renders per second at least (sampling.min_rate_hz is the linear mode's).
-  double mc_min_rate_hz = 200.0;
+  double mc_min_rate_hz = 50.0;
   /// kMotionCompensated: warp the renders' half-pixel images (RendererOptions::
   /// half_pixel_intensity; needs an even supersampling, else the output images are warped).
   bool warp_half_pixel = true;

@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "simulator/events/adaptive_sampler.h"
 #include "simulator/events/event_generator.h"
@@ -163,6 +165,82 @@ TEST(EventGenerator, MotionCompensatedStepTimesEdgeFromSparseRenders) {
   EXPECT_EQ(n_warped, n_linear);  // same crossings, only their times differ
   EXPECT_LE(warped_err, 2e-4);    // the bound step() reaches with renders every 0.1 px
   EXPECT_GT(linear_err, 1e-3);
+}
+
+// A fine texture (a sinusoid of 4 px period, twice the Nyquist period) moving 3.7 px between
+// renders. Every image is the exact pixel-footprint (box) average of the texture. The output
+// pixels are box averages already, so a cubic through them, clamped to the two nearest, loses the
+// crests between them: warping the output images fires measurably fewer events than renders every
+// 0.05 px (measured 11 % fewer, median timestamp error 1.2 ms). Warping the half-pixel images (box
+// averages centred at every half pixel, RenderResult::intensity_half) keeps them: within 3 % of
+// the dense count and a median error under 0.2 ms (issue 12's bounds; measured 2.4 %, 0.01 ms).
+// Samples every 0.05 px as the dense run, so that only the lookups differ.
+TEST(EventGenerator, HalfPixelImagesKeepFineTextureBetweenSparseRenders) {
+  const int w = 60;
+  const double a = 0.15, b = 0.7, lambda = 4.0, v = 500.0, dt = 7.4e-3;  // 3.7 px per render
+  const double k = 2 * M_PI / lambda, sinc = std::sin(k / 2) / (k / 2);
+  // Box average over [u - 0.5, u + 0.5] of a + b (1 + sin(k (u' - v t))) / 2.
+  auto box = [&](double u, double t) { return a + 0.5 * b * (1.0 + sinc * std::sin(k * (u - v * t))); };
+  auto image = [&](double t, int n, double spacing) {
+    cv::Mat I(1, n, CV_32FC1);
+    for (int i = 0; i < n; ++i) I.at<float>(0, i) = static_cast<float>(box(i * spacing, t));
+    return I;
+  };
+  EventGeneratorOptions opt;
+  opt.log_eps = 1e-3;
+  const cv::Mat d(1, w, CV_32FC2, cv::Scalar(v * dt, 0.0));
+  const int renders = 10;  // 80 ms, 40 px
+  auto run = [&](int mode) {  // 0 dense step(), 1 warp of the output images, 2 warp with halves
+    EventGenerator gen(w, 1, opt);
+    gen.reset(image(0.0, w, 1.0), 0.0);
+    core::EventArray all;
+    if (mode == 0) {
+      const int sub = 80;  // 0.05 px
+      for (int j = 1; j <= renders * sub; ++j) gen.step(image(j * dt / sub, w, 1.0), j * dt / sub, &all);
+      return all;
+    }
+    cv::Mat L0, H0;
+    EventGenerator::logImage(image(0.0, w, 1.0), opt.log_eps, &L0);
+    EventGenerator::logImage(image(0.0, 2 * w - 1, 0.5), opt.log_eps, &H0);
+    for (int r = 1; r <= renders; ++r) {
+      const cv::Mat I = image(r * dt, w, 1.0);
+      cv::Mat L1, H1;
+      EventGenerator::logImage(I, opt.log_eps, &L1);
+      EventGenerator::logImage(image(r * dt, 2 * w - 1, 0.5), opt.log_eps, &H1);
+      if (mode == 2)
+        gen.stepWarped(L0, d, L1, d, I, 0.05, 128, r * dt, &all, &H0, &H1);
+      else
+        gen.stepWarped(L0, d, L1, d, I, 0.05, 128, r * dt, &all);
+      L0 = L1;
+      H0 = H1;
+    }
+    return all;
+  };
+  const core::EventArray dense = run(0), plain = run(1), halves = run(2);
+  // Timestamp error of matched events: the n-th event of a pixel and polarity in both runs.
+  auto medianDt = [&](const core::EventArray& e) {
+    std::vector<std::vector<double>> ta(2 * w), tb(2 * w);
+    for (size_t i = 0; i < e.size(); ++i) ta[2 * e.x[i] + (e.p[i] > 0)].push_back(e.t[i]);
+    for (size_t i = 0; i < dense.size(); ++i) tb[2 * dense.x[i] + (dense.p[i] > 0)].push_back(dense.t[i]);
+    std::vector<double> dts;
+    for (int c = 0; c < 2 * w; ++c)
+      for (size_t n = 0; n < std::min(ta[c].size(), tb[c].size()); ++n)
+        dts.push_back(std::abs(ta[c][n] - tb[c][n]));
+    std::nth_element(dts.begin(), dts.begin() + dts.size() / 2, dts.end());
+    return dts[dts.size() / 2];
+  };
+  const double n_dense = static_cast<double>(dense.size());
+  const double miss_plain = 1.0 - plain.size() / n_dense, miss_half = 1.0 - halves.size() / n_dense;
+  const double dt_plain = medianDt(plain), dt_half = medianDt(halves);
+  RecordProperty("dense_events", static_cast<int>(dense.size()));
+  std::printf("dense %zu events; output images: %.1f %% missing, median dt %.3f ms; half pixels: "
+              "%.1f %% missing, median dt %.3f ms\n",
+              dense.size(), 100 * miss_plain, 1e3 * dt_plain, 100 * miss_half, 1e3 * dt_half);
+  EXPECT_GT(dense.size(), 2000u);
+  EXPECT_LT(std::abs(miss_half), 0.03);
+  EXPECT_GT(miss_plain, 0.05);  // the scenario needs the half pixels
+  EXPECT_LT(dt_half, 2e-4);
+  EXPECT_LT(dt_half, 0.5 * dt_plain);
 }
 
 TEST(EventGenerator, LogImageMatchesStdLog) {

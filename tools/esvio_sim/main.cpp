@@ -82,7 +82,7 @@ int main(int argc, char** argv) {
   double duration = 10.0, preview = 0.0;
   uint64_t seed = 1, trajectory_seed = 0;
   int supersampling = 2;
-  double max_render_rate = 5000.0, min_render_rate = 200.0;
+  double max_render_rate = 5000.0, min_render_rate = 0.0;  // 0: the interpolation's default
   double gt_feature_rate = 0.0, gt_pixel_noise = 0.0;
   bool overwrite = false, quiet = false, no_events = false;
   std::string interpolation = "linear";
@@ -111,8 +111,15 @@ int main(int argc, char** argv) {
   app.add_option("--max-render-rate", max_render_rate,
                  "cap on renders per second (adaptive sampling; cost vs event timing)")
       ->capture_default_str();
-  app.add_option("--min-render-rate", min_render_rate, "renders per second at least")
-      ->capture_default_str();
+  {
+    const sim::SimulationOptions d;
+    char help[160];
+    std::snprintf(help, sizeof(help),
+                  "renders per second at least (default: %g with --interpolation linear, %g with "
+                  "warp)",
+                  d.sampling.min_rate_hz, d.mc_min_rate_hz);
+    app.add_option("--min-render-rate", min_render_rate, help);
+  }
   app.add_option(
          "--interpolation", interpolation,
          "between renders: linear (ESIM, renders every 0.5 px) or warp (motion-compensated, "
@@ -145,12 +152,14 @@ int main(int argc, char** argv) {
     opt.seed = seed;
     opt.render.supersampling = supersampling;
     opt.sampling.max_rate_hz = max_render_rate;
-    opt.sampling.min_rate_hz = min_render_rate;
     if (interpolation == "warp")
       opt.interpolation = sim::Interpolation::kMotionCompensated;
     else if (interpolation != "linear")
       throw std::invalid_argument("--interpolation: expected linear or warp, got '" +
                                   interpolation + "'");
+    const bool warp = opt.interpolation == sim::Interpolation::kMotionCompensated;
+    if (min_render_rate != 0.0) (warp ? opt.mc_min_rate_hz : opt.sampling.min_rate_hz) = min_render_rate;
+    min_render_rate = warp ? opt.mc_min_rate_hz : opt.sampling.min_rate_hz;  // for meta.yaml
     opt.mc_render_pixel_motion = warp_render_px;
     sim::DatasetWriterOptions wo;
     wo.overwrite = overwrite;
