@@ -10,5 +10,7 @@ rigs: [rpg]
 noise: [clean]
 seeds: [1]
 variants: [full, no_management]
-simulation: {interpolation: warp, supersampling: 1, gt_rate: 30}
+# The warp's render spacing and floor these results were made with (esvio_sim's defaults until
+# 2026-12-24; since then 8 px and 100 Hz).
+simulation: {interpolation: warp, supersampling: 1, warp_render_px: 4, min_render_rate: 200, gt_rate: 30}
 run: {init: groundtruth, features: gt}

@@ -19,7 +19,9 @@ variants:
     label: "no map points, 11 clones (esvio_run defaults)"
     base: no_map_points
     config: {msckf.max_clones: 11}
-simulation: {interpolation: warp, supersampling: 1}
+# The warp's render spacing and floor these results were made with (esvio_sim's defaults until
+# 2026-12-24; since then 8 px and 100 Hz).
+simulation: {interpolation: warp, supersampling: 1, warp_render_px: 4, min_render_rate: 200}
 run:
   init: auto
   # The 5-clone window of desk_noise.yaml under every variant (esvio_run's default is 11).

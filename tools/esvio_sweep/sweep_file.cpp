@@ -452,7 +452,8 @@ SweepSpec parseSweepText(const std::string& text, const std::string& file,
     if (top.count("simulation")) {
       const auto m = rd.map(
           top.at("simulation"), "simulation",
-          {"interpolation", "supersampling", "max_render_rate", "min_render_rate", "gt_rate"});
+          {"interpolation", "supersampling", "max_render_rate", "min_render_rate",
+           "warp_render_px", "gt_rate"});
       SimulationSettings& sim = s.simulation;
       if (m.count("interpolation")) {
         sim.interpolation = rd.scalar(m.at("interpolation"), "simulation.interpolation");
@@ -468,6 +469,7 @@ SweepSpec parseSweepText(const std::string& text, const std::string& file,
       for (const auto& [key, field] :
            std::vector<std::pair<std::string, double*>>{{"max_render_rate", &sim.max_render_rate},
                                                         {"min_render_rate", &sim.min_render_rate},
+                                                        {"warp_render_px", &sim.warp_render_px},
                                                         {"gt_rate", &sim.gt_rate}})
         if (m.count(key)) {
           *field = rd.number(m.at(key), "simulation." + key);

@@ -32,7 +32,8 @@
 //     interpolation: warp            # linear | warp (default warp)
 //     supersampling: 1               # default 1
 //     max_render_rate: 5000          # Hz (default esvio_sim's)
-//     min_render_rate: 200
+//     min_render_rate: 200           # Hz (default esvio_sim's for the interpolation)
+//     warp_render_px: 8              # px between renders with warp (default esvio_sim's)
 //   run:                             # esvio_run options of every job
 //     features: events               # events | gt (gt needs gt_rate > 0 in simulation)
 //     init: auto                     # auto | groundtruth
@@ -109,6 +110,7 @@ struct SimulationSettings {
   int supersampling = 1;
   double max_render_rate = 0.0;  ///< 0: esvio_sim's default
   double min_render_rate = 0.0;
+  double warp_render_px = 0.0;  ///< 0: esvio_sim's default (--warp-render-px)
   double gt_rate = 0.0;  ///< > 0: --gt-features at this rate (for run.features gt)
 };
 
