@@ -107,12 +107,12 @@ void simulateCase(benchmark::State& state, int mode) {
   opt = sim::baselineOptions(opt);
   opt.threads = mode == 0 ? 1 : 2;
   if (mode >= 2) {
-    const sim::SimulationOptions defaults;
     opt.interpolation = sim::Interpolation::kMotionCompensated;
     opt.render.separate_depth_pass = true;
     opt.render.fine_resampling = mode == 2;
     opt.warp_half_pixel = mode == 2;
-    opt.mc_min_rate_hz = mode == 2 ? defaults.mc_min_rate_hz : 200.0;
+    opt.mc_render_pixel_motion = mode == 2 ? 0.0 : 4.0;  // 0: the default (8 px with half pixels)
+    opt.mc_min_rate_hz = mode == 2 ? 0.0 : 200.0;
   }
   opt.duration = c.duration;
   const sim::Se3Spline traj =

@@ -211,7 +211,8 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
   const float* H0 = half ? H0m->ptr<float>() : nullptr;
   const float* H1 = half ? H1m->ptr<float>() : nullptr;
   if (!(sample_px > 0.0) || max_samples < 1)
-    throw std::invalid_argument("EventGenerator::stepWarped: sample_px must be > 0, max_samples >= 1");
+    throw std::invalid_argument(
+        "EventGenerator::stepWarped: sample_px must be > 0, max_samples >= 1");
   const double t0 = t_, dt = t - t_;
   const float* L0 = L0m.ptr<float>();
   const float* L1 = L1m.ptr<float>();
@@ -276,7 +277,8 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
       const float d0x = d0[2 * i], d0y = d0[2 * i + 1], d1x = d1[2 * i], d1y = d1[2 * i + 1];
       const float len = std::sqrt(std::max(d0x * d0x + d0y * d0y, d1x * d1x + d1y * d1y));
       // Clamped as a float first: a huge or non-finite displacement must not reach the int cast.
-      const float n_f = std::isfinite(len) ? std::min(std::ceil(len * inv_step), float(max_samples)) : 1.0f;
+      const float n_f =
+          std::isfinite(len) ? std::min(std::ceil(len * inv_step), float(max_samples)) : 1.0f;
       int n = std::max(1, static_cast<int>(n_f));
       if (n > 1 && can_skip) {
         const double lo = std::min({static_cast<double>(std::min(plo0[i], plo1[i])), L[i]});
@@ -296,9 +298,8 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
           Lk = L1[i];
         } else {
           const float a = static_cast<float>(k) / static_cast<float>(n);
-          const float s0 =
-              half ? bicubic(H0, hw, hh, 2 * (x - a * d0x), 2 * (y - a * d0y))
-                   : bicubic(L0, width_, height_, x - a * d0x, y - a * d0y);
+          const float s0 = half ? bicubic(H0, hw, hh, 2 * (x - a * d0x), 2 * (y - a * d0y))
+                                : bicubic(L0, width_, height_, x - a * d0x, y - a * d0y);
           const float s1 =
               half ? bicubic(H1, hw, hh, 2 * (x + (1 - a) * d1x), 2 * (y + (1 - a) * d1y))
                    : bicubic(L1, width_, height_, x + (1 - a) * d1x, y + (1 - a) * d1y);

@@ -33,10 +33,10 @@ SimulationOptions baselineOptions(SimulationOptions o) {
 std::string SimulationOptions::validate() const {
   if (std::string e = rig.validate(); !e.empty()) return "rig." + e;
   if (threads < 1 || threads > 2) return "threads: must be 1 or 2";
-  if (!(mc_render_pixel_motion > 0.0) || !std::isfinite(mc_render_pixel_motion))
-    return "mc_render_pixel_motion: must be > 0";
-  if (!(mc_min_rate_hz > 0.0) || !std::isfinite(mc_min_rate_hz))
-    return "mc_min_rate_hz: must be > 0";
+  if (!(mc_render_pixel_motion >= 0.0) || !std::isfinite(mc_render_pixel_motion))
+    return "mc_render_pixel_motion: must be > 0 (or 0: automatic)";
+  if (!(mc_min_rate_hz >= 0.0) || !std::isfinite(mc_min_rate_hz))
+    return "mc_min_rate_hz: must be > 0 (or 0: automatic)";
   if (!std::isfinite(t_start)) return "t_start: not finite";
   if (!std::isfinite(duration) || duration <= 0.0) return "duration: must be > 0";
   if (std::string e = events.validate(); !e.empty()) return "events." + e;
@@ -115,8 +115,8 @@ Simulation::Simulation(const SimulationOptions& options, const render::Scene& sc
     : opt_(options), traj_(std::move(trajectory)), sampler_([&] {
         AdaptiveSamplingOptions s = options.sampling;
         if (options.interpolation == Interpolation::kMotionCompensated) {
-          s.max_pixel_motion = options.mc_render_pixel_motion;
-          s.min_rate_hz = options.mc_min_rate_hz;
+          s.max_pixel_motion = options.warpRenderPixelMotion();
+          s.min_rate_hz = options.warpMinRateHz();
         }
         return s;
       }()) {
@@ -126,8 +126,7 @@ Simulation::Simulation(const SimulationOptions& options, const render::Scene& sc
   gl_ = std::make_shared<render::GlContext>();
   render::RendererOptions ro = opt_.render;
   // The warp reads the image at sub-pixel shifts (EventGenerator::stepWarped, H0 / H1).
-  ro.half_pixel_intensity =
-      opt_.interpolation == Interpolation::kMotionCompensated && opt_.warp_half_pixel;
+  ro.half_pixel_intensity = opt_.usesHalfPixels();
   renderer_ = std::make_unique<render::Renderer>(gl_, scene, ro);
   imu_ = synthesizeImu(opt_, traj_);
 
@@ -157,8 +156,7 @@ Simulation::Simulation(const SimulationOptions& options, const render::Scene& sc
       precomputeRays(cam, &xn_[i], &J_[i]);
       EventGenerator::logImage(last_[i].intensity, opt_.events.log_eps, &log_last_[i]);
       if (!last_[i].intensity_half.empty())
-        EventGenerator::logImage(last_[i].intensity_half, opt_.events.log_eps,
-                                 &log_half_last_[i]);
+        EventGenerator::logImage(last_[i].intensity_half, opt_.events.log_eps, &log_half_last_[i]);
     }
   }
 }
@@ -312,30 +310,34 @@ bool Simulation::next(SimPacket* packet) {
     if (!rendered)
       for (int i = 0; i < 2; ++i)
         r[i] = renderer_->render(cameraPose(i, t1), opt_.rig.cam[i].model);
-    std::exception_ptr worker_error;
-    std::thread worker([&] {
-      try {
-        events(0);
-        events(1);
-      } catch (...) {
-        worker_error = std::current_exception();
-      }
-    });
+    // One worker per camera: with few renders (warp) the events are the longer task, and the
+    // cameras share nothing (each worker writes its own generator, noise source, log_last_[i]
+    // and packet->events[i]).
+    std::array<std::exception_ptr, 2> worker_error;
+    std::array<std::thread, 2> worker;
+    for (int i = 0; i < 2; ++i)
+      worker[i] = std::thread([&, i] {
+        try {
+          events(i);
+        } catch (...) {
+          worker_error[i] = std::current_exception();
+        }
+      });
     try {
       if (t1 < t_end_) {
-        // The worker reads r, last_ and log_last_ and writes only its generators, noise sources
-        // and log_last_: the next renders go to ahead_.
+        // The workers read r, last_ and log_last_: the next renders go to ahead_.
         ahead_t_ = intervalEnd(t1, r, 0.0);
         for (int i = 0; i < 2; ++i)
           ahead_[i] = renderer_->render(cameraPose(i, ahead_t_), opt_.rig.cam[i].model);
         have_ahead_ = true;
       }
     } catch (...) {
-      worker.join();
+      for (std::thread& w : worker) w.join();
       throw;
     }
-    worker.join();
-    if (worker_error) std::rethrow_exception(worker_error);
+    for (std::thread& w : worker) w.join();
+    for (const std::exception_ptr& e : worker_error)
+      if (e) std::rethrow_exception(e);
   } else if (opt_.threads > 1) {
     r[0] = renderer_->render(cameraPose(0, t1), opt_.rig.cam[0].model);
     std::exception_ptr worker_error;

@@ -13,7 +13,8 @@
 // Interpolation between renders (SimulationOptions::interpolation):
 //  kLinear             today's ESIM path: each pixel's log intensity is linear in time between two
 //                      renders, so renders must be sampling.max_pixel_motion (0.5 px) apart.
-//  kMotionCompensated  renders are mc_render_pixel_motion (default 4 px) apart; in between, each
+//  kMotionCompensated  renders are mc_render_pixel_motion (default 8 px with half-pixel images,
+//                      else 4 px) apart; in between, each
 //                      pixel's log intensity is predicted by warping both renders along the motion
 //                      field (depth of each render + the known trajectory), sampled every
 //                      sampling.max_pixel_motion of that pixel's own image motion and linear in
@@ -49,9 +50,13 @@ struct SimulationOptions {
   Interpolation interpolation = Interpolation::kLinear;
   /// kMotionCompensated: largest image motion [px] between two renders (the adaptive sampler's
   /// pixel-motion bound for renders; sampling.max_pixel_motion is then the warped-sample spacing).
-  double mc_render_pixel_motion = 4.0;
+  /// 0 = automatic: 8 px when the half-pixel images are warped (usesHalfPixels()), else 4 px
+  /// (simulator/README.md: with them the events of renders 8 px apart are closer to the dense
+  /// reference than those of renders 4 px apart without).
+  double mc_render_pixel_motion = 0.0;
   /// kMotionCompensated: renders per second at least (sampling.min_rate_hz is the linear mode's).
-  double mc_min_rate_hz = 50.0;
+  /// 0 = automatic: 100 Hz with half-pixel images, else 200 Hz.
+  double mc_min_rate_hz = 0.0;
   /// kMotionCompensated: warp the renders' half-pixel images (RendererOptions::
   /// half_pixel_intensity; needs an even supersampling, else the output images are warped).
   bool warp_half_pixel = true;
@@ -70,6 +75,18 @@ struct SimulationOptions {
   uint64_t seed = 1;
 
   std::string validate() const;
+  /// kMotionCompensated with warp_half_pixel and an even supersampling.
+  bool usesHalfPixels() const {
+    return interpolation == Interpolation::kMotionCompensated && warp_half_pixel &&
+           render.supersampling % 2 == 0;
+  }
+  /// mc_render_pixel_motion and mc_min_rate_hz with 0 resolved.
+  double warpRenderPixelMotion() const {
+    return mc_render_pixel_motion > 0.0 ? mc_render_pixel_motion : usesHalfPixels() ? 8.0 : 4.0;
+  }
+  double warpMinRateHz() const {
+    return mc_min_rate_hz > 0.0 ? mc_min_rate_hz : usesHalfPixels() ? 100.0 : 200.0;
+  }
 };
 
 /// Today's (pre-issue-12) code path, kept as the baseline of the benchmarks and the fidelity

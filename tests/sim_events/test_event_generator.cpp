@@ -180,7 +180,9 @@ TEST(EventGenerator, HalfPixelImagesKeepFineTextureBetweenSparseRenders) {
   const double a = 0.15, b = 0.7, lambda = 4.0, v = 500.0, dt = 7.4e-3;  // 3.7 px per render
   const double k = 2 * M_PI / lambda, sinc = std::sin(k / 2) / (k / 2);
   // Box average over [u - 0.5, u + 0.5] of a + b (1 + sin(k (u' - v t))) / 2.
-  auto box = [&](double u, double t) { return a + 0.5 * b * (1.0 + sinc * std::sin(k * (u - v * t))); };
+  auto box = [&](double u, double t) {
+    return a + 0.5 * b * (1.0 + sinc * std::sin(k * (u - v * t)));
+  };
   auto image = [&](double t, int n, double spacing) {
     cv::Mat I(1, n, CV_32FC1);
     for (int i = 0; i < n; ++i) I.at<float>(0, i) = static_cast<float>(box(i * spacing, t));
@@ -189,14 +191,15 @@ TEST(EventGenerator, HalfPixelImagesKeepFineTextureBetweenSparseRenders) {
   EventGeneratorOptions opt;
   opt.log_eps = 1e-3;
   const cv::Mat d(1, w, CV_32FC2, cv::Scalar(v * dt, 0.0));
-  const int renders = 10;  // 80 ms, 40 px
+  const int renders = 10;     // 80 ms, 40 px
   auto run = [&](int mode) {  // 0 dense step(), 1 warp of the output images, 2 warp with halves
     EventGenerator gen(w, 1, opt);
     gen.reset(image(0.0, w, 1.0), 0.0);
     core::EventArray all;
     if (mode == 0) {
       const int sub = 80;  // 0.05 px
-      for (int j = 1; j <= renders * sub; ++j) gen.step(image(j * dt / sub, w, 1.0), j * dt / sub, &all);
+      for (int j = 1; j <= renders * sub; ++j)
+        gen.step(image(j * dt / sub, w, 1.0), j * dt / sub, &all);
       return all;
     }
     cv::Mat L0, H0;
@@ -221,7 +224,8 @@ TEST(EventGenerator, HalfPixelImagesKeepFineTextureBetweenSparseRenders) {
   auto medianDt = [&](const core::EventArray& e) {
     std::vector<std::vector<double>> ta(2 * w), tb(2 * w);
     for (size_t i = 0; i < e.size(); ++i) ta[2 * e.x[i] + (e.p[i] > 0)].push_back(e.t[i]);
-    for (size_t i = 0; i < dense.size(); ++i) tb[2 * dense.x[i] + (dense.p[i] > 0)].push_back(dense.t[i]);
+    for (size_t i = 0; i < dense.size(); ++i)
+      tb[2 * dense.x[i] + (dense.p[i] > 0)].push_back(dense.t[i]);
     std::vector<double> dts;
     for (int c = 0; c < 2 * w; ++c)
       for (size_t n = 0; n < std::min(ta[c].size(), tb[c].size()); ++n)
@@ -233,9 +237,10 @@ TEST(EventGenerator, HalfPixelImagesKeepFineTextureBetweenSparseRenders) {
   const double miss_plain = 1.0 - plain.size() / n_dense, miss_half = 1.0 - halves.size() / n_dense;
   const double dt_plain = medianDt(plain), dt_half = medianDt(halves);
   RecordProperty("dense_events", static_cast<int>(dense.size()));
-  std::printf("dense %zu events; output images: %.1f %% missing, median dt %.3f ms; half pixels: "
-              "%.1f %% missing, median dt %.3f ms\n",
-              dense.size(), 100 * miss_plain, 1e3 * dt_plain, 100 * miss_half, 1e3 * dt_half);
+  std::printf(
+      "dense %zu events; output images: %.1f %% missing, median dt %.3f ms; half pixels: "
+      "%.1f %% missing, median dt %.3f ms\n",
+      dense.size(), 100 * miss_plain, 1e3 * dt_plain, 100 * miss_half, 1e3 * dt_half);
   EXPECT_GT(dense.size(), 2000u);
   EXPECT_LT(std::abs(miss_half), 0.03);
   EXPECT_GT(miss_plain, 0.05);  // the scenario needs the half pixels

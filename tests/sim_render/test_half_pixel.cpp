@@ -85,9 +85,10 @@ TEST_P(HalfPixel, ImageMatchesACameraShiftedByHalfAPixelAndItsEvenPositionsAreTh
     const cv::Mat s_crop = s.intensity(cv::Rect(0, 0, odd.cols, odd.rows));
     const cv::Mat unshifted = p.intensity(cv::Rect(0, 0, odd.cols, odd.rows));
     const Diff to_shifted = diff(odd, s_crop), to_unshifted = diff(unshifted, s_crop);
-    std::printf("k %d distorted %d: odd columns vs shifted camera mean %.2e p90 %.2e; unshifted vs "
-                "shifted mean %.2e\n",
-                k, GetParam() ? 1 : 0, to_shifted.mean, to_shifted.p90, to_unshifted.mean);
+    std::printf(
+        "k %d distorted %d: odd columns vs shifted camera mean %.2e p90 %.2e; unshifted vs "
+        "shifted mean %.2e\n",
+        k, GetParam() ? 1 : 0, to_shifted.mean, to_shifted.p90, to_unshifted.mean);
     // Measured: pinhole 0.003 (k 2: the texture's level of detail comes from 2 x 2 sample
     // quads, which the shift regroups) and 5e-5 (k 4); radtan 0.21 and 0.17. A zero shift
     // scores 1, a shift the wrong way about 2.

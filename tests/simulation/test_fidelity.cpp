@@ -1,8 +1,8 @@
 // Event fidelity against the dense reference of issue 12 (linear interpolation with renders every
 // 0.1 px, supersampling 4, no rate cap; sim::denseReference), on a small rig so that the reference
-// stays cheap. What is tested is the motion-compensated interpolation (renders 4 px apart, at the
-// reference's supersampling so that only the temporal model differs): it must give the
-// reference's events from a fraction of its renders. simulator/README.md has the full report on
+// stays cheap. What is tested is the motion-compensated interpolation (at the reference's
+// supersampling so that only the temporal model differs): it must give the reference's events
+// from a fraction of its renders. simulator/README.md has the full report on
 // the bundled scenes, where supersampling 2 vs 4 is the larger effect.
 #include <gtest/gtest.h>
 
@@ -12,6 +12,10 @@
 using namespace esvio;
 using namespace esvio::sim;
 
+// Two settings: renders 4 px apart and at least every 5 ms (the temporal model, held to the
+// issue's bounds), and the defaults (8 px, at least every 10 ms: cheaper, and on this small,
+// slowly moving rig the 10 ms floor is what sets the render times, so the looser bounds the issue
+// allows for a small rig).
 TEST(SimFidelity, MotionCompensatedEventsMatchDenseReference) {
   const render::Scene scene = test::deskScene();
   Se3Spline traj;
@@ -19,17 +23,30 @@ TEST(SimFidelity, MotionCompensatedEventsMatchDenseReference) {
   const SimulationOptions ref_opt = denseReference(opt);
   opt.interpolation = Interpolation::kMotionCompensated;
   opt.render.supersampling = ref_opt.render.supersampling;
-  const RunRecord fast = runAndRecord(opt, scene, traj);
   const RunRecord ref = runAndRecord(ref_opt, scene, traj);
-  EXPECT_LT(fast.renders * 2, ref.renders);  // really fewer renders (13 vs 33 here)
-  const auto f = compareRuns(fast, ref, opt.rig);
-  for (int i = 0; i < 2; ++i) {
-    SCOPED_TRACE("camera " + std::to_string(i));
-    EXPECT_GT(f[i].n_ref, 2000u);
-    // Issue 12's bounds: 3 %, 0.95, 0.2 ms, 1 ms. Measured here: -1.0 %, 0.996, 0.12 ms, 0.55 ms.
-    EXPECT_LT(std::abs(f[i].count_rel), 0.03);
-    EXPECT_GT(f[i].map_corr, 0.98);
-    EXPECT_LT(f[i].dt_median, 0.25e-3);
-    EXPECT_LT(f[i].dt_p90, 1.0e-3);
+  struct Case {
+    double render_px, min_rate_hz, median, p90;
+  };
+  // Measured (2026-12-24, camera 0): 4 px / 200 Hz: -0.7 %, 0.997, 0.13 ms, 0.55 ms, 12 renders
+  // (before half-pixel images: -1.0 %, 0.996, 0.12 ms, 0.55 ms); defaults: -2.2 %, 0.990,
+  // 0.32 ms, 1.41 ms, 6 renders; the reference 71.
+  for (const Case c : {Case{4.0, 200.0, 0.25e-3, 1.0e-3},
+                       Case{0.0, 0.0, 0.5e-3, 2.0e-3}}) {
+    SCOPED_TRACE("render px " + std::to_string(c.render_px) + ", min rate " +
+                 std::to_string(c.min_rate_hz));
+    opt.mc_render_pixel_motion = c.render_px;
+    opt.mc_min_rate_hz = c.min_rate_hz;
+    const RunRecord fast = runAndRecord(opt, scene, traj);
+    EXPECT_LT(fast.renders * 4, ref.renders);  // really fewer renders
+    const auto f = compareRuns(fast, ref, opt.rig);
+    for (int i = 0; i < 2; ++i) {
+      SCOPED_TRACE("camera " + std::to_string(i));
+      EXPECT_GT(f[i].n_ref, 2000u);
+      // Issue 12's bounds: 3 %, 0.95, 0.2 ms, 1 ms.
+      EXPECT_LT(std::abs(f[i].count_rel), 0.03);
+      EXPECT_GT(f[i].map_corr, 0.98);
+      EXPECT_LT(f[i].dt_median, c.median);
+      EXPECT_LT(f[i].dt_p90, c.p90);
+    }
   }
 }

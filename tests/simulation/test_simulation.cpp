@@ -39,7 +39,10 @@ SimRun simulate(const fs::path& scene_yaml, const SimulationOptions& opt, uint64
   double last_end = o.t_start;
   while (sim.next(&p)) {
     EXPECT_DOUBLE_EQ(p.t_begin, last_end);  // contiguous intervals
-    EXPECT_LE(p.t_end - p.t_begin, 1.0 / o.sampling.min_rate_hz + 1e-12);
+    const double min_rate = o.interpolation == Interpolation::kMotionCompensated
+                                ? o.warpMinRateHz()
+                                : o.sampling.min_rate_hz;
+    EXPECT_LE(p.t_end - p.t_begin, 1.0 / min_rate + 1e-12);
     last_end = p.t_end;
     run.render_times.push_back(p.t_end);
     for (int i = 0; i < 2; ++i) {

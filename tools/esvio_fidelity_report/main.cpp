@@ -82,16 +82,17 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--interpolation", interpolation, "fast run: warp or linear")
       ->capture_default_str();
-  app.add_option("--render-px", render_px, "fast run, warp: image motion between renders [px]")
-      ->capture_default_str();
+  app.add_option("--render-px", render_px,
+                 "fast run, warp: image motion between renders [px] (default 8 with half-pixel "
+                 "images, else 4)");
   app.add_option("--sample-px", sample_px,
                  "fast run: image motion between log-intensity samples [px] (linear: renders)")
       ->capture_default_str();
   double min_rate = 0.0;  // 0: the mode's default
   app.add_option("--min-rate", min_rate,
                  "fast run: renders per second at least (default: linear " +
-                     fmtRate(defaults.sampling.min_rate_hz) + ", warp " +
-                     fmtRate(defaults.mc_min_rate_hz) + ")");
+                     fmtRate(defaults.sampling.min_rate_hz) +
+                     ", warp 100 with half-pixel images, else 200)");
   bool no_half_pixel = false;
   app.add_flag("--no-half-pixel", no_half_pixel,
                "fast run, warp: warp the output images, not the renders' half-pixel images");

@@ -115,9 +115,9 @@ int main(int argc, char** argv) {
     const sim::SimulationOptions d;
     char help[160];
     std::snprintf(help, sizeof(help),
-                  "renders per second at least (default: %g with --interpolation linear, %g with "
-                  "warp)",
-                  d.sampling.min_rate_hz, d.mc_min_rate_hz);
+                  "renders per second at least (default: %g with --interpolation linear; with "
+                  "warp 100, or 200 at an odd --supersampling)",
+                  d.sampling.min_rate_hz);
     app.add_option("--min-render-rate", min_render_rate, help);
   }
   app.add_option(
@@ -126,8 +126,8 @@ int main(int argc, char** argv) {
          "renders every --warp-render-px; 3-4x fewer renders, see simulator/README.md)")
       ->capture_default_str();
   app.add_option("--warp-render-px", warp_render_px,
-                 "with --interpolation warp: px between renders")
-      ->capture_default_str();
+                 "with --interpolation warp: px between renders (default 8, or 4 at an odd "
+                 "--supersampling, where there are no half-pixel images to warp)");
   app.add_option("--gt-features", gt_feature_rate,
                  "also write ground-truth feature tracks at this rate [Hz] (gt_features.csv)");
   app.add_option("--gt-pixel-noise", gt_pixel_noise, "pixel noise of those tracks [px]");
@@ -158,9 +158,12 @@ int main(int argc, char** argv) {
       throw std::invalid_argument("--interpolation: expected linear or warp, got '" +
                                   interpolation + "'");
     const bool warp = opt.interpolation == sim::Interpolation::kMotionCompensated;
-    if (min_render_rate != 0.0) (warp ? opt.mc_min_rate_hz : opt.sampling.min_rate_hz) = min_render_rate;
-    min_render_rate = warp ? opt.mc_min_rate_hz : opt.sampling.min_rate_hz;  // for meta.yaml
+    if (min_render_rate != 0.0)
+      (warp ? opt.mc_min_rate_hz : opt.sampling.min_rate_hz) = min_render_rate;
     opt.mc_render_pixel_motion = warp_render_px;
+    // What was used, for meta.yaml (0 = automatic resolved).
+    min_render_rate = warp ? opt.warpMinRateHz() : opt.sampling.min_rate_hz;
+    warp_render_px = opt.warpRenderPixelMotion();
     sim::DatasetWriterOptions wo;
     wo.overwrite = overwrite;
     wo.preview_interval = preview;
