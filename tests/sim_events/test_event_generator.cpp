@@ -323,6 +323,14 @@ TEST(EventGenerator, RejectsBadInput) {
   gen.reset(cv::Mat::ones(10, 10, CV_32FC1), 1.0);
   core::EventArray ev;
   EXPECT_THROW(gen.step(cv::Mat::ones(10, 10, CV_32FC1), 1.0, &ev), std::invalid_argument);
+  // Half-pixel images: both or neither, (2h - 1) x (2w - 1), float.
+  const cv::Mat L = cv::Mat::zeros(10, 10, CV_32FC1), d = cv::Mat::zeros(10, 10, CV_32FC2);
+  const cv::Mat I = cv::Mat::ones(10, 10, CV_32FC1), H = cv::Mat::zeros(19, 19, CV_32FC1);
+  const cv::Mat H_wrong = cv::Mat::zeros(20, 20, CV_32FC1);
+  EXPECT_THROW(gen.stepWarped(L, d, L, d, I, 0.5, 8, 2.0, &ev, &H, nullptr), std::invalid_argument);
+  EXPECT_THROW(gen.stepWarped(L, d, L, d, I, 0.5, 8, 2.0, &ev, &H, &H_wrong),
+               std::invalid_argument);
+  EXPECT_NO_THROW(gen.stepWarped(L, d, L, d, I, 0.5, 8, 2.0, &ev, &H, &H));
 }
 
 TEST(EventGenerator, LowPassDelaysAndSmoothsAStep) {
