@@ -6,7 +6,8 @@
 // with pixel centres at integer coordinates and (0, 0) the centre of the top-left pixel, exactly
 // as core::CameraModel::project. Lens distortion is rendered by drawing an undistorted pinhole
 // image that covers the whole distorted field of view and resampling each output pixel at
-// undistort(u, v) (map precomputed per camera).
+// undistort(u, v) (map precomputed per camera; bilinear, from the virtual image's half-pixel grid
+// at an even supersampling: RendererOptions::fine_resampling).
 //
 // Depth is the camera-frame Z of the visible surface, never recovered from the depth buffer (which
 // only resolves visibility: reversed floating-point, infinite far plane via glClipControl). The
