@@ -130,6 +130,32 @@ BENCHMARK(BM_RenderDepthPass)
     ->MinTime(0.5)
     ->UseRealTime();
 
+// Lens-distortion resampling (desk, DAVIS240 radtan, supersampling 2): arg 0 the former
+// resampling from the virtual image's pixel grid (fine_resampling off: the baseline), 1 from its
+// half-pixel grid (the default since 2026-12-24), 2 the same plus the half-pixel image the warp
+// reads (half_pixel_intensity).
+void BM_RenderResampling(benchmark::State& state) {
+  const int mode = static_cast<int>(state.range(0));
+  RendererOptions opt;
+  opt.fine_resampling = mode >= 1;
+  opt.half_pixel_intensity = mode == 2;
+  Renderer r(context(), scene(2), opt);
+  const Pose T = scene(2).views.front().T_CtoW;
+  r.render(T, kDavis);
+  const double c0 = processCpuSeconds();
+  for (auto _ : state) benchmark::DoNotOptimize(r.render(T, kDavis));
+  state.counters["process_cpu_ms"] =
+      1e3 * (processCpuSeconds() - c0) / static_cast<double>(state.iterations());
+  static const char* kModes[] = {"former resampling (baseline)", "half-pixel grid",
+                                 "half-pixel grid + half-pixel image"};
+  state.SetLabel(std::string("desk DAVIS240 ss2, ") + kModes[mode]);
+}
+BENCHMARK(BM_RenderResampling)
+    ->DenseRange(0, 2)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(0.5)
+    ->UseRealTime();
+
 // A room cluttered with 300 spheres of 256 triangles (77 k triangles in 301 parts: the shape of a
 // furnished room built from many small meshes), one render at supersampling 2 from the room's
 // centre, VGA pinhole (arg 0 = 0) or the DAVIS240 radtan camera (arg 0 = 1), with frustum culling
