@@ -100,6 +100,16 @@ double processCpuSeconds() {
   return c.tv_sec + 1e-9 * c.tv_nsec;
 }
 
+// Renders (T, cam) in the benchmark loop after one untimed render (undistortion map, uploads);
+// counter process_cpu_ms = CPU of all threads (llvmpipe's workers too) per render.
+void timeRenders(benchmark::State& state, Renderer& r, const Pose& T, const CameraModel& cam) {
+  r.render(T, cam);
+  const double c0 = processCpuSeconds();
+  for (auto _ : state) benchmark::DoNotOptimize(r.render(T, cam));
+  state.counters["process_cpu_ms"] =
+      1e3 * (processCpuSeconds() - c0) / static_cast<double>(state.iterations());
+}
+
 }  // namespace
 
 // Depth from a second pass at output resolution (arg 1 = 1, the default) against the single
@@ -115,11 +125,7 @@ void BM_RenderDepthPass(benchmark::State& state) {
   Renderer r(context(), sc, opt);
   const Pose T = sc.views.front().T_CtoW;
   const CameraModel& cam = c == 0 ? kVga : kDavis;
-  r.render(T, cam);
-  const double c0 = processCpuSeconds();
-  for (auto _ : state) benchmark::DoNotOptimize(r.render(T, cam));
-  state.counters["process_cpu_ms"] =
-      1e3 * (processCpuSeconds() - c0) / static_cast<double>(state.iterations());
+  timeRenders(state, r, T, cam);
   static const char* kCases[] = {"office VGA", "desk DAVIS240", "clutter DAVIS240"};
   state.SetLabel(std::string(kCases[c]) +
                  (opt.separate_depth_pass ? " ss2, depth pass" : " ss2, single pass (baseline)"));
@@ -140,12 +146,7 @@ void BM_RenderResampling(benchmark::State& state) {
   opt.fine_resampling = mode >= 1;
   opt.half_pixel_intensity = mode == 2;
   Renderer r(context(), scene(2), opt);
-  const Pose T = scene(2).views.front().T_CtoW;
-  r.render(T, kDavis);
-  const double c0 = processCpuSeconds();
-  for (auto _ : state) benchmark::DoNotOptimize(r.render(T, kDavis));
-  state.counters["process_cpu_ms"] =
-      1e3 * (processCpuSeconds() - c0) / static_cast<double>(state.iterations());
+  timeRenders(state, r, scene(2).views.front().T_CtoW, kDavis);
   static const char* kModes[] = {"former resampling (baseline)", "half-pixel grid",
                                  "half-pixel grid + half-pixel image"};
   state.SetLabel(std::string("desk DAVIS240 ss2, ") + kModes[mode]);

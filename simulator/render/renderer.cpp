@@ -391,6 +391,33 @@ void halfPixelBoxes(const cv::Mat& fine, int k, int width, int height, cv::Mat* 
   }
 }
 
+// Bilinear lookup taps at (px, py) of a w x h image, clamped to it; invalid for a non-finite
+// position (no surface ray).
+struct Bilinear {
+  bool valid = false;
+  int x0 = 0, y0 = 0;
+  double a = 0.0, b = 0.0;
+};
+Bilinear bilinearTaps(const cv::Vec2f& p, int w, int h) {
+  Bilinear t;
+  const double px = p[0], py = p[1];
+  if (!(std::isfinite(px) && std::isfinite(py))) return t;
+  t.valid = true;
+  t.x0 = std::clamp(static_cast<int>(std::floor(px)), 0, w - 2);
+  t.y0 = std::clamp(static_cast<int>(std::floor(py)), 0, h - 2);
+  t.a = std::clamp(px - t.x0, 0.0, 1.0);
+  t.b = std::clamp(py - t.y0, 0.0, 1.0);
+  return t;
+}
+float bilinearSample(const cv::Mat& img, const Bilinear& t) {
+  const float* i0 = img.ptr<float>(t.y0);
+  const float* i1 = img.ptr<float>(t.y0 + 1);
+  const double a = t.a, b = t.b;
+  const int x0 = t.x0;
+  return static_cast<float>((1 - a) * (1 - b) * i0[x0] + a * (1 - b) * i0[x0 + 1] +
+                            (1 - a) * b * i1[x0] + a * b * i1[x0 + 1]);
+}
+
 // The output image at the even positions of the half-pixel image.
 void evenPositions(const cv::Mat& half, cv::Mat* out) {
   const int w = (half.cols + 1) / 2, h = (half.rows + 1) / 2;
@@ -531,27 +558,31 @@ Renderer::Samples Renderer::renderSamples(const core::Pose& T_CtoW, int width, i
     read(GL_COLOR_ATTACHMENT1, GL_RED, fine_depth);
     read(GL_COLOR_ATTACHMENT2, GL_RGBA, fine_plane);
     fine_depth.setTo(kInf, fine_depth <= 0.0f);
-    out.intensity.create(height, width, CV_32FC1);
+    const bool half = want_half && k % 2 == 0;
+    if (half) {
+      halfPixelBoxes(g.fine_intensity, k, width, height, &out.half);
+      evenPositions(out.half, &out.intensity);
+    } else {
+      out.intensity.create(height, width, CV_32FC1);
+    }
     const double inv_n = 1.0 / (k * k);
     for (int y = 0; y < height; ++y) {
       const double yn = (y - F[3]) / F[1];
       for (int x = 0; x < width; ++x) {
-        double sum = 0.0;
-        for (int dy = 0; dy < k; ++dy) {
-          const float* pi = g.fine_intensity.ptr<float>(y * k + dy) + x * k;
-          for (int dx = 0; dx < k; ++dx) sum += pi[dx];
+        if (!half) {
+          double sum = 0.0;
+          for (int dy = 0; dy < k; ++dy) {
+            const float* pi = g.fine_intensity.ptr<float>(y * k + dy) + x * k;
+            for (int dx = 0; dx < k; ++dx) sum += pi[dx];
+          }
+          out.intensity.at<float>(y, x) = static_cast<float>(sum * inv_n);
         }
-        out.intensity.at<float>(y, x) = static_cast<float>(sum * inv_n);
         const int ry = y * k + k / 2, rx = x * k + k / 2;
         const cv::Vec4f& pl = fine_plane.at<cv::Vec4f>(ry, rx);
         out.plane.at<cv::Vec4f>(y, x) = pl;
         out.depth.at<float>(y, x) =
             planeDepth(pl, fine_depth.at<float>(ry, rx), (x - F[2]) / F[0], yn);
       }
-    }
-    if (want_half && k % 2 == 0) {
-      halfPixelBoxes(g.fine_intensity, k, width, height, &out.half);
-      evenPositions(out.half, &out.intensity);
     }
   } else {
     // Intensity needs the k x k samples; depth and plane are taken at the output pixel centre,
@@ -673,53 +704,40 @@ RenderResult Renderer::render(const core::Pose& T_CtoW, const core::CameraModel&
   if (m.width == 0) return out;
   const bool fine = !m.map_half.empty();  // fine_resampling with an even k
   const Samples v = renderSamples(T_CtoW, m.width, m.height, m.F, fine);
-  if (fine) {
-    // Output pixels (the even positions) and, with half_pixel_intensity, the half pixels between
-    // them resampled (bilinear, double) from the virtual image's half-pixel grid: a pixel-sized
-    // footprint blurred by half a pixel's bilinear resampling instead of a whole pixel's. Depth
-    // as below.
-    cv::Mat fine_out(2 * cam.height() - 1, 2 * cam.width() - 1, CV_32FC1, cv::Scalar(0.0f));
-    const int step = options_.half_pixel_intensity ? 1 : 2;
-    const int vw = v.half.cols, vh = v.half.rows;
-    for (int j = 0; j < fine_out.rows; j += step) {
+  // Intensity: bilinear, in double precision (cv::remap quantises positions to 1/32 px). With
+  // fine resampling from the virtual image's half-pixel grid (map_half: twice the virtual
+  // position), a pixel-sized footprint blurred by half a pixel's bilinear resampling instead of
+  // a whole pixel's; with half_pixel_intensity the half pixels between the output pixels too.
+  if (fine && options_.half_pixel_intensity) {
+    out.intensity_half =
+        cv::Mat(2 * cam.height() - 1, 2 * cam.width() - 1, CV_32FC1, cv::Scalar(0.0f));
+    for (int j = 0; j < out.intensity_half.rows; ++j) {
       const auto* mp = m.map_half.ptr<cv::Vec2f>(j);
-      float* oi = fine_out.ptr<float>(j);
-      for (int i = 0; i < fine_out.cols; i += step) {
-        const double px = mp[i][0], py = mp[i][1];
-        if (!(std::isfinite(px) && std::isfinite(py))) continue;
-        const int x0 = std::clamp(static_cast<int>(std::floor(px)), 0, vw - 2);
-        const int y0 = std::clamp(static_cast<int>(std::floor(py)), 0, vh - 2);
-        const double a = std::clamp(px - x0, 0.0, 1.0), b = std::clamp(py - y0, 0.0, 1.0);
-        const float* i0 = v.half.ptr<float>(y0);
-        const float* i1 = v.half.ptr<float>(y0 + 1);
-        oi[i] = static_cast<float>((1 - a) * (1 - b) * i0[x0] + a * (1 - b) * i0[x0 + 1] +
-                                   (1 - a) * b * i1[x0] + a * b * i1[x0 + 1]);
-      }
+      float* oi = out.intensity_half.ptr<float>(j);
+      for (int i = 0; i < out.intensity_half.cols; ++i)
+        if (const Bilinear t = bilinearTaps(mp[i], v.half.cols, v.half.rows); t.valid)
+          oi[i] = bilinearSample(v.half, t);
     }
-    evenPositions(fine_out, &out.intensity);
-    if (options_.half_pixel_intensity) out.intensity_half = fine_out;
+    evenPositions(out.intensity_half, &out.intensity);
   }
-  // Intensity: bilinear, in double precision (cv::remap quantises positions to 1/32 px). Depth:
-  // plane of the nearest virtual pixel evaluated on this pixel's own ray (xn, 1), which the map
-  // encodes as xn = (p - c_v) / f_v.
+  // Depth: plane of the nearest virtual pixel evaluated on this pixel's own ray (xn, 1), which
+  // the map encodes as xn = (p - c_v) / f_v.
   for (int y = 0; y < cam.height(); ++y) {
     const auto* mp = m.map.ptr<cv::Vec2f>(y);
+    const auto* mp_half = fine ? m.map_half.ptr<cv::Vec2f>(2 * y) : nullptr;
     float* oi = out.intensity.ptr<float>(y);
     float* oz = out.depth.ptr<float>(y);
     for (int x = 0; x < cam.width(); ++x) {
-      const double px = mp[x][0], py = mp[x][1];
-      if (!(std::isfinite(px) && std::isfinite(py))) continue;
-      const int x0 = std::clamp(static_cast<int>(std::floor(px)), 0, m.width - 2);
-      const int y0 = std::clamp(static_cast<int>(std::floor(py)), 0, m.height - 2);
-      const double a = std::clamp(px - x0, 0.0, 1.0), b = std::clamp(py - y0, 0.0, 1.0);
-      const float* i0 = v.intensity.ptr<float>(y0);
-      const float* i1 = v.intensity.ptr<float>(y0 + 1);
+      const Bilinear t = bilinearTaps(mp[x], m.width, m.height);
+      if (!t.valid) continue;
       if (!fine)
-        oi[x] = static_cast<float>((1 - a) * (1 - b) * i0[x0] + a * (1 - b) * i0[x0 + 1] +
-                                   (1 - a) * b * i1[x0] + a * b * i1[x0 + 1]);
-      const int nx = x0 + (a >= 0.5 ? 1 : 0), ny = y0 + (b >= 0.5 ? 1 : 0);
+        oi[x] = bilinearSample(v.intensity, t);
+      else if (out.intensity_half.empty())
+        if (const Bilinear th = bilinearTaps(mp_half[2 * x], v.half.cols, v.half.rows); th.valid)
+          oi[x] = bilinearSample(v.half, th);
+      const int nx = t.x0 + (t.a >= 0.5 ? 1 : 0), ny = t.y0 + (t.b >= 0.5 ? 1 : 0);
       oz[x] = planeDepth(v.plane.at<cv::Vec4f>(ny, nx), v.depth.at<float>(ny, nx),
-                         (px - m.F[2]) / m.F[0], (py - m.F[3]) / m.F[1]);
+                         (mp[x][0] - m.F[2]) / m.F[0], (mp[x][1] - m.F[3]) / m.F[1]);
     }
   }
   return out;

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "estimator/io/text_parse.h"
 #include "simulator/sim/fidelity.h"
 #include "simulator/sim/noise_config.h"
 #include "simulator/sim/rig_presets.h"
@@ -18,11 +19,6 @@
 using namespace esvio;
 
 namespace {
-std::string fmtRate(double hz) {
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%g", hz);
-  return buf;
-}
 void printRow(const char* name, const sim::RunRecord& run, const sim::RunRecord* ref,
               const core::RigCalibration& rig, double duration) {
   std::printf("%-9s renders %6zu  wall %8.2f s  rtf %7.4f", name, run.renders, run.wall_s,
@@ -91,7 +87,7 @@ int main(int argc, char** argv) {
   double min_rate = 0.0;  // 0: the mode's default
   app.add_option("--min-rate", min_rate,
                  "fast run: renders per second at least (default: linear " +
-                     fmtRate(defaults.sampling.min_rate_hz) +
+                     io::formatDouble(defaults.sampling.min_rate_hz) +
                      ", warp 100 with half-pixel images, else 200)");
   bool no_half_pixel = false;
   app.add_flag("--no-half-pixel", no_half_pixel,
