@@ -59,8 +59,15 @@ struct Target {
   int w = 0, h = 0;
 };
 
+// Grows only: a pass draws into the lower-left w x h of the buffers (viewport) and reads that
+// region back, so a larger buffer serves. Re-allocating the storage whenever the size changed
+// (one renderer drawing two cameras whose virtual images differ in size, as the ground-truth
+// feature tracker does) grew the process by ~5 MB per render under llvmpipe: 11 GB for a 60 s VGA
+// run.
 void ensureTarget(Target& t, int w, int h, int max_size) {
-  if (w == t.w && h == t.h) return;
+  if (w <= t.w && h <= t.h) return;
+  w = std::max(w, t.w);
+  h = std::max(h, t.h);
   if (w > max_size || h > max_size)
     throw std::runtime_error("Renderer: framebuffer " + std::to_string(w) + "x" +
                              std::to_string(h) + " exceeds GL limit " + std::to_string(max_size));

@@ -1,7 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include "simulator/render/obj_writer.h"
 #include "simulator/sim/gt_features.h"
+#include "simulator/sim/rig_presets.h"
+#include "simulator/sim/trajectory_source.h"
 #include "tests/simulation/sim_fixture.h"
 #include "tests/test_util.h"
 
@@ -95,4 +99,45 @@ TEST(GtFeatures, PixelNoiseHasTheConfiguredSpreadAndSeedsReproduce) {
   }
   ASSERT_GT(n, 2000u);
   EXPECT_NEAR(std::sqrt(sum2 / n), 1.0, 0.05);
+}
+
+namespace {
+// Resident set of this process [bytes] (Linux /proc/self/statm, second field, in pages).
+double residentBytes() {
+  std::ifstream f("/proc/self/statm");
+  long size = 0, resident = 0;
+  f >> size >> resident;
+  return static_cast<double>(resident) * 4096.0;
+}
+}  // namespace
+
+// The tracker draws both cameras with one renderer; the VECtor rig's two virtual images differ
+// in size. When the renderer re-allocated its buffers at every size change, the process grew by
+// ~5 MB per render (esvio_sim office / vector, 30 Hz: 0.99 GB after 3 s, 2.7 GB after 9 s,
+// 11.9 GB after 60 s); with buffers that only grow it stays at ~0.2-0.3 GB.
+TEST(GtFeatures, MemoryStaysFlatOnAVgaRig) {
+#if defined(__SANITIZE_ADDRESS__)
+#define ESVIO_TEST_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define ESVIO_TEST_ASAN 1
+#endif
+#endif
+#ifdef ESVIO_TEST_ASAN
+  GTEST_SKIP() << "AddressSanitizer keeps freed memory resident (its quarantine)";
+#endif
+  const render::Scene scene = render::Scene::load(test::sourceDir() / "scenes" / "office.yaml");
+  core::RigCalibration rig;
+  ASSERT_TRUE(rigPreset("vector", &rig));
+  const Se3Spline traj = makeTrajectory("handheld", motionRegionOf(scene), rig, 4.0, 1);
+  GtFeatureOptions opt;
+  opt.rate = 30.0;
+  GtFeatureTracker tracker(rig, scene, opt);
+  tracker.run(traj, traj.t0(), traj.t0() + 0.5);  // warm-up: llvmpipe's pools, the map caches
+  const double before = residentBytes();
+  const auto frames = tracker.run(traj, traj.t0() + 0.5, traj.t0() + 2.5);
+  const double growth = residentBytes() - before;
+  std::printf("resident growth over %zu frames (%zu renders): %.1f MB\n", frames.size(),
+              2 * frames.size(), growth / 1e6);
+  EXPECT_LT(growth, 80e6);  // the frames themselves are < 5 MB
 }

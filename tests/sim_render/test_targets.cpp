@@ -1,0 +1,45 @@
+// One renderer drawing cameras of different sizes (the ground-truth feature tracker draws both
+// cameras of a rig whose virtual images differ): each image equals that of a renderer that drew
+// only that camera. The buffers now only grow; re-allocating them at every size change grew the
+// process by ~5 MB per VGA render (tests/simulation/test_gt_features.cpp measures that).
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "simulator/render/renderer.h"
+#include "tests/sim_render/render_fixtures.h"
+
+namespace esvio::render {
+namespace {
+
+using test::context;
+
+bool identical(const cv::Mat& a, const cv::Mat& b) {
+  if (a.size() != b.size() || a.type() != b.type()) return false;
+  // Bitwise, so that +inf depth (no surface) compares equal to itself.
+  return cv::norm(a.reshape(1) != b.reshape(1), cv::NORM_L1) == 0.0;
+}
+
+TEST(RenderTargets, CamerasOfDifferentSizesShareOneRendererWithoutChangingTheirImages) {
+  const Scene scene = Scene::load(esvio::test::sourceDir() / "scenes" / "office.yaml");
+  const core::Pose T = scene.views.front().T_CtoW;
+  const std::vector<core::CameraModel> cams = {test::pinhole(320, 240, 250.0, 159.5, 119.5),
+                                               test::pinhole(160, 120, 125.0, 79.5, 59.5),
+                                               test::davis240()};
+  for (int k : {1, 2}) {
+    RendererOptions opt;
+    opt.supersampling = k;
+    std::vector<RenderResult> own;
+    for (const auto& cam : cams) own.push_back(Renderer(context(), scene, opt).render(T, cam));
+    Renderer shared(context(), scene, opt);
+    for (int round = 0; round < 2; ++round)
+      for (size_t c = 0; c < cams.size(); ++c) {
+        const RenderResult r = shared.render(T, cams[c]);
+        EXPECT_TRUE(identical(r.intensity, own[c].intensity)) << "k " << k << " camera " << c;
+        EXPECT_TRUE(identical(r.depth, own[c].depth)) << "k " << k << " camera " << c;
+      }
+  }
+}
+
+}  // namespace
+}  // namespace esvio::render
