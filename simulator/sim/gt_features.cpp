@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <stdexcept>
+#include <unordered_map>
 
 namespace esvio::sim {
 
@@ -115,6 +116,80 @@ std::vector<GtFeatureFrame> GtFeatureTracker::run(const Se3Spline& traj, double 
     frames.push_back(std::move(frame));
   }
   return frames;
+}
+
+std::string GtCorruptionOptions::validate() const {
+  if (!(fraction >= 0.0 && fraction <= 1.0)) return "fraction: must be in [0, 1]";
+  if (!(min_offset >= 0.0) || !(max_offset >= min_offset) || !std::isfinite(max_offset))
+    return "min_offset/max_offset: need 0 <= min_offset <= max_offset";
+  if (!(slide_probability > 0.0 && slide_probability <= 1.0))
+    return "slide_probability: must be in (0, 1]";
+  return "";
+}
+
+GtCorruptionStats corruptGtTracks(std::vector<GtFeatureFrame>* frames,
+                                  const core::RigCalibration& rig, double border,
+                                  const GtCorruptionOptions& opt) {
+  if (std::string e = opt.validate(); !e.empty())
+    throw std::invalid_argument("GtCorruptionOptions." + e);
+  struct Track {
+    bool corrupted = false, slid = false, ended = false;
+    int cam = 0;
+    core::Vec2 offset = core::Vec2::Zero();
+  };
+  // Decisions are drawn in file order (frame, then line), one stream per seed: the same input
+  // and seed give the same output.
+  std::mt19937_64 rng(opt.seed * 0x9E3779B97F4A7C15ull + 0x5bd1e995ull);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  std::unordered_map<uint64_t, Track> tracks;
+  GtCorruptionStats st;
+  for (size_t k = 0; k < frames->size(); ++k) {
+    GtFeatureFrame& f = (*frames)[k];
+    // A track decides to slide once per frame, whichever camera lines come first.
+    std::vector<uint64_t> seen_this_frame;
+    std::vector<GtFeatureObservation> kept;
+    kept.reserve(f.obs.size());
+    for (GtFeatureObservation o : f.obs) {
+      ++st.observations;
+      auto [it, born] = tracks.try_emplace(o.id);
+      Track& t = it->second;
+      if (t.ended) {
+        ++st.dropped_observations;
+        continue;
+      }
+      if (born) {
+        ++st.tracks;
+        t.corrupted = U(rng) < opt.fraction;
+        st.corrupted_tracks += t.corrupted ? 1 : 0;
+        seen_this_frame.push_back(o.id);  // not at birth
+      } else if (t.corrupted && !t.slid &&
+                 std::find(seen_this_frame.begin(), seen_this_frame.end(), o.id) ==
+                     seen_this_frame.end()) {
+        seen_this_frame.push_back(o.id);
+        if (U(rng) < opt.slide_probability) {
+          const double a = 2.0 * M_PI * U(rng);
+          const double r = opt.min_offset + (opt.max_offset - opt.min_offset) * U(rng);
+          t.slid = true;
+          t.cam = U(rng) < 0.5 ? 0 : 1;
+          t.offset = r * core::Vec2(std::cos(a), std::sin(a));
+        }
+      }
+      if (t.slid && o.cam == t.cam) {
+        o.uv += t.offset;
+        if (!rig.cam[o.cam].model.inImage(o.uv, border)) {
+          // Off the image: a left track ends there (as a tracker's would), a right observation
+          // is missing for that frame.
+          t.ended = o.cam == 0;
+          ++st.dropped_observations;
+          continue;
+        }
+        ++st.corrupted_observations;
+      }
+      kept.push_back(o);
+    }
+    f.obs = std::move(kept);
+  }
+  return st;
 }
 
 }  // namespace esvio::sim

@@ -61,4 +61,24 @@ class GtFeatureTracker {
   uint64_t next_id_ = 0;
 };
 
+/// Wrong correspondences, as event noise and repetitive texture make them: a fraction of the
+/// tracks slides off its point at a random frame (after birth) and stays off by a random 3-10 px
+/// in one camera, from then to its end. A left observation pushed outside the image (border)
+/// ends the track there; a right one is dropped for that frame. uv_true is left as it is, so |uv - uv_true| tells which observations are wrong.
+struct GtCorruptionOptions {
+  double fraction = 0.0;  ///< share of the tracks that are corrupted, in [0, 1]
+  double min_offset = 3.0, max_offset = 10.0;  ///< px
+  double slide_probability = 0.2;  ///< per frame, once corrupted and not yet slid
+  uint64_t seed = 1;
+  std::string validate() const;
+};
+struct GtCorruptionStats {
+  uint64_t tracks = 0, corrupted_tracks = 0, observations = 0, corrupted_observations = 0,
+           dropped_observations = 0;
+};
+/// Corrupts frames in place (deterministic for a seed) and says how much.
+GtCorruptionStats corruptGtTracks(std::vector<GtFeatureFrame>* frames,
+                                  const core::RigCalibration& rig, double border,
+                                  const GtCorruptionOptions& options);
+
 }  // namespace esvio::sim

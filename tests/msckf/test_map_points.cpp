@@ -256,3 +256,29 @@ TEST(MapPoints, DISABLED_CorruptedTracksAblationReport) {
                 static_cast<unsigned long long>(none.maps.removed_gate));
   }
 }
+
+// Not in CI: NEES and ATE against the number of map points in the state (budget = in state),
+// 10 seeds x 15 s hand-held, 80 tracks, as NeesOverTenSeeds.
+TEST(MapPoints, DISABLED_NeesAndAteAgainstStateSize) {
+  for (int m : {0, 10, 25, 40, 60}) {
+    double nr = 0, np = 0, ate = 0;
+    const int seeds = 10;
+    for (int seed = 1; seed <= seeds; ++seed) {
+      WorldOptions wo = handheld(15.0, 40 + seed);
+      wo.max_tracks = 80;
+      const World w = makeWorld(wo);
+      RunOptions ro;
+      ro.seed = seed;
+      msckf::MsckfOptions mo = withMapPoints(voxelmap::SelectionMode::kVoxel, true);
+      mo.map_points.enabled = m > 0;
+      mo.map_points.max_in_state = std::max(m, 1);
+      mo.map_points.selection.budget = std::max(m, 1);
+      const RunResult r = runMsckf(w, mo, ro);
+      nr += r.nees_rot / seeds;
+      np += r.nees_pos / seeds;
+      ate += pct(r) / seeds;
+    }
+    std::printf("in state %d: NEES orientation %.2f position %.2f, ATE %.4f %%\n", m, nr, np,
+                ate);
+  }
+}

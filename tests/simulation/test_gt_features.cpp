@@ -141,3 +141,71 @@ TEST(GtFeatures, MemoryStaysFlatOnAVgaRig) {
               2 * frames.size(), growth / 1e6);
   EXPECT_LT(growth, 80e6);  // the frames themselves are < 5 MB
 }
+
+// corruptGtTracks: the configured share of tracks slides, by 3-10 px, in one camera, never at
+// birth, and stays off to the end; the truth (uv_true) is untouched; a seed reproduces.
+TEST(GtFeatures, CorruptionSlidesTheConfiguredShareOfTracksInOneCamera) {
+  const auto dir = test::scratchDir();
+  const render::Scene scene = roomWithPanel(dir);
+  const core::RigCalibration rig = fixture::smallRig();
+  const Se3Spline traj = makeTrajectory("handheld", motionRegionOf(scene), rig, 4.0, 5);
+  GtFeatureOptions opt;
+  GtFeatureTracker tracker(rig, scene, opt);
+  const std::vector<GtFeatureFrame> clean = tracker.run(traj, traj.t0(), traj.t0() + 3.0);
+  GtCorruptionOptions co;
+  co.fraction = 0.2;
+  co.seed = 7;
+  std::vector<GtFeatureFrame> bad = clean, again = clean;
+  const GtCorruptionStats st = corruptGtTracks(&bad, rig, opt.border, co);
+  corruptGtTracks(&again, rig, opt.border, co);
+  ASSERT_EQ(bad.size(), clean.size());
+  // Per track: first frame, the camera and offset of its wrong observations.
+  std::map<uint64_t, size_t> born;
+  std::map<uint64_t, std::pair<int, core::Vec2>> off;
+  std::map<uint64_t, size_t> first_bad;
+  uint64_t n_bad = 0, n_obs = 0;
+  for (size_t k = 0; k < bad.size(); ++k) {
+    for (const GtFeatureObservation& o : bad[k].obs) {
+      ++n_obs;
+      born.try_emplace(o.id, k);
+      const core::Vec2 d = o.uv - o.uv_true;
+      if (d.norm() < 1e-12) {
+        // A track that slid stays off in its camera to its end.
+        if (off.count(o.id)) {
+          EXPECT_NE(off[o.id].first, o.cam) << "track " << o.id;
+        }
+        continue;
+      }
+      ++n_bad;
+      EXPECT_GE(d.norm(), 3.0 - 1e-9);
+      EXPECT_LE(d.norm(), 10.0 + 1e-9);
+      EXPECT_GT(k, born[o.id]) << "slid at birth";
+      auto [it, first] = off.try_emplace(o.id, o.cam, d);
+      if (first) first_bad[o.id] = k;
+      EXPECT_EQ(it->second.first, o.cam);
+      EXPECT_LT((it->second.second - d).norm(), 1e-9);
+    }
+  }
+  for (size_t k = 0; k < bad.size(); ++k) {
+    ASSERT_EQ(bad[k].obs.size(), again[k].obs.size());
+    for (size_t i = 0; i < bad[k].obs.size(); ++i)
+      EXPECT_EQ(bad[k].obs[i].uv, again[k].obs[i].uv);
+  }
+  EXPECT_EQ(st.corrupted_observations, n_bad);
+  EXPECT_EQ(st.observations - st.dropped_observations, n_obs);
+  EXPECT_EQ(st.tracks, born.size());
+  // About 20 % of the tracks are chosen; some end before they slide.
+  const double share = static_cast<double>(st.corrupted_tracks) / st.tracks;
+  std::printf("%llu tracks, %llu chosen (%.3f), %zu slid, %llu of %llu observations wrong\n",
+              static_cast<unsigned long long>(st.tracks),
+              static_cast<unsigned long long>(st.corrupted_tracks), share, off.size(),
+              static_cast<unsigned long long>(n_bad), static_cast<unsigned long long>(n_obs));
+  EXPECT_NEAR(share, 0.2, 0.05);
+  EXPECT_LE(off.size(), st.corrupted_tracks);
+  EXPECT_GT(off.size(), st.corrupted_tracks / 2);
+  co.fraction = 0.0;
+  std::vector<GtFeatureFrame> none = clean;
+  EXPECT_EQ(corruptGtTracks(&none, rig, opt.border, co).corrupted_observations, 0u);
+  co.fraction = 1.5;
+  EXPECT_THROW(corruptGtTracks(&none, rig, opt.border, co), std::invalid_argument);
+}

@@ -83,7 +83,7 @@ int main(int argc, char** argv) {
   uint64_t seed = 1, trajectory_seed = 0;
   int supersampling = 2;
   double max_render_rate = 5000.0, min_render_rate = 0.0;  // 0: the interpolation's default
-  double gt_feature_rate = 0.0, gt_pixel_noise = 0.0;
+  double gt_feature_rate = 0.0, gt_pixel_noise = 0.0, gt_outliers = 0.0;
   bool overwrite = false, quiet = false, no_events = false;
   std::string interpolation = "linear";
   double warp_render_px = sim::SimulationOptions{}.mc_render_pixel_motion;
@@ -131,6 +131,9 @@ int main(int argc, char** argv) {
   app.add_option("--gt-features", gt_feature_rate,
                  "also write ground-truth feature tracks at this rate [Hz] (gt_features.csv)");
   app.add_option("--gt-pixel-noise", gt_pixel_noise, "pixel noise of those tracks [px]");
+  app.add_option("--gt-outliers", gt_outliers,
+                 "share of those tracks made wrong: each slides 3-10 px off its point in one "
+                 "camera at a random frame and stays off (uv_true keeps the truth)");
   app.add_flag("--no-events", no_events,
                "no rendering and no events (events_*.h5 and labels_*.h5 are written empty): for "
                "datasets that need only the IMU, the ground truth and --gt-features");
@@ -143,6 +146,13 @@ int main(int argc, char** argv) {
       std::snprintf(buf, sizeof(buf), "--duration: must be > 0 (got %g)", duration);
       throw std::invalid_argument(buf);
     }
+    if (!(gt_outliers >= 0.0 && gt_outliers <= 1.0)) {
+      char buf[96];
+      std::snprintf(buf, sizeof(buf), "--gt-outliers: must be in [0, 1] (got %g)", gt_outliers);
+      throw std::invalid_argument(buf);
+    }
+    if (gt_outliers > 0.0 && !(gt_feature_rate > 0.0))
+      throw std::invalid_argument("--gt-outliers: needs --gt-features");
     sim::SimulationOptions opt;
     opt.rig = sim::rigFromSpec(rig_spec);
     const sim::NoiseConfig noise = sim::loadNoiseConfig(noise_spec);
@@ -252,7 +262,18 @@ int main(int argc, char** argv) {
       fo.pixel_noise = gt_pixel_noise;
       fo.seed = seed;
       sim::GtFeatureTracker tracker(opt.rig, scene, fo);
-      const auto frames = tracker.run(traj, opt.t_start, t_end);
+      auto frames = tracker.run(traj, opt.t_start, t_end);
+      if (gt_outliers > 0.0) {
+        sim::GtCorruptionOptions co;
+        co.fraction = gt_outliers;
+        co.seed = seed;
+        const sim::GtCorruptionStats cs = sim::corruptGtTracks(&frames, opt.rig, fo.border, co);
+        meta["gt_features.outliers.fraction"] = gt_outliers;
+        meta["gt_features.outliers.offset_px"] = "3-10, one camera, from a random frame on";
+        meta["stats.gt_outliers.tracks"] = static_cast<int64_t>(cs.corrupted_tracks);
+        meta["stats.gt_outliers.observations"] = static_cast<int64_t>(cs.corrupted_observations);
+        meta["stats.gt_outliers.dropped"] = static_cast<int64_t>(cs.dropped_observations);
+      }
       size_t n_obs = 0;
       for (const auto& f : frames) n_obs += f.obs.size();
       io::writeGtFeaturesCsv(writer.partialPath("gt_features.csv"), frames);
