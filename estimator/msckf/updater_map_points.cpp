@@ -14,6 +14,9 @@ std::string MapPointOptions::validate() const {
   if (!(e = management.validate()).empty()) return "management." + e;
   if (max_in_state < 0 || max_in_state > 2000) return "max_in_state: must be in [0, 2000]";
   if (max_gate_failures < 1) return "max_gate_failures: must be >= 1";
+  if (max_dormant < 0 || max_dormant > 2000) return "max_dormant: must be in [0, 2000]";
+  if (!(max_dormant_time >= 0.0) || !std::isfinite(max_dormant_time))
+    return "max_dormant_time: must be >= 0";
   return "";
 }
 
@@ -136,6 +139,7 @@ MapPointSystem::MapPointSystem(const MapPointOptions& opt, const UpdaterOptions&
 
 void MapPointSystem::removePoint(State& s, uint64_t id) {
   s.marginalizeMapPoint(id);
+  last_seen_.erase(id);
   if (opt_.keep_history)
     if (const voxelmap::MapPoint* m = map_.find(id))
       history_.push_back({id, m->p_FinG, m->observations, m->host_time, s.imu.t, s.imu.T_ItoG()});
@@ -183,29 +187,52 @@ void MapPointSystem::beginFrame(State& s, double t_cam, const std::vector<Featur
   current_.resize(w);
   observed->clear();
   std::vector<uint64_t> lost;
+  std::vector<std::pair<double, uint64_t>> dormant;  // (last seen, id)
   for (const auto& [id, mp] : s.map_points) {
     const StereoUv* it = currentObs(id);
+    auto seen = last_seen_.try_emplace(id, t_cam).first;
     if (!it) {
-      lost.push_back(id);
+      if (opt_.max_dormant == 0 || t_cam - seen->second > opt_.max_dormant_time)
+        lost.push_back(id);
+      else
+        dormant.emplace_back(seen->second, id);
       continue;
     }
+    // Seen after at least one frame without: the track came back to its point.
+    if (seen->second < t_cam_prev_) ++stats_.reobserved;
+    seen->second = t_cam;
     observed->push_back(id);
     if (voxelmap::MapPoint* m = map_.find(id)) m->observations += it->count();
   }
+  t_cam_prev_ = t_cam;
   for (uint64_t id : lost) {
     const Clock::time_point m0 = Clock::now();
     removePoint(s, id);
     filter_s += since(m0);
     ++stats_.marginalized_lost;
   }
+  // Over the dormant budget: the longest unseen leave (ties by id, so the order is fixed).
+  std::sort(dormant.begin(), dormant.end());
+  const std::size_t excess =
+      dormant.size() > static_cast<std::size_t>(opt_.max_dormant) ? dormant.size() - opt_.max_dormant : 0;
+  for (std::size_t i = 0; i < excess; ++i) {
+    const Clock::time_point m0 = Clock::now();
+    removePoint(s, dormant[i].second);
+    filter_s += since(m0);
+    ++stats_.evicted_dormant;
+  }
   stats_.in_state = static_cast<int>(s.map_points.size());
+  stats_.dormant = static_cast<int>(dormant.size() - excess);
   voxel_s_ = since(c0) - filter_s;
 }
 
 std::vector<uint64_t> MapPointSystem::registrationCandidates(const State& s,
                                                              const FeatureDatabase& db,
                                                              double t_cam, double t_oldest) const {
-  const int room = opt_.max_in_state - static_cast<int>(s.map_points.size());
+  // max_in_state bounds the points seen in this frame; dormant ones have their own budget.
+  int seen_now = 0;
+  for (const auto& [id, mp] : s.map_points) seen_now += currentObs(id) != nullptr ? 1 : 0;
+  const int room = opt_.max_in_state - seen_now;
   if (room <= 0) return {};
   std::vector<std::pair<int, uint64_t>> ranked;
   for (const auto& [id, f] : db.tracks())
@@ -388,13 +415,16 @@ void MapPointSystem::registerNew(State& s, const FeatureDatabase& db,
   manager_.registerBatch(map_, batch, &dec, &evicted, &stats_.management);
   double voxel_s = since(c0);
   for (std::size_t i = 0; i < batch.size(); ++i) {
-    if (dec[i] == voxelmap::Decision::kAccepted)
+    if (dec[i] == voxelmap::Decision::kAccepted) {
       ++stats_.registered;
-    else
+      last_seen_[batch[i].id] = t_cam;
+    } else {
       s.marginalizeMapPoint(batch[i].id);
+    }
   }
   for (uint64_t id : evicted) {
     s.marginalizeMapPoint(id);  // already out of the map (PointManager removed it)
+    last_seen_.erase(id);
     ++stats_.removed_evicted;
   }
   const Clock::time_point c1 = Clock::now();

@@ -5,8 +5,10 @@
 // it at fixed places of every frame:
 //
 //   beginFrame      map points of the state not seen in this frame are marginalised and leave
-//                   the map (their track ended); the observations of the others are taken out of
-//                   the feature database, so they never enter the update without map points;
+//                   the map (their track ended), or, with max_dormant_time, stay dormant until
+//                   their id comes back or time runs out; the observations of the others are
+//                   taken out of the feature database, so they never enter the update without
+//                   map points;
 //   registrationCandidates   tracks that span the whole window (seen by the clone about to be
 //                   marginalised and by this frame), longest first, up to the room left in the
 //                   state: they become map points instead of entering the MSCKF update;
@@ -29,8 +31,10 @@
 // A map point is stored as a global position, so it needs no host clone: the host keyframe is
 // bookkeeping (when it was born) and the point stays while it is tracked.
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "estimator/msckf/feature_database.h"
@@ -50,6 +54,14 @@ struct MapPointOptions {
   voxelmap::ManagementOptions management;  ///< enabled: voxel_aware | none
   int max_in_state = 25;      ///< map points held in the state at once
   int max_gate_failures = 2;  ///< consecutive chi-square rejections that remove a point
+  /// Dormant map points: a point whose track is not seen in a frame may stay in state and map
+  /// (not updated), so that a track that comes back with its id (a re-detected corner, a place
+  /// seen again) updates the old point with its old information. At most max_dormant of them
+  /// (the longest unseen leave first), each for at most max_dormant_time [s]; they do not count
+  /// against max_in_state, which bounds the points seen in the frame. 0 = a point leaves as soon
+  /// as its track is not seen.
+  int max_dormant = 0;
+  double max_dormant_time = 30.0;
   /// Keep every registered point that left the map (position when it left) for map output and
   /// map-purity evaluation; off by default so that memory stays flat on long runs.
   bool keep_history = false;
@@ -77,7 +89,9 @@ struct MapPointStats {
   uint64_t init_rejected_chi2 = 0;
   uint64_t initialized = 0;         ///< entered the state (before management)
   uint64_t registered = 0;          ///< kept by the management (in the voxel map)
-  uint64_t marginalized_lost = 0;   ///< track ended
+  uint64_t marginalized_lost = 0;   ///< track ended (or dormant beyond max_dormant_time)
+  uint64_t evicted_dormant = 0;     ///< dormant beyond max_dormant (longest unseen first)
+  uint64_t reobserved = 0;          ///< dormant points seen again (their track came back)
   uint64_t removed_gate = 0;        ///< repeatedly rejected by the gate
   uint64_t removed_evicted = 0;     ///< replaced by a stronger newcomer
   uint64_t updates = 0;             ///< frames with a map-point update
@@ -86,6 +100,7 @@ struct MapPointStats {
   voxelmap::ManagementStats management;
   voxelmap::SelectionStats last_selection;
   int in_state = 0;
+  int dormant = 0;  ///< of in_state, not seen in the last frame
 };
 
 /// Observation of a map point in the current frame.
@@ -140,9 +155,12 @@ class MapPointSystem {
   // This frame's observations (every feature), sorted by id.
   std::vector<std::pair<uint64_t, StereoUv>> current_;
   double t_cam_ = 0.0;
+  double t_cam_prev_ = -std::numeric_limits<double>::infinity();  ///< previous beginFrame
   std::vector<voxelmap::Vec3> seeds_;
   std::vector<uint64_t> selected_;
   std::vector<RetiredPoint> history_;
+  /// Camera time each map point of the state was last seen.
+  std::unordered_map<uint64_t, double> last_seen_;
 };
 
 }  // namespace esvio::msckf

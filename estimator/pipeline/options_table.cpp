@@ -292,6 +292,8 @@ void declareMapPoints(Scope<msckf::MapPointOptions>& mp) {
   mp.flag("enabled", &M::enabled);
   mp.integer("max_in_state", &M::max_in_state);
   mp.integer("max_gate_failures", &M::max_gate_failures);
+  mp.integer("max_dormant", &M::max_dormant);
+  mp.number("max_dormant_time", &M::max_dormant_time);
   mp.flag("keep_history", &M::keep_history);
   {
     auto v = mp.nest("map", &M::map, "VoxelMapOptions", "estimator/voxelmap/voxel_map.h");

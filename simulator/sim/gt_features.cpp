@@ -8,6 +8,10 @@
 
 namespace esvio::sim {
 
+namespace {
+constexpr uint64_t kNone = ~uint64_t{0};
+}  // namespace
+
 std::string GtFeatureOptions::validate() const {
   if (!(rate > 0.0) || !std::isfinite(rate)) return "rate: must be > 0";
   if (grid_cols < 1 || grid_rows < 1) return "grid_cols/grid_rows: must be >= 1";
@@ -76,11 +80,29 @@ std::vector<GtFeatureFrame> GtFeatureTracker::run(const Se3Spline& traj, double 
       still.push_back(id);
       per_cell[cellOf(uv)]++;
     }
+    // Known points visible again, oldest first per cell (redetect).
+    std::vector<uint64_t> known_in_cell(per_cell.size(), kNone);
+    if (opt_.redetect) {
+      std::vector<char> active(next_id_, 0);
+      for (uint64_t id : still) active[id] = 1;
+      for (const auto& [id, p_W] : points_) {  // ascending id: the first found is the oldest
+        if (active[id]) continue;
+        core::Vec2 uv;
+        if (!observe(0, T_CtoW[0], depth[0], p_W, &uv)) continue;
+        uint64_t& slot = known_in_cell[cellOf(uv)];
+        if (slot == kNone) slot = id;
+      }
+    }
     // New points in cells that lack features.
     std::uniform_real_distribution<double> uni(0.0, 1.0);
     for (int cy = 0; cy < opt_.grid_rows; ++cy)
       for (int cx = 0; cx < opt_.grid_cols; ++cx) {
         if (per_cell[cy * opt_.grid_cols + cx] >= opt_.max_per_cell) continue;
+        if (const uint64_t id = known_in_cell[cy * opt_.grid_cols + cx]; id != kNone) {
+          still.push_back(id);
+          ++redetected_;
+          continue;
+        }
         const double x0 = cx * double(left.width()) / opt_.grid_cols;
         const double y0 = cy * double(left.height()) / opt_.grid_rows;
         const int u = static_cast<int>(x0 + uni(rng_) * left.width() / opt_.grid_cols);

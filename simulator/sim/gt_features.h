@@ -26,6 +26,10 @@ struct GtFeatureOptions {
   double pixel_noise = 0.0;          ///< px, Gaussian noise added to every observation
   double depth_tolerance = 0.01;     ///< visible when |Z - Z_rendered| <= tol * Z + 5 mm
   double border = 4.0;               ///< px kept free at the image edges
+  /// An empty cell first takes a known point that is visible there again (the oldest), as a
+  /// repeatable corner detector re-detects a corner it has seen before: ids come back when the
+  /// camera returns to a place. Off: every new track is a new point.
+  bool redetect = false;
   uint64_t seed = 1;
   std::string validate() const;
 };
@@ -46,6 +50,8 @@ class GtFeatureTracker {
   std::vector<GtFeatureFrame> run(const Se3Spline& trajectory, double t0, double t1);
   /// Every point made so far: id -> p_FinW.
   const std::map<uint64_t, core::Vec3>& points() const { return points_; }
+  /// Tracks that took up a known point again (redetect), so far.
+  uint64_t redetected() const { return redetected_; }
 
  private:
   bool observe(int cam, const core::Pose& T_CtoW, const cv::Mat& depth, const core::Vec3& p_W,
@@ -59,6 +65,7 @@ class GtFeatureTracker {
   std::map<uint64_t, core::Vec3> points_;
   std::vector<uint64_t> active_;
   uint64_t next_id_ = 0;
+  uint64_t redetected_ = 0;
 };
 
 /// Wrong correspondences, as event noise and repetitive texture make them: a fraction of the

@@ -88,6 +88,7 @@ struct SimSpec {
   double min_render_rate = 100.0;
   uint64_t seed = 1;
   bool no_events = false;  ///< esvio_sim --no-events: IMU, ground truth and gt tracks only
+  bool gt_redetect = false;  ///< esvio_sim --gt-redetect: gt track ids come back on revisits
 };
 
 /// Simulates the room with the small rig into dir/dataset; returns the dataset path (empty and a
@@ -105,6 +106,7 @@ inline fs::path simulateRoom(const fs::path& dir, const SimSpec& spec) {
       std::to_string(spec.min_render_rate), "--gt-features", std::to_string(spec.gt_rate),
       "--gt-pixel-noise", std::to_string(spec.gt_pixel_noise), "--quiet", "--out", out.string()};
   if (spec.no_events) args.push_back("--no-events");
+  if (spec.gt_redetect) args.push_back("--gt-redetect");
   const ToolResult r = runTool("esvio_sim", args, dir);
   EXPECT_EQ(r.exit_code, 0) << r.err;
   return r.exit_code == 0 ? out : fs::path();

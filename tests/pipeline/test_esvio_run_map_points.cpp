@@ -89,3 +89,50 @@ TEST(EsvioRunMapPoints, GtFeaturesWithMapPointsOnAndTheAblationSwitches) {
     EXPECT_FALSE(fs::exists(dir / "bad.tum"));
   }
 }
+
+// Dormant map points (msckf.map_points.max_dormant): on ground-truth tracks whose ids come back
+// when the camera returns (esvio_sim --gt-redetect), points that left the view stay in the state
+// and are updated again when their track comes back.
+TEST(EsvioRunMapPoints, DormantPointsAreUpdatedAgainWhenTheirTracksComeBack) {
+  const auto dir = test::scratchDir();
+  tp::SimSpec spec;
+  spec.duration = 20.0;
+  spec.no_events = true;
+  spec.gt_redetect = true;
+  const fs::path ds = tp::simulateRoom(dir, spec);
+  ASSERT_FALSE(ds.empty());
+  const core::Trajectory gt = io::readTrajectory((ds / "groundtruth.txt").string());
+  auto run = [&](const std::vector<std::string>& extra, const std::string& name,
+                 nlohmann::json* stats) {
+    const fs::path traj = dir / (name + ".tum"), js = dir / (name + ".json");
+    std::vector<std::string> args = {"--dataset", ds.string(), "--out", traj.string(),
+                                     "--features", "gt", "--init", "groundtruth",
+                                     "--stats", js.string(), "--quiet"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const tp::ToolResult r = tp::runTool("esvio_run", args, dir);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    std::ifstream(js) >> *stats;
+    return eval::evaluate(gt, io::readTrajectory(traj.string())).ate.trans.rmse;
+  };
+  nlohmann::json off_js, on_js, dormant_js;
+  const double ate_off = run({}, "off", &off_js);
+  const double ate_on = run({"--map-points", "on"}, "on", &on_js);
+  const double ate_dormant =
+      run({"--map-points", "on", "--set", "msckf.map_points.max_dormant=50"}, "dormant",
+          &dormant_js);
+  const nlohmann::json& on = on_js["map_points"];
+  const nlohmann::json& d = dormant_js["map_points"];
+  std::printf("room 20 s, ids come back: ATE off %.4f m, map points %.4f m, with 50 dormant "
+              "%.4f m; reobserved %d, evicted dormant %d, dormant at the end %d\n",
+              ate_off, ate_on, ate_dormant, d["reobserved"].get<int>(),
+              d["evicted_dormant"].get<int>(), d["dormant"].get<int>());
+  // Without the option nothing is dormant; with it points come back and the budget holds.
+  EXPECT_EQ(on["reobserved"].get<int>(), 0);
+  EXPECT_EQ(on["dormant"].get<int>(), 0);
+  EXPECT_EQ(on["evicted_dormant"].get<int>(), 0);
+  EXPECT_GT(d["reobserved"].get<int>(), 10);  // measured 25 (the office over 60 s: 500-600)
+  EXPECT_LE(d["dormant"].get<int>(), 50);
+  EXPECT_EQ(dormant_js["options"]["msckf.map_points.max_dormant"], "50");
+  EXPECT_LT(ate_dormant, 0.02);
+}
+

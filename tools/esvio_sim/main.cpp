@@ -84,6 +84,7 @@ int main(int argc, char** argv) {
   int supersampling = 2;
   double max_render_rate = 5000.0, min_render_rate = 0.0;  // 0: the interpolation's default
   double gt_feature_rate = 0.0, gt_pixel_noise = 0.0, gt_outliers = 0.0;
+  bool gt_redetect = false;
   bool overwrite = false, quiet = false, no_events = false;
   std::string interpolation = "linear";
   double warp_render_px = sim::SimulationOptions{}.mc_render_pixel_motion;
@@ -131,6 +132,9 @@ int main(int argc, char** argv) {
   app.add_option("--gt-features", gt_feature_rate,
                  "also write ground-truth feature tracks at this rate [Hz] (gt_features.csv)");
   app.add_option("--gt-pixel-noise", gt_pixel_noise, "pixel noise of those tracks [px]");
+  app.add_flag("--gt-redetect", gt_redetect,
+               "those tracks take up known points again where they are visible (ids come back "
+               "when the camera returns, as a repeatable corner detector's would)");
   app.add_option("--gt-outliers", gt_outliers,
                  "share of those tracks made wrong: each slides 3-10 px off its point in one "
                  "camera at a random frame and stays off (uv_true keeps the truth)");
@@ -153,6 +157,8 @@ int main(int argc, char** argv) {
     }
     if (gt_outliers > 0.0 && !(gt_feature_rate > 0.0))
       throw std::invalid_argument("--gt-outliers: needs --gt-features");
+    if (gt_redetect && !(gt_feature_rate > 0.0))
+      throw std::invalid_argument("--gt-redetect: needs --gt-features");
     sim::SimulationOptions opt;
     opt.rig = sim::rigFromSpec(rig_spec);
     const sim::NoiseConfig noise = sim::loadNoiseConfig(noise_spec);
@@ -260,6 +266,7 @@ int main(int argc, char** argv) {
       sim::GtFeatureOptions fo;
       fo.rate = gt_feature_rate;
       fo.pixel_noise = gt_pixel_noise;
+      fo.redetect = gt_redetect;
       fo.seed = seed;
       sim::GtFeatureTracker tracker(opt.rig, scene, fo);
       auto frames = tracker.run(traj, opt.t_start, t_end);
@@ -288,6 +295,10 @@ int main(int argc, char** argv) {
       meta["stats.gt_feature_observations"] = static_cast<int64_t>(n_obs);
       meta["gt_features.rate"] = gt_feature_rate;
       meta["gt_features.pixel_noise"] = gt_pixel_noise;
+      if (gt_redetect) {
+        meta["gt_features.redetect"] = true;
+        meta["stats.gt_redetected_tracks"] = static_cast<int64_t>(tracker.redetected());
+      }
     }
     writer.finish(traj, opt.t_start, t_end, meta);
 
