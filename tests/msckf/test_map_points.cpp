@@ -282,3 +282,26 @@ TEST(MapPoints, DISABLED_NeesAndAteAgainstStateSize) {
                 ate);
   }
 }
+
+// Dormant points (max_dormant) on a world whose track ids never come back: an EKF variable that
+// is never observed again changes no other estimate, so the trajectory is that of the filter
+// that marginalises the point at once, up to rounding. (With the management on, dormant points
+// also take part in its proximity and capacity tests, so the registrations differ.)
+TEST(MapPoints, DormantPointsThatNeverReturnChangeNothing) {
+  const World w = makeWorld(handheld(15.0, 3));
+  msckf::MsckfOptions plain = withMapPoints(voxelmap::SelectionMode::kVoxel, false);
+  msckf::MsckfOptions dormant = plain;
+  dormant.map_points.max_dormant = 50;
+  const RunResult a = runMsckf(w, plain, RunOptions{});
+  const RunResult b = runMsckf(w, dormant, RunOptions{});
+  std::printf("ATE %.9f vs %.9f m; registered %llu vs %llu; evicted dormant %llu\n", a.ate,
+              b.ate, static_cast<unsigned long long>(a.maps.registered),
+              static_cast<unsigned long long>(b.maps.registered),
+              static_cast<unsigned long long>(b.maps.evicted_dormant));
+  EXPECT_EQ(a.maps.evicted_dormant, 0u);
+  EXPECT_GT(b.maps.evicted_dormant, 10u);  // the budget binds
+  EXPECT_EQ(b.maps.reobserved, 0u);
+  EXPECT_EQ(a.maps.registered, b.maps.registered);
+  EXPECT_EQ(a.maps.points_used, b.maps.points_used);
+  EXPECT_NEAR(b.ate, a.ate, 1e-6 * a.ate + 1e-9);
+}
