@@ -57,6 +57,7 @@ struct WorldOptions {
   double pixel_sigma = 1.0;     ///< px, 0 = exact tracks
   int max_tracks = 120;         ///< features tracked per frame
   double track_loss = 0.02;     ///< per-frame probability a track is lost (re-detected, new id)
+  bool stable_ids = false;      ///< a point's feature id is always the same (ids come back)
   double time_offset = 0.0;     ///< true timeshift_cam_imu (t_imu = t_cam + td)
   double max_depth = 40.0;      ///< m, visibility
   int num_points = 2500;        ///< room points (hand-held)
@@ -230,8 +231,9 @@ inline World makeWorld(const WorldOptions& o) {
     for (size_t i : visible) {
       if (static_cast<int>(next.size()) >= o.max_tracks) break;
       if (!next.count(i)) {
-        w.point_of_id[next_id] = i;
-        next[i] = next_id++;
+        const uint64_t id = o.stable_ids ? static_cast<uint64_t>(i) + 1 : next_id++;
+        w.point_of_id[id] = i;
+        next[i] = id;
       }
     }
     tracked = next;

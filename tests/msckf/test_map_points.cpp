@@ -305,3 +305,40 @@ TEST(MapPoints, DormantPointsThatNeverReturnChangeNothing) {
   EXPECT_EQ(a.maps.points_used, b.maps.points_used);
   EXPECT_NEAR(b.ate, a.ate, 1e-6 * a.ate + 1e-9);
 }
+
+// Dormant points when ids do come back (a point's feature id is always the same): the points
+// seen again are updated with their old information, and the filter stays consistent. NEES over
+// 10 seeds x 15 s hand-held, 80 tracks, as NeesOverTenSeeds.
+TEST(MapPoints, DormantPointsSeenAgainKeepTheFilterConsistent) {
+  double nr[2] = {0, 0}, np[2] = {0, 0}, ate[2] = {0, 0};
+  uint64_t reobserved = 0;
+  const int seeds = 10;
+  for (int seed = 1; seed <= seeds; ++seed) {
+    WorldOptions wo = handheld(15.0, 40 + seed);
+    wo.max_tracks = 80;
+    wo.stable_ids = true;
+    const World w = makeWorld(wo);
+    RunOptions ro;
+    ro.seed = seed;
+    for (int v = 0; v < 2; ++v) {
+      msckf::MsckfOptions mo = withMapPoints(voxelmap::SelectionMode::kVoxel, true);
+      mo.map_points.max_dormant = v == 1 ? 50 : 0;
+      const RunResult r = runMsckf(w, mo, ro);
+      nr[v] += r.nees_rot / seeds;
+      np[v] += r.nees_pos / seeds;
+      ate[v] += pct(r) / seeds;
+      if (v == 1) reobserved += r.maps.reobserved;
+    }
+  }
+  std::printf("ids come back, 10 seeds: without / with 50 dormant points: ATE %.4f / %.4f %%, "
+              "NEES orientation %.2f / %.2f, position %.2f / %.2f; %llu points seen again\n",
+              ate[0], ate[1], nr[0], nr[1], np[0], np[1],
+              static_cast<unsigned long long>(reobserved));
+  EXPECT_GT(reobserved, 100u);  // measured 364
+  EXPECT_GT(nr[1], 0.5 * 3);
+  EXPECT_LT(nr[1], 2.0 * 3);
+  EXPECT_GT(np[1], 0.5 * 3);
+  EXPECT_LT(np[1], 2.0 * 3);
+  EXPECT_LT(ate[1], ate[0]);
+}
+
