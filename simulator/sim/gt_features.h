@@ -71,11 +71,12 @@ class GtFeatureTracker {
 /// Wrong correspondences, as event noise and repetitive texture make them: a fraction of the
 /// tracks slides off its point at a random frame (after birth) and stays off by a random 3-10 px
 /// in one camera, from then to its end. A left observation pushed outside the image (border)
-/// ends the track there; a right one is dropped for that frame. uv_true is left as it is, so |uv - uv_true| tells which observations are wrong.
+/// ends the track there; a right one is dropped for that frame. uv_true is left as it is, so the
+/// difference uv - uv_true tells which observations are wrong.
 struct GtCorruptionOptions {
   double fraction = 0.0;  ///< share of the tracks that are corrupted, in [0, 1]
   double min_offset = 3.0, max_offset = 10.0;  ///< px
-  double slide_probability = 0.2;  ///< per frame, once corrupted and not yet slid
+  double slide_probability = 0.2;              ///< per frame, once corrupted and not yet slid
   uint64_t seed = 1;
   std::string validate() const;
 };

@@ -278,8 +278,7 @@ TEST(MapPoints, DISABLED_NeesAndAteAgainstStateSize) {
       np += r.nees_pos / seeds;
       ate += pct(r) / seeds;
     }
-    std::printf("in state %d: NEES orientation %.2f position %.2f, ATE %.4f %%\n", m, nr, np,
-                ate);
+    std::printf("in state %d: NEES orientation %.2f position %.2f, ATE %.4f %%\n", m, nr, np, ate);
   }
 }
 
@@ -294,8 +293,8 @@ TEST(MapPoints, DormantPointsThatNeverReturnChangeNothing) {
   dormant.map_points.max_dormant = 50;
   const RunResult a = runMsckf(w, plain, RunOptions{});
   const RunResult b = runMsckf(w, dormant, RunOptions{});
-  std::printf("ATE %.9f vs %.9f m; registered %llu vs %llu; evicted dormant %llu\n", a.ate,
-              b.ate, static_cast<unsigned long long>(a.maps.registered),
+  std::printf("ATE %.9f vs %.9f m; registered %llu vs %llu; evicted dormant %llu\n", a.ate, b.ate,
+              static_cast<unsigned long long>(a.maps.registered),
               static_cast<unsigned long long>(b.maps.registered),
               static_cast<unsigned long long>(b.maps.evicted_dormant));
   EXPECT_EQ(a.maps.evicted_dormant, 0u);
@@ -330,10 +329,10 @@ TEST(MapPoints, DormantPointsSeenAgainKeepTheFilterConsistent) {
       if (v == 1) reobserved += r.maps.reobserved;
     }
   }
-  std::printf("ids come back, 10 seeds: without / with 50 dormant points: ATE %.4f / %.4f %%, "
-              "NEES orientation %.2f / %.2f, position %.2f / %.2f; %llu points seen again\n",
-              ate[0], ate[1], nr[0], nr[1], np[0], np[1],
-              static_cast<unsigned long long>(reobserved));
+  std::printf(
+      "ids come back, 10 seeds: without / with 50 dormant points: ATE %.4f / %.4f %%, "
+      "NEES orientation %.2f / %.2f, position %.2f / %.2f; %llu points seen again\n",
+      ate[0], ate[1], nr[0], nr[1], np[0], np[1], static_cast<unsigned long long>(reobserved));
   EXPECT_GT(reobserved, 100u);  // measured 364
   EXPECT_GT(nr[1], 0.5 * 3);
   EXPECT_LT(nr[1], 2.0 * 3);
@@ -341,4 +340,3 @@ TEST(MapPoints, DormantPointsSeenAgainKeepTheFilterConsistent) {
   EXPECT_LT(np[1], 2.0 * 3);
   EXPECT_LT(ate[1], ate[0]);
 }
-

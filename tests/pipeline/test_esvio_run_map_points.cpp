@@ -105,9 +105,9 @@ TEST(EsvioRunMapPoints, DormantPointsAreUpdatedAgainWhenTheirTracksComeBack) {
   auto run = [&](const std::vector<std::string>& extra, const std::string& name,
                  nlohmann::json* stats) {
     const fs::path traj = dir / (name + ".tum"), js = dir / (name + ".json");
-    std::vector<std::string> args = {"--dataset", ds.string(), "--out", traj.string(),
-                                     "--features", "gt", "--init", "groundtruth",
-                                     "--stats", js.string(), "--quiet"};
+    std::vector<std::string> args = {"--dataset",  ds.string(), "--out",  traj.string(),
+                                     "--features", "gt",        "--init", "groundtruth",
+                                     "--stats",    js.string(), "--quiet"};
     args.insert(args.end(), extra.begin(), extra.end());
     const tp::ToolResult r = tp::runTool("esvio_run", args, dir);
     EXPECT_EQ(r.exit_code, 0) << r.err;
@@ -117,15 +117,15 @@ TEST(EsvioRunMapPoints, DormantPointsAreUpdatedAgainWhenTheirTracksComeBack) {
   nlohmann::json off_js, on_js, dormant_js;
   const double ate_off = run({}, "off", &off_js);
   const double ate_on = run({"--map-points", "on"}, "on", &on_js);
-  const double ate_dormant =
-      run({"--map-points", "on", "--set", "msckf.map_points.max_dormant=50"}, "dormant",
-          &dormant_js);
+  const double ate_dormant = run({"--map-points", "on", "--set", "msckf.map_points.max_dormant=50"},
+                                 "dormant", &dormant_js);
   const nlohmann::json& on = on_js["map_points"];
   const nlohmann::json& d = dormant_js["map_points"];
-  std::printf("room 20 s, ids come back: ATE off %.4f m, map points %.4f m, with 50 dormant "
-              "%.4f m; reobserved %d, evicted dormant %d, dormant at the end %d\n",
-              ate_off, ate_on, ate_dormant, d["reobserved"].get<int>(),
-              d["evicted_dormant"].get<int>(), d["dormant"].get<int>());
+  std::printf(
+      "room 20 s, ids come back: ATE off %.4f m, map points %.4f m, with 50 dormant "
+      "%.4f m; reobserved %d, evicted dormant %d, dormant at the end %d\n",
+      ate_off, ate_on, ate_dormant, d["reobserved"].get<int>(), d["evicted_dormant"].get<int>(),
+      d["dormant"].get<int>());
   // Without the option nothing is dormant; with it points come back and the budget holds.
   EXPECT_EQ(on["reobserved"].get<int>(), 0);
   EXPECT_EQ(on["dormant"].get<int>(), 0);
@@ -135,4 +135,3 @@ TEST(EsvioRunMapPoints, DormantPointsAreUpdatedAgainWhenTheirTracksComeBack) {
   EXPECT_EQ(dormant_js["options"]["msckf.map_points.max_dormant"], "50");
   EXPECT_LT(ate_dormant, 0.02);
 }
-

@@ -188,8 +188,7 @@ TEST(GtFeatures, CorruptionSlidesTheConfiguredShareOfTracksInOneCamera) {
   }
   for (size_t k = 0; k < bad.size(); ++k) {
     ASSERT_EQ(bad[k].obs.size(), again[k].obs.size());
-    for (size_t i = 0; i < bad[k].obs.size(); ++i)
-      EXPECT_EQ(bad[k].obs[i].uv, again[k].obs[i].uv);
+    for (size_t i = 0; i < bad[k].obs.size(); ++i) EXPECT_EQ(bad[k].obs[i].uv, again[k].obs[i].uv);
   }
   EXPECT_EQ(st.corrupted_observations, n_bad);
   EXPECT_EQ(st.observations - st.dropped_observations, n_obs);
