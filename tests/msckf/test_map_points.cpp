@@ -60,6 +60,19 @@ Variants runVariants(const World& w) {
 
 double pct(const RunResult& r) { return 100.0 * r.ate / r.distance; }
 
+// The NEES worlds: 15 s hand-held, 80 tracks, world seed 40 + seed.
+World neesWorld(int seed, bool stable_ids = false) {
+  WorldOptions wo = handheld(15.0, 40 + seed);
+  wo.max_tracks = 80;
+  wo.stable_ids = stable_ids;
+  return makeWorld(wo);
+}
+RunOptions runSeed(int seed) {
+  RunOptions ro;
+  ro.seed = seed;
+  return ro;
+}
+
 // A state with IMU + 4 clones and a stereo track of one point seen by every clone: the fixture of
 // the delayed-initialisation test.
 struct InitFixture {
@@ -219,12 +232,8 @@ TEST(MapPoints, NeesOverTenSeeds) {
   double nr = 0, np = 0;
   const int seeds = 10;
   for (int seed = 1; seed <= seeds; ++seed) {
-    WorldOptions wo = handheld(15.0, 40 + seed);
-    wo.max_tracks = 80;
-    const World w = makeWorld(wo);
-    RunOptions ro;
-    ro.seed = seed;
-    const RunResult r = runMsckf(w, withMapPoints(voxelmap::SelectionMode::kVoxel, true), ro);
+    const RunResult r = runMsckf(
+        neesWorld(seed), withMapPoints(voxelmap::SelectionMode::kVoxel, true), runSeed(seed));
     nr += r.nees_rot / seeds;
     np += r.nees_pos / seeds;
   }
@@ -264,11 +273,8 @@ TEST(MapPoints, DISABLED_NeesAndAteAgainstStateSize) {
     double nr = 0, np = 0, ate = 0;
     const int seeds = 10;
     for (int seed = 1; seed <= seeds; ++seed) {
-      WorldOptions wo = handheld(15.0, 40 + seed);
-      wo.max_tracks = 80;
-      const World w = makeWorld(wo);
-      RunOptions ro;
-      ro.seed = seed;
+      const World w = neesWorld(seed);
+      const RunOptions ro = runSeed(seed);
       msckf::MsckfOptions mo = withMapPoints(voxelmap::SelectionMode::kVoxel, true);
       mo.map_points.enabled = m > 0;
       mo.map_points.max_in_state = std::max(m, 1);
@@ -313,12 +319,8 @@ TEST(MapPoints, DormantPointsSeenAgainKeepTheFilterConsistent) {
   uint64_t reobserved = 0;
   const int seeds = 10;
   for (int seed = 1; seed <= seeds; ++seed) {
-    WorldOptions wo = handheld(15.0, 40 + seed);
-    wo.max_tracks = 80;
-    wo.stable_ids = true;
-    const World w = makeWorld(wo);
-    RunOptions ro;
-    ro.seed = seed;
+    const World w = neesWorld(seed, true);
+    const RunOptions ro = runSeed(seed);
     for (int v = 0; v < 2; ++v) {
       msckf::MsckfOptions mo = withMapPoints(voxelmap::SelectionMode::kVoxel, true);
       mo.map_points.max_dormant = v == 1 ? 50 : 0;

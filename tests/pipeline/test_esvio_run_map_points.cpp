@@ -18,6 +18,25 @@ namespace test = esvio::test;
 namespace tp = esvio::test::pipeline;
 namespace fs = std::filesystem;
 
+namespace {
+// esvio_run on gt features from a ground-truth start with `extra` flags; its --stats JSON into
+// *stats, its stdout into *out (optional); returns the ATE (se3, translation RMSE) against gt.
+double runOnGtFeatures(const fs::path& dir, const fs::path& ds, const core::Trajectory& gt,
+                       const std::vector<std::string>& extra, const std::string& name,
+                       nlohmann::json* stats, std::string* out = nullptr) {
+  const fs::path traj = dir / (name + ".tum"), js = dir / (name + ".json");
+  std::vector<std::string> args = {"--dataset",  ds.string(), "--out",  traj.string(),
+                                   "--features", "gt",        "--init", "groundtruth",
+                                   "--stats",    js.string(), "--quiet"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  const tp::ToolResult r = tp::runTool("esvio_run", args, dir);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  if (out) *out = r.out;
+  std::ifstream(js) >> *stats;
+  return eval::evaluate(gt, io::readTrajectory(traj.string())).ate.trans.rmse;
+}
+}  // namespace
+
 TEST(EsvioRunMapPoints, GtFeaturesWithMapPointsOnAndTheAblationSwitches) {
   const auto dir = test::scratchDir();
   tp::SimSpec spec;
@@ -28,18 +47,9 @@ TEST(EsvioRunMapPoints, GtFeaturesWithMapPointsOnAndTheAblationSwitches) {
   const core::Trajectory gt = io::readTrajectory((ds / "groundtruth.txt").string());
   auto run = [&](const std::vector<std::string>& extra, const std::string& name,
                  nlohmann::json* stats, std::string* out) {
-    const fs::path traj = dir / (name + ".tum"), js = dir / (name + ".json");
-    std::vector<std::string> args = {"--dataset", ds.string(), "--out", traj.string(),
-                                     "--features", "gt", "--init", "groundtruth",
-                                     "--stats", js.string(), "--quiet"};
-    args.insert(args.end(), extra.begin(), extra.end());
-    const tp::ToolResult r = tp::runTool("esvio_run", args, dir);
-    EXPECT_EQ(r.exit_code, 0) << r.err;
-    *out = r.out;
-    std::ifstream(js) >> *stats;
-    const eval::EvalResult e = eval::evaluate(gt, io::readTrajectory(traj.string()));
-    return e.ate.trans.rmse;
+    return runOnGtFeatures(dir, ds, gt, extra, name, stats, out);
   };
+
   nlohmann::json off_js, on_js, seq_js;
   std::string off_out, on_out, seq_out;
   const double ate_off = run({}, "off", &off_js, &off_out);
@@ -104,16 +114,9 @@ TEST(EsvioRunMapPoints, DormantPointsAreUpdatedAgainWhenTheirTracksComeBack) {
   const core::Trajectory gt = io::readTrajectory((ds / "groundtruth.txt").string());
   auto run = [&](const std::vector<std::string>& extra, const std::string& name,
                  nlohmann::json* stats) {
-    const fs::path traj = dir / (name + ".tum"), js = dir / (name + ".json");
-    std::vector<std::string> args = {"--dataset",  ds.string(), "--out",  traj.string(),
-                                     "--features", "gt",        "--init", "groundtruth",
-                                     "--stats",    js.string(), "--quiet"};
-    args.insert(args.end(), extra.begin(), extra.end());
-    const tp::ToolResult r = tp::runTool("esvio_run", args, dir);
-    EXPECT_EQ(r.exit_code, 0) << r.err;
-    std::ifstream(js) >> *stats;
-    return eval::evaluate(gt, io::readTrajectory(traj.string())).ate.trans.rmse;
+    return runOnGtFeatures(dir, ds, gt, extra, name, stats);
   };
+
   nlohmann::json off_js, on_js, dormant_js;
   const double ate_off = run({}, "off", &off_js);
   const double ate_on = run({"--map-points", "on"}, "on", &on_js);
