@@ -52,7 +52,9 @@ struct MapPointOptions {
   voxelmap::VoxelMapOptions map;
   voxelmap::SelectionOptions selection;    ///< mode voxel | sequential, budget, neighbourhood
   voxelmap::ManagementOptions management;  ///< enabled: voxel_aware | none
-  int max_in_state = 25;      ///< map points held in the state at once
+  /// Map points seen in the frame held in the state at once (with dormant points the state holds
+  /// up to max_in_state + max_dormant).
+  int max_in_state = 25;
   int max_gate_failures = 2;  ///< consecutive chi-square rejections that remove a point
   /// Dormant map points: a point whose track is not seen in a frame may stay in state and map
   /// (not updated), so that a track that comes back with its id (a re-detected corner, a place
@@ -75,7 +77,7 @@ struct RetiredPoint {
   Vec3 p_FinG = Vec3::Zero();
   int observations = 0;
   double host_time = 0.0;  ///< camera time of its host keyframe
-  double t_imu = 0.0;      ///< IMU time it left
+  double t_imu = 0.0;      ///< IMU time it left (a dormant point: when it left, not when last seen)
   Pose T_ItoG;             ///< IMU pose estimate at t_imu
 };
 
@@ -100,7 +102,7 @@ struct MapPointStats {
   voxelmap::ManagementStats management;
   voxelmap::SelectionStats last_selection;
   int in_state = 0;
-  int dormant = 0;  ///< of in_state, not seen in the last frame
+  int dormant = 0;  ///< of in_state, not seen in the last frame (as of beginFrame)
 };
 
 /// Observation of a map point in the current frame.

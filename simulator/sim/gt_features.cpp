@@ -158,43 +158,44 @@ GtCorruptionStats corruptGtTracks(std::vector<GtFeatureFrame>* frames,
     bool corrupted = false, slid = false, ended = false;
     int cam = 0;
     core::Vec2 offset = core::Vec2::Zero();
+    long last_frame = -2;  ///< index of the frame it was last seen in
   };
   // Decisions are drawn in file order (frame, then line), one stream per seed: the same input
-  // and seed give the same output.
+  // and seed give the same output. A track is an id's run of consecutive frames: an id that comes
+  // back after a gap (GtFeatureOptions::redetect) starts a new track with its own decision.
   std::mt19937_64 rng(opt.seed * 0x9E3779B97F4A7C15ull + 0x5bd1e995ull);
   std::uniform_real_distribution<double> U(0.0, 1.0);
   std::unordered_map<uint64_t, Track> tracks;
   GtCorruptionStats st;
   for (size_t k = 0; k < frames->size(); ++k) {
     GtFeatureFrame& f = (*frames)[k];
-    // A track decides to slide once per frame, whichever camera lines come first.
-    std::vector<uint64_t> seen_this_frame;
+    const long kl = static_cast<long>(k);
     std::vector<GtFeatureObservation> kept;
     kept.reserve(f.obs.size());
     for (GtFeatureObservation o : f.obs) {
       ++st.observations;
-      auto [it, born] = tracks.try_emplace(o.id);
+      auto [it, inserted] = tracks.try_emplace(o.id);
       Track& t = it->second;
-      if (t.ended) {
-        ++st.dropped_observations;
-        continue;
-      }
-      if (born) {
-        ++st.tracks;
-        t.corrupted = U(rng) < opt.fraction;
-        st.corrupted_tracks += t.corrupted ? 1 : 0;
-        seen_this_frame.push_back(o.id);  // not at birth
-      } else if (t.corrupted && !t.slid &&
-                 std::find(seen_this_frame.begin(), seen_this_frame.end(), o.id) ==
-                     seen_this_frame.end()) {
-        seen_this_frame.push_back(o.id);
-        if (U(rng) < opt.slide_probability) {
+      if (t.last_frame != kl) {  // the track's first line in this frame
+        const bool born = inserted || t.last_frame + 1 < kl;
+        if (born) {
+          t = Track{};
+          ++st.tracks;
+          t.corrupted = U(rng) < opt.fraction;
+          st.corrupted_tracks += t.corrupted ? 1 : 0;
+        } else if (t.corrupted && !t.slid && U(rng) < opt.slide_probability) {  // not at birth
           const double a = 2.0 * M_PI * U(rng);
           const double r = opt.min_offset + (opt.max_offset - opt.min_offset) * U(rng);
           t.slid = true;
           t.cam = U(rng) < 0.5 ? 0 : 1;
           t.offset = r * core::Vec2(std::cos(a), std::sin(a));
+          ++st.slid_tracks;
         }
+        t.last_frame = kl;
+      }
+      if (t.ended) {
+        ++st.dropped_observations;
+        continue;
       }
       if (t.slid && o.cam == t.cam) {
         o.uv += t.offset;

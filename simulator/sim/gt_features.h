@@ -69,10 +69,12 @@ class GtFeatureTracker {
 };
 
 /// Wrong correspondences, as event noise and repetitive texture make them: a fraction of the
-/// tracks slides off its point at a random frame (after birth) and stays off by a random 3-10 px
-/// in one camera, from then to its end. A left observation pushed outside the image (border)
-/// ends the track there; a right one is dropped for that frame. uv_true is left as it is, so the
-/// difference uv - uv_true tells which observations are wrong.
+/// tracks is chosen, and each slides off its point at a random frame after birth (probability
+/// slide_probability per frame; a short track may end first) and stays off by a random 3-10 px
+/// in one camera, from then to its end. A track is an id's run of consecutive frames. A left
+/// observation pushed outside the image (border) ends the track there; a right one is dropped for
+/// that frame. uv_true is left as it is, so the difference uv - uv_true tells which observations
+/// are wrong.
 struct GtCorruptionOptions {
   double fraction = 0.0;  ///< share of the tracks that are corrupted, in [0, 1]
   double min_offset = 3.0, max_offset = 10.0;  ///< px
@@ -81,8 +83,10 @@ struct GtCorruptionOptions {
   std::string validate() const;
 };
 struct GtCorruptionStats {
-  uint64_t tracks = 0, corrupted_tracks = 0, observations = 0, corrupted_observations = 0,
-           dropped_observations = 0;
+  uint64_t tracks = 0;            ///< an id's runs of consecutive frames
+  uint64_t corrupted_tracks = 0;  ///< chosen to slide (some end before they do)
+  uint64_t slid_tracks = 0;       ///< made wrong
+  uint64_t observations = 0, corrupted_observations = 0, dropped_observations = 0;
 };
 /// Corrupts frames in place (deterministic for a seed) and says how much.
 GtCorruptionStats corruptGtTracks(std::vector<GtFeatureFrame>* frames,

@@ -4,6 +4,7 @@
 // process by ~5 MB per VGA render (tests/simulation/test_gt_features.cpp measures that).
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <vector>
 
 #include "simulator/render/renderer.h"
@@ -14,18 +15,22 @@ namespace {
 
 using test::context;
 
+// Bitwise (memcmp), so that +inf depth (no surface) and any NaN compare equal to themselves.
 bool identical(const cv::Mat& a, const cv::Mat& b) {
-  if (a.size() != b.size() || a.type() != b.type()) return false;
-  // Bitwise, so that +inf depth (no surface) compares equal to itself.
-  return cv::norm(a.reshape(1) != b.reshape(1), cv::NORM_L1) == 0.0;
+  if (a.size() != b.size() || a.type() != b.type() || !a.isContinuous() || !b.isContinuous())
+    return false;
+  return std::memcmp(a.data, b.data, a.total() * a.elemSize()) == 0;
 }
 
 TEST(RenderTargets, CamerasOfDifferentSizesShareOneRendererWithoutChangingTheirImages) {
   const Scene scene = Scene::load(esvio::test::sourceDir() / "scenes" / "office.yaml");
   const core::Pose T = scene.views.front().T_CtoW;
-  const std::vector<core::CameraModel> cams = {test::pinhole(320, 240, 250.0, 159.5, 119.5),
-                                               test::pinhole(160, 120, 125.0, 79.5, 59.5),
-                                               test::davis240()};
+  // Small first, then larger in both sizes, then wider only and taller only (the buffers grow
+  // in one dimension at a time), then smaller again, and a distorted camera (virtual image).
+  const std::vector<core::CameraModel> cams = {
+      test::pinhole(160, 120, 125.0, 79.5, 59.5), test::pinhole(320, 240, 250.0, 159.5, 119.5),
+      test::pinhole(400, 100, 200.0, 199.5, 49.5), test::pinhole(100, 400, 200.0, 49.5, 199.5),
+      test::davis240()};
   for (int k : {1, 2}) {
     RendererOptions opt;
     opt.supersampling = k;

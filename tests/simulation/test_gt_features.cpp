@@ -1,6 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <fstream>
+#include <set>
 
 #include "simulator/render/obj_writer.h"
 #include "simulator/sim/gt_features.h"
@@ -102,12 +105,13 @@ TEST(GtFeatures, PixelNoiseHasTheConfiguredSpreadAndSeedsReproduce) {
 }
 
 namespace {
-// Resident set of this process [bytes] (Linux /proc/self/statm, second field, in pages).
+// Resident set of this process [bytes] (Linux /proc/self/statm, second field, in pages); < 0
+// when it cannot be read.
 double residentBytes() {
   std::ifstream f("/proc/self/statm");
   long size = 0, resident = 0;
-  f >> size >> resident;
-  return static_cast<double>(resident) * 4096.0;
+  if (!(f >> size >> resident)) return -1.0;
+  return static_cast<double>(resident) * static_cast<double>(sysconf(_SC_PAGESIZE));
 }
 }  // namespace
 
@@ -135,6 +139,7 @@ TEST(GtFeatures, MemoryStaysFlatOnAVgaRig) {
   GtFeatureTracker tracker(rig, scene, opt);
   tracker.run(traj, traj.t0(), traj.t0() + 0.5);  // warm-up: llvmpipe's pools, the map caches
   const double before = residentBytes();
+  if (before < 0.0) GTEST_SKIP() << "/proc/self/statm cannot be read";
   const auto frames = tracker.run(traj, traj.t0() + 0.5, traj.t0() + 2.5);
   const double growth = residentBytes() - before;
   std::printf("resident growth over %zu frames (%zu renders): %.1f MB\n", frames.size(),
@@ -200,11 +205,66 @@ TEST(GtFeatures, CorruptionSlidesTheConfiguredShareOfTracksInOneCamera) {
               static_cast<unsigned long long>(st.corrupted_tracks), share, off.size(),
               static_cast<unsigned long long>(n_bad), static_cast<unsigned long long>(n_obs));
   EXPECT_NEAR(share, 0.2, 0.05);
-  EXPECT_LE(off.size(), st.corrupted_tracks);
-  EXPECT_GT(off.size(), st.corrupted_tracks / 2);
+  EXPECT_LE(st.slid_tracks, st.corrupted_tracks);
+  EXPECT_LE(off.size(), st.slid_tracks);
+  EXPECT_GE(off.size(), st.slid_tracks * 9 / 10);  // a slid track seen again in its camera
+  EXPECT_GT(st.slid_tracks, st.corrupted_tracks / 3);
   co.fraction = 0.0;
   std::vector<GtFeatureFrame> none = clean;
   EXPECT_EQ(corruptGtTracks(&none, rig, opt.border, co).corrupted_observations, 0u);
   co.fraction = 1.5;
   EXPECT_THROW(corruptGtTracks(&none, rig, opt.border, co), std::invalid_argument);
+}
+
+// redetect: an empty cell takes a known point visible there again, so ids come back after a gap
+// (never twice in a frame, never while active); corruption then treats each return as a new
+// track: its first frame is clean.
+TEST(GtFeatures, RedetectionBringsIdsBackAndCorruptionStartsEachReturnAfresh) {
+  const auto dir = test::scratchDir();
+  const render::Scene scene = roomWithPanel(dir);
+  const core::RigCalibration rig = fixture::smallRig();
+  const Se3Spline traj = makeTrajectory("handheld", motionRegionOf(scene), rig, 6.0, 5);
+  GtFeatureOptions opt;
+  opt.redetect = true;
+  GtFeatureTracker tracker(rig, scene, opt);
+  const std::vector<GtFeatureFrame> frames = tracker.run(traj, traj.t0(), traj.t0() + 5.0);
+  GtFeatureOptions plain_opt;
+  GtFeatureTracker plain(rig, scene, plain_opt);
+  const std::vector<GtFeatureFrame> plain_frames = plain.run(traj, traj.t0(), traj.t0() + 5.0);
+  std::map<uint64_t, long> last;  // id -> last frame seen
+  uint64_t returns = 0;
+  for (size_t k = 0; k < frames.size(); ++k) {
+    std::set<std::pair<uint64_t, int>> rows;
+    for (const GtFeatureObservation& o : frames[k].obs) {
+      EXPECT_TRUE(rows.insert({o.id, o.cam}).second) << "twice in frame " << k;
+      if (o.cam != 0) continue;
+      auto it = last.find(o.id);
+      if (it != last.end() && it->second + 1 < static_cast<long>(k)) ++returns;
+      last[o.id] = static_cast<long>(k);
+    }
+  }
+  std::printf("%llu returns; %zu points with redetect, %zu without\n",
+              static_cast<unsigned long long>(returns), tracker.points().size(),
+              plain.points().size());
+  EXPECT_EQ(returns, tracker.redetected());
+  EXPECT_GT(returns, 100u);
+  EXPECT_LT(tracker.points().size(), plain.points().size());
+  EXPECT_EQ(plain.redetected(), 0u);
+
+  GtCorruptionOptions co;
+  co.fraction = 1.0;  // every track chosen
+  co.slide_probability = 0.5;
+  std::vector<GtFeatureFrame> bad = frames;
+  const GtCorruptionStats st = corruptGtTracks(&bad, rig, opt.border, co);
+  EXPECT_GT(st.tracks, last.size());  // returns count as tracks of their own
+  std::map<uint64_t, long> seen;
+  for (size_t k = 0; k < bad.size(); ++k)
+    for (const GtFeatureObservation& o : bad[k].obs) {
+      auto it = seen.find(o.id);
+      const bool first = it == seen.end() || it->second + 1 < static_cast<long>(k);
+      if (first && o.cam == 0) {
+        EXPECT_LT((o.uv - o.uv_true).norm(), 1e-12) << "a track starts off its point";
+      }
+      if (o.cam == 0) seen[o.id] = static_cast<long>(k);
+    }
 }

@@ -136,8 +136,9 @@ int main(int argc, char** argv) {
                "those tracks take up known points again where they are visible (ids come back "
                "when the camera returns, as a repeatable corner detector's would)");
   app.add_option("--gt-outliers", gt_outliers,
-                 "share of those tracks made wrong: each slides 3-10 px off its point in one "
-                 "camera at a random frame and stays off (uv_true keeps the truth)");
+                 "share of those tracks chosen to go wrong: each slides 3-10 px off its point in "
+                 "one camera at a random later frame (20 % per frame; a short track may end "
+                 "first) and stays off (uv_true keeps the truth)");
   app.add_flag("--no-events", no_events,
                "no rendering and no events (events_*.h5 and labels_*.h5 are written empty): for "
                "datasets that need only the IMU, the ground truth and --gt-features");
@@ -278,6 +279,8 @@ int main(int argc, char** argv) {
         meta["gt_features.outliers.fraction"] = gt_outliers;
         meta["gt_features.outliers.offset_px"] = "3-10, one camera, from a random frame on";
         meta["stats.gt_outliers.tracks"] = static_cast<int64_t>(cs.corrupted_tracks);
+        meta["stats.gt_outliers.slid_tracks"] = static_cast<int64_t>(cs.slid_tracks);
+        meta["stats.gt_outliers.all_tracks"] = static_cast<int64_t>(cs.tracks);
         meta["stats.gt_outliers.observations"] = static_cast<int64_t>(cs.corrupted_observations);
         meta["stats.gt_outliers.dropped"] = static_cast<int64_t>(cs.dropped_observations);
       }
