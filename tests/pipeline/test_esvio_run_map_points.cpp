@@ -137,4 +137,24 @@ TEST(EsvioRunMapPoints, DormantPointsAreUpdatedAgainWhenTheirTracksComeBack) {
   EXPECT_LE(d["dormant"].get<int>(), 50);
   EXPECT_EQ(dormant_js["options"]["msckf.map_points.max_dormant"], "50");
   EXPECT_LT(ate_dormant, 0.02);
+
+  // With an output folder, summary.json judges the map against the dataset's true points.
+  const fs::path out = dir / "dormant_out";
+  const tp::ToolResult r = tp::runTool(
+      "esvio_run",
+      {"--dataset", ds.string(), "--out", out.string(), "--features", "gt", "--init", "groundtruth",
+       "--quiet", "--map-points", "on", "--set", "msckf.map_points.max_dormant=50"},
+      dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  nlohmann::json summary;
+  std::ifstream(out / "summary.json") >> summary;
+  ASSERT_TRUE(summary.contains("map_purity_gt_points")) << summary.dump();
+  const nlohmann::json& pur = summary["map_purity_gt_points"];
+  std::printf("map purity %.3f of %d points, error median %.4f m\n", pur["purity"].get<double>(),
+              pur["evaluated"].get<int>(), pur["error_median_m"].get<double>());
+  EXPECT_EQ(pur["evaluated"].get<int>(), pur["points"].get<int>());
+  EXPECT_EQ(pur["points"].get<int>(), d["registered"].get<int>());
+  EXPECT_GT(pur["purity"].get<double>(), 0.8);
+  EXPECT_LT(pur["error_median_m"].get<double>(), 0.02);
+  EXPECT_NE(r.out.find("map purity"), std::string::npos) << r.out;
 }

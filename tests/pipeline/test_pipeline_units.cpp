@@ -386,3 +386,32 @@ TEST(PipelineUnits, OutOfOrderFeedsAreRejectedOrDropped) {
   EXPECT_THROW(odo.feedFeatureFrame(0.5, {}), std::invalid_argument);
   EXPECT_THROW(odo.feedEvents(core::EventArray(), core::EventArray(), 1.0), std::logic_error);
 }
+
+// gt_points.csv (esvio_sim --gt-features): read exactly; a bad row is named by file and line.
+TEST(RunOutputs, GtPointsCsvIsReadAndBadRowsAreNamed) {
+  const auto dir = esvio::test::scratchDir();
+  const std::string good =
+      esvio::test::writeFile(dir, "good.csv", "id,x,y,z\n0,1.5,-2,0.25\n7,0,0,3\n");
+  const auto pts = esvio::tools::run::readGtPointsCsv(good);
+  ASSERT_EQ(pts.size(), 2u);
+  EXPECT_EQ(pts.at(0), esvio::core::Vec3(1.5, -2.0, 0.25));
+  EXPECT_EQ(pts.at(7), esvio::core::Vec3(0.0, 0.0, 3.0));
+  for (const auto& [name, text, needle] : std::vector<std::array<std::string, 3>>{
+           {"noheader.csv", "0,1,2,3\n", "good.csv"},
+           {"nan.csv", "id,x,y,z\n0,1,2,3\n1,nan,2,3\n", ":3"},
+           {"short.csv", "id,x,y,z\n0,1,2\n", ":2"},
+           {"twice.csv", "id,x,y,z\n4,1,2,3\n4,1,2,3\n", "id given twice"},
+           {"empty.csv", "", "empty file"}}) {
+    const std::string path = esvio::test::writeFile(dir, name, text);
+    try {
+      esvio::tools::run::readGtPointsCsv(path);
+      ADD_FAILURE() << name << ": no error";
+    } catch (const esvio::io::InputError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(name), std::string::npos) << what;
+      if (needle != "good.csv") {
+        EXPECT_NE(what.find(needle), std::string::npos) << what;
+      }
+    }
+  }
+}

@@ -435,7 +435,22 @@ int main(int argc, char** argv) {
       si.groundtruth_note = gt_note;
       si.status = status;
       si.wall_s = wall;
-      const nlohmann::json summary = tools::run::summaryJson(si);
+      nlohmann::json summary = tools::run::summaryJson(si);
+      // Map purity against the true points of ground-truth tracks, when the dataset has them
+      // (esvio_sim --gt-features); a bad file costs only this number.
+      const fs::path gt_points = fs::path(dataset) / "gt_points.csv";
+      if (maps && opt.features == pipeline::FeatureSource::kGtFeatures && !gt.empty() &&
+          fs::is_regular_file(gt_points)) {
+        try {
+          const msckf::State& state = odo.filter().state();
+          summary["map_purity_gt_points"] =
+              tools::run::gtPointPurityJson(*maps, {state.imu.t, state.imu.T_ItoG()}, gt,
+                                            tools::run::readGtPointsCsv(gt_points.string()));
+        } catch (const io::InputError& e) {
+          std::fprintf(stderr, "esvio_run: warning: %s (no map purity in summary.json)\n",
+                       e.what());
+        }
+      }
       io::writeTextFileAtomically((d / "summary.json").string(), summary.dump(2) + "\n");
       const nlohmann::json& ate = summary["ate"];
       if (ate.is_object())
@@ -445,6 +460,13 @@ int main(int argc, char** argv) {
                         ate[a]["rmse_m"].get<double>(), ate[a]["percent_of_path"].get<double>(),
                         ate[a]["gt_path_length_m"].get<double>(),
                         ate[a]["matched"].get<std::size_t>());
+      if (const auto mp = summary.find("map_purity_gt_points");
+          mp != summary.end() && mp->contains("purity"))
+        std::printf(
+            "  map purity %.3f (%lld of %lld map points within max(2 cm, 1 %% of "
+            "distance) of their true points; error median %.4f m)\n",
+            (*mp)["purity"].get<double>(), (*mp)["within"].get<long long>(),
+            (*mp)["evaluated"].get<long long>(), (*mp)["error_median_m"].get<double>());
       std::printf("  wrote %s/{trajectory.txt,timing.csv,map.ply,%ssummary.json}\n", out.c_str(),
                   maps ? "map_points.csv," : "");
     }

@@ -8,6 +8,7 @@
 
 #include "estimator/core/order_statistics.h"
 #include "estimator/eval/evaluator.h"
+#include "estimator/io/text_parse.h"
 
 namespace esvio::tools::run {
 
@@ -107,6 +108,69 @@ std::string mapPointsCsv(const msckf::MapPointSystem& maps, const core::StampedP
     row(m.id, "final", m.host_time, end.t, m.p_FinG, m.observations, end.T);
   });
   return out;
+}
+
+std::map<uint64_t, core::Vec3> readGtPointsCsv(const std::string& path) {
+  io::LineReader r(path);
+  std::map<uint64_t, core::Vec3> out;
+  std::string_view line;
+  std::vector<std::string_view> f;
+  bool header = false;
+  while (r.next(&line)) {
+    if (io::isBlankOrComment(line)) continue;
+    if (!header) {
+      if (io::trim(line) != "id,x,y,z") r.fail("expected the header 'id,x,y,z'");
+      header = true;
+      continue;
+    }
+    io::splitFields(line, ',', &f);
+    io::expectFieldCount(r, f, {"id", "x", "y", "z"});
+    const int64_t id = io::fieldInt(r, f, 0, "id");
+    if (id < 0) r.fail("column 1 (id): must be >= 0");
+    const core::Vec3 p(io::fieldDouble(r, f, 1, "x"), io::fieldDouble(r, f, 2, "y"),
+                       io::fieldDouble(r, f, 3, "z"));
+    if (!out.emplace(static_cast<uint64_t>(id), p).second) r.fail("id given twice");
+  }
+  if (!header) r.fail("empty file: expected the header 'id,x,y,z'");
+  return out;
+}
+
+nlohmann::json gtPointPurityJson(const msckf::MapPointSystem& maps, const core::StampedPose& end,
+                                 const core::Trajectory& gt,
+                                 const std::map<uint64_t, core::Vec3>& truth, double abs_m,
+                                 double rel) {
+  std::vector<double> err;
+  int64_t points = 0, within = 0;
+  auto judge = [&](uint64_t id, double t, const core::Vec3& p_G, const core::Pose& T_ItoG) {
+    ++points;
+    const auto it = truth.find(id);
+    if (it == truth.end() || gt.empty() || t < gt.front().t || t > gt.back().t) return;
+    const auto hi = std::lower_bound(gt.begin(), gt.end(), t,
+                                     [](const core::StampedPose& a, double v) { return a.t < v; });
+    core::Pose T_ItoW = hi->T;
+    if (hi != gt.begin() && hi->t > t) {
+      const auto lo = std::prev(hi);
+      T_ItoW = core::interpolate(lo->T, hi->T, (t - lo->t) / (hi->t - lo->t));
+    }
+    const core::Vec3 p_I_true = T_ItoW.inverse() * it->second;
+    const double e = (T_ItoG.inverse() * p_G - p_I_true).norm();
+    err.push_back(e);
+    within += e <= std::max(abs_m, rel * p_I_true.norm()) ? 1 : 0;
+  };
+  for (const msckf::RetiredPoint& r : maps.history()) judge(r.id, r.t_imu, r.p_FinG, r.T_ItoG);
+  maps.map().forEachPoint(
+      [&](const voxelmap::MapPoint& m) { judge(m.id, end.t, m.p_FinG, end.T); });
+  nlohmann::json j = {{"points", points},
+                      {"evaluated", err.size()},
+                      {"within", within},
+                      {"abs_m", abs_m},
+                      {"rel", rel}};
+  if (!err.empty()) {
+    j["purity"] = static_cast<double>(within) / static_cast<double>(err.size());
+    j["error_median_m"] = core::median(err);
+    j["error_p90_m"] = core::quantileLinear(err, 0.9);
+  }
+  return j;
 }
 
 const char* toString(Outcome o) {

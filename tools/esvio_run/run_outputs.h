@@ -70,6 +70,23 @@ struct TrackBirths {
 std::string mapPointsCsv(const msckf::MapPointSystem& maps, const core::StampedPose& end,
                          const TrackBirths& births);
 
+/// gt_points.csv of a simulation with --gt-features (id,x,y,z: the true point of each
+/// ground-truth track, world frame): id -> p_FinW. Throws io::InputError naming the file and the
+/// line of a bad row.
+std::map<uint64_t, core::Vec3> readGtPointsCsv(const std::string& path);
+
+/// Map purity against the true points of ground-truth tracks: every registered map point (those
+/// that left the map, then those in it at the end; as map_points.csv) against the true point of
+/// its track, relative to the pose at its last moment t (free of the trajectory's drift):
+///   e = | T_ItoG_est(t)^-1 p_G  -  T_ItoW_true(t)^-1 p_W |,   pure when e <= max(abs_m, rel d)
+/// with d = |T_ItoW_true(t)^-1 p_W| its distance; T_ItoW_true(t) interpolated in gt. A point
+/// without a true point or outside gt's time span is not evaluated.
+/// {"points", "evaluated", "within", "purity", "error_median_m", "error_p90_m", "abs_m", "rel"}.
+nlohmann::json gtPointPurityJson(const msckf::MapPointSystem& maps, const core::StampedPose& end,
+                                 const core::Trajectory& gt,
+                                 const std::map<uint64_t, core::Vec3>& truth, double abs_m = 0.02,
+                                 double rel = 0.01);
+
 /// How a run ended; the value is esvio_run's exit status.
 enum class Outcome {
   kComplete = 0,            ///< no fault anywhere
