@@ -213,9 +213,8 @@ void MapPointSystem::beginFrame(State& s, double t_cam, const std::vector<Featur
   }
   // Over the dormant budget: the longest unseen leave (ties by id, so the order is fixed).
   std::sort(dormant.begin(), dormant.end());
-  const std::size_t excess = dormant.size() > static_cast<std::size_t>(opt_.max_dormant)
-                                 ? dormant.size() - opt_.max_dormant
-                                 : 0;
+  const std::size_t excess =
+      dormant.size() - std::min(dormant.size(), static_cast<std::size_t>(opt_.max_dormant));
   for (std::size_t i = 0; i < excess; ++i) {
     const Clock::time_point m0 = Clock::now();
     removePoint(s, dormant[i].second);

@@ -5,10 +5,10 @@
 // it at fixed places of every frame:
 //
 //   beginFrame      map points of the state not seen in this frame are marginalised and leave
-//                   the map (their track ended), or, with max_dormant_time, stay dormant until
-//                   their id comes back or time runs out; the observations of the others are
-//                   taken out of the feature database, so they never enter the update without
-//                   map points;
+//                   the map (their track ended), or, with max_dormant, stay dormant until
+//                   their id comes back, the budget is full or max_dormant_time runs out; the
+//                   observations of the others are taken out of the feature database, so they never
+//                   enter the update without map points;
 //   registrationCandidates   tracks that span the whole window (seen by the clone about to be
 //                   marginalised and by this frame), longest first, up to the room left in the
 //                   state: they become map points instead of entering the MSCKF update;

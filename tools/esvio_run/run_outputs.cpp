@@ -144,14 +144,8 @@ nlohmann::json gtPointPurityJson(const msckf::MapPointSystem& maps, const core::
   auto judge = [&](uint64_t id, double t, const core::Vec3& p_G, const core::Pose& T_ItoG) {
     ++points;
     const auto it = truth.find(id);
-    if (it == truth.end() || gt.empty() || t < gt.front().t || t > gt.back().t) return;
-    const auto hi = std::lower_bound(gt.begin(), gt.end(), t,
-                                     [](const core::StampedPose& a, double v) { return a.t < v; });
-    core::Pose T_ItoW = hi->T;
-    if (hi != gt.begin() && hi->t > t) {
-      const auto lo = std::prev(hi);
-      T_ItoW = core::interpolate(lo->T, hi->T, (t - lo->t) / (hi->t - lo->t));
-    }
+    core::Pose T_ItoW;
+    if (it == truth.end() || !core::interpolateAt(gt, t, &T_ItoW)) return;
     const core::Vec3 p_I_true = T_ItoW.inverse() * it->second;
     const double e = (T_ItoG.inverse() * p_G - p_I_true).norm();
     err.push_back(e);
