@@ -113,8 +113,10 @@ void TrackEvaluator::addFrame(const TrackedFrame& f, const std::array<core::Pose
     } else if (it->second.valid) {
       core::Vec2 uv;
       if (visibleProjection(rig_.cam[0].model, T_WtoC0 * it->second.p_inW, &uv)) {
-        temporal_.push_back((uv - feat.uv[0]).norm());
+        const core::Vec2 e = feat.uv[0] - uv;
+        temporal_.push_back(e.norm());
         temporal_by_age_[temporalAgeBin(feat.age)].push_back(temporal_.back());
+        if (keep_samples_) samples_.push_back({feat.id, frames_ - 1, feat.age, 0, e.x(), e.y()});
       } else {
         ++temporal_out_of_view_;
       }
@@ -126,10 +128,14 @@ void TrackEvaluator::addFrame(const TrackedFrame& f, const std::array<core::Pose
       if (rig_.cam[0].model.undistort(feat.uv[0], &xn) &&
           depthAt(depth_left, feat.uv[0], opt_.depth_edge_ratio, &z, opt_.edge_radius)) {
         if (visibleProjection(rig_.cam[1].model, T_C0toC1 * core::Vec3(xn.x() * z, xn.y() * z, z),
-                              &uv1))
-          stereo_.push_back((uv1 - feat.uv[1]).norm());
-        else
+                              &uv1)) {
+          const core::Vec2 e = feat.uv[1] - uv1;
+          stereo_.push_back(e.norm());
+          if (keep_samples_)
+            samples_.push_back({feat.id, frames_ - 1, feat.age, 1, e.x(), e.y()});
+        } else {
           ++stereo_out_of_view_;
+        }
       }
     }
   }

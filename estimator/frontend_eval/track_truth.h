@@ -87,6 +87,17 @@ bool visibleProjection(const core::CameraModel& model, const core::Vec3& p_inC, 
 bool depthAt(const cv::Mat& depth, const core::Vec2& uv, double edge_ratio, double* z,
              int edge_radius = 1);
 
+/// One scored observation of a feature, for per-track analysis (esvio_track_report --samples):
+/// the error vector tracked minus true, in px. Temporal samples (kind 0) have age > 1; stereo
+/// samples (kind 1) are the right match of that frame.
+struct ErrorSample {
+  uint64_t id = 0;
+  std::size_t frame = 0;  ///< index of the frame among those added
+  int age = 0;            ///< frames the track has been seen, this one included
+  int kind = 0;           ///< 0 temporal (left), 1 stereo (right)
+  double ex = 0.0, ey = 0.0;
+};
+
 class TrackEvaluator {
  public:
   /// Throws std::invalid_argument naming the bad option.
@@ -101,6 +112,10 @@ class TrackEvaluator {
   /// Temporal errors of the frames so far (for tests that look at single samples).
   const std::vector<double>& temporalErrors() const { return temporal_; }
   const std::vector<double>& stereoErrors() const { return stereo_; }
+  /// Every scored sample with its track and age, in the order scored (kept only after
+  /// keepSamples(true): a long run makes millions).
+  void keepSamples(bool on) { keep_samples_ = on; }
+  const std::vector<ErrorSample>& samples() const { return samples_; }
 
   TrackQuality summary() const;
 
@@ -117,6 +132,8 @@ class TrackEvaluator {
   std::array<std::vector<double>, kTemporalAgeBinCount> temporal_by_age_;  ///< temporal_ by bin
   std::size_t frames_ = 0, features_ = 0, right_ = 0, no_truth_ = 0;
   std::size_t temporal_out_of_view_ = 0, stereo_out_of_view_ = 0;
+  bool keep_samples_ = false;
+  std::vector<ErrorSample> samples_;
 };
 
 }  // namespace esvio::frontend::truth

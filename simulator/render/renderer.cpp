@@ -177,6 +177,14 @@ struct Renderer::Gpu {
   float background = 0.0f;
 };
 
+/// A bilinear lookup fixed by the camera: top-left sample index (-1: no surface ray) and the
+/// fractions, exactly those bilinearTaps() gives (p - floor(p) of a float p is exact in a float,
+/// so the lookups are the same bit for bit).
+struct Renderer::Tap {
+  int32_t index = -1;
+  float a = 0.0f, b = 0.0f;
+};
+
 struct Renderer::UndistortMap {
   int width = 0, height = 0;  ///< of the undistorted (virtual pinhole) image
   core::Vec4 F = core::Vec4::Zero();
@@ -184,6 +192,9 @@ struct Renderer::UndistortMap {
   /// With fine_resampling: CV_32FC2 per half output pixel ((2h - 1) x (2w - 1)): position in
   /// the virtual image's half-pixel grid (twice the virtual pixel position), NaN = none.
   cv::Mat map_half;
+  /// The bilinear taps of map (into the virtual image) and of map_half (into its half-pixel
+  /// grid, (2 height - 1) x (2 width - 1)), computed once: they depend on the camera only.
+  std::vector<Tap> taps, taps_half;
 };
 
 Renderer::Renderer(std::shared_ptr<GlContext> context, const Scene& scene,
@@ -416,13 +427,14 @@ Bilinear bilinearTaps(const cv::Vec2f& p, int w, int h) {
   t.b = std::clamp(py - t.y0, 0.0, 1.0);
   return t;
 }
-float bilinearSample(const cv::Mat& img, const Bilinear& t) {
-  const float* i0 = img.ptr<float>(t.y0);
-  const float* i1 = img.ptr<float>(t.y0 + 1);
+// Bilinear lookup in double precision at precomputed taps (img continuous, of the taps' width).
+template <class T>
+float bilinearSample(const cv::Mat& img, const T& t) {
+  const float* i0 = img.ptr<float>() + t.index;
+  const float* i1 = i0 + img.cols;
   const double a = t.a, b = t.b;
-  const int x0 = t.x0;
-  return static_cast<float>((1 - a) * (1 - b) * i0[x0] + a * (1 - b) * i0[x0 + 1] +
-                            (1 - a) * b * i1[x0] + a * b * i1[x0 + 1]);
+  return static_cast<float>((1 - a) * (1 - b) * i0[0] + a * (1 - b) * i0[1] +
+                            (1 - a) * b * i1[0] + a * b * i1[1]);
 }
 
 // The output image at the even positions of the half-pixel image.
@@ -693,6 +705,24 @@ const Renderer::UndistortMap& Renderer::undistortMap(const core::CameraModel& ca
       }
     }
   }
+  // The taps of both maps, which render() computed per pixel per render before 2026-12-25.
+  auto taps = [](const cv::Mat& map, int w, int h, std::vector<Tap>* out) {
+    out->assign(map.total(), Tap{});
+    for (int y = 0; y < map.rows; ++y) {
+      const auto* mp = map.ptr<cv::Vec2f>(y);
+      for (int x = 0; x < map.cols; ++x)
+        if (const Bilinear t = bilinearTaps(mp[x], w, h); t.valid) {
+          Tap& o = (*out)[static_cast<size_t>(y) * map.cols + x];
+          o.index = t.y0 * w + t.x0;
+          o.a = static_cast<float>(t.a);
+          o.b = static_cast<float>(t.b);
+        }
+    }
+  };
+  if (m->width > 0) {
+    taps(m->map, m->width, m->height, &m->taps);
+    if (!m->map_half.empty()) taps(m->map_half, 2 * m->width - 1, 2 * m->height - 1, &m->taps_half);
+  }
   return *(maps_[key] = std::move(m));
 }
 
@@ -718,31 +748,30 @@ RenderResult Renderer::render(const core::Pose& T_CtoW, const core::CameraModel&
   if (fine && options_.half_pixel_intensity) {
     out.intensity_half =
         cv::Mat(2 * cam.height() - 1, 2 * cam.width() - 1, CV_32FC1, cv::Scalar(0.0f));
-    for (int j = 0; j < out.intensity_half.rows; ++j) {
-      const auto* mp = m.map_half.ptr<cv::Vec2f>(j);
-      float* oi = out.intensity_half.ptr<float>(j);
-      for (int i = 0; i < out.intensity_half.cols; ++i)
-        if (const Bilinear t = bilinearTaps(mp[i], v.half.cols, v.half.rows); t.valid)
-          oi[i] = bilinearSample(v.half, t);
-    }
+    const Tap* tp = m.taps_half.data();
+    float* oi = out.intensity_half.ptr<float>();
+    for (size_t i = 0; i < out.intensity_half.total(); ++i)
+      if (tp[i].index >= 0) oi[i] = bilinearSample(v.half, tp[i]);
     evenPositions(out.intensity_half, &out.intensity);
   }
   // Depth: plane of the nearest virtual pixel evaluated on this pixel's own ray (xn, 1), which
   // the map encodes as xn = (p - c_v) / f_v.
   for (int y = 0; y < cam.height(); ++y) {
     const auto* mp = m.map.ptr<cv::Vec2f>(y);
-    const auto* mp_half = fine ? m.map_half.ptr<cv::Vec2f>(2 * y) : nullptr;
+    const Tap* tp = m.taps.data() + static_cast<size_t>(y) * cam.width();
+    const Tap* tp_half =
+        fine ? m.taps_half.data() + static_cast<size_t>(2 * y) * (2 * cam.width() - 1) : nullptr;
     float* oi = out.intensity.ptr<float>(y);
     float* oz = out.depth.ptr<float>(y);
     for (int x = 0; x < cam.width(); ++x) {
-      const Bilinear t = bilinearTaps(mp[x], m.width, m.height);
-      if (!t.valid) continue;
+      const Tap& t = tp[x];
+      if (t.index < 0) continue;
       if (!fine)
         oi[x] = bilinearSample(v.intensity, t);
-      else if (out.intensity_half.empty())
-        if (const Bilinear th = bilinearTaps(mp_half[2 * x], v.half.cols, v.half.rows); th.valid)
-          oi[x] = bilinearSample(v.half, th);
-      const int nx = t.x0 + (t.a >= 0.5 ? 1 : 0), ny = t.y0 + (t.b >= 0.5 ? 1 : 0);
+      else if (out.intensity_half.empty() && tp_half[2 * x].index >= 0)
+        oi[x] = bilinearSample(v.half, tp_half[2 * x]);
+      const int x0 = t.index % m.width, y0 = t.index / m.width;
+      const int nx = x0 + (t.a >= 0.5f ? 1 : 0), ny = y0 + (t.b >= 0.5f ? 1 : 0);
       oz[x] = planeDepth(v.plane.at<cv::Vec4f>(ny, nx), v.depth.at<float>(ny, nx),
                          (mp[x][0] - m.F[2]) / m.F[0], (mp[x][1] - m.F[3]) / m.F[1]);
     }

@@ -109,6 +109,7 @@ class Renderer {
 
  private:
   struct Gpu;
+  struct Tap;
   struct UndistortMap;
   struct Samples;
   /// want_half (even supersampling only): also the half-pixel box averages (Samples::half), and

@@ -3,8 +3,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <sstream>
+#include <string>
 
 #include "simulator/sim/dataset_writer.h"
 #include "tests/simulation/sim_fixture.h"
@@ -49,8 +52,11 @@ TEST(TrackReport, ScoresASimulatedDatasetAgainstGroundTruth) {
     writer.finish(simulation.trajectory(), opt.t_start, simulation.tEnd(),
                   io::MetaMap{{"scene", scene_yaml.string()}, {"noise.name", std::string("default")}});
   }
-  const fs::path json = dir / "report.json";
-  ASSERT_EQ(run("--dataset " + out.string() + " --json " + json.string(), dir / "log.txt"), 0)
+  const fs::path json = dir / "report.json", samples = dir / "samples.csv";
+  ASSERT_EQ(run("--dataset " + out.string() + " --json " + json.string() + " --samples " +
+                    samples.string(),
+                dir / "log.txt"),
+            0)
       << slurp(dir / "log.txt");
   const std::string log = slurp(dir / "log.txt");
   EXPECT_NE(log.find("temporal error mean [px]"), std::string::npos) << log;
@@ -63,6 +69,34 @@ TEST(TrackReport, ScoresASimulatedDatasetAgainstGroundTruth) {
   EXPECT_GT(j.at("features_per_frame").get<double>(), 30.0);
   // "default" noise is ~0.1 Hz/px: almost all activity near features is signal.
   EXPECT_LT(j.at("noise_fraction").at("near_features").get<double>(), 0.05);
+
+  // --samples: one row per scored sample; their counts and the temporal mean are the JSON's.
+  std::istringstream csv(slurp(samples));
+  std::string line;
+  ASSERT_TRUE(std::getline(csv, line));
+  EXPECT_EQ(line, "# frame,id,age,kind,ex,ey");
+  int temporal = 0, stereo = 0;
+  double sum = 0.0;
+  while (std::getline(csv, line)) {
+    std::istringstream row(line);
+    std::string frame, id, age, kind, ex, ey;
+    ASSERT_TRUE(std::getline(row, frame, ',') && std::getline(row, id, ',') &&
+                std::getline(row, age, ',') && std::getline(row, kind, ',') &&
+                std::getline(row, ex, ',') && std::getline(row, ey, ','))
+        << line;
+    if (kind == "temporal") {
+      ++temporal;
+      EXPECT_GE(std::stoi(age), 2) << line;
+      sum += std::hypot(std::stod(ex), std::stod(ey));
+    } else {
+      ASSERT_EQ(kind, "stereo") << line;
+      ++stereo;
+    }
+  }
+  EXPECT_EQ(temporal, j.at("temporal_error").at("n").get<int>());
+  EXPECT_EQ(stereo, j.at("stereo").at("n").get<int>());
+  // The CSV rounds each component to 1e-4 px.
+  EXPECT_NEAR(sum / temporal, j.at("temporal_error").at("mean").get<double>(), 1e-3);
 }
 
 TEST(TrackReport, BadInputGivesOneLineError) {

@@ -2,6 +2,7 @@
 // answers: a fronto-parallel plane, exact and perturbed feature positions, a depth edge.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <stdexcept>
 
 #include "estimator/frontend_eval/track_truth.h"
@@ -104,6 +105,43 @@ TEST(TrackTruth, ScoresTemporalAndStereoErrorsExactly) {
   EXPECT_NEAR(q.temporal_error.mean, 1.5, 1e-9);
   EXPECT_DOUBLE_EQ(q.track_length.max, 2.0);
   EXPECT_EQ(q.no_truth, 0u);
+}
+
+// The same frames with keepSamples: one record per scored sample, with its track, frame, age and
+// signed error vector (tracked minus true), in the order scored; none without keepSamples.
+TEST(TrackTruth, SamplesCarryTrackAgeAndSignedErrorVectors) {
+  const cv::Mat depth(kH, kW, CV_32FC1, cv::Scalar(kZ));
+  truth::TrackEvaluator quiet(rig()), ev(rig());
+  ev.keepSamples(true);
+  const core::Vec2 a(60, 40), b(120, 70);
+  const core::Vec2 a_r = a - core::Vec2(5, 0) + core::Vec2(-1.5, 0.5);
+  TrackedFrame f0;
+  f0.features = {feature(1, 1, a, &a_r), feature(2, 1, b)};
+  TrackedFrame f1;
+  f1.t = 0.1;
+  f1.features = {feature(1, 2, a + core::Vec2(-10, 0)), feature(2, 2, b + core::Vec2(-10 + 2, -1))};
+  for (truth::TrackEvaluator* e : {&quiet, &ev}) {
+    e->addFrame(f0, poses(core::Vec3::Zero()), depth);
+    e->addFrame(f1, poses(core::Vec3(0.2, 0, 0)), depth);
+  }
+  EXPECT_TRUE(quiet.samples().empty());
+  const std::vector<truth::ErrorSample>& s = ev.samples();
+  ASSERT_EQ(s.size(), 3u);
+  EXPECT_EQ(s[0].id, 1u);  // frame 0: the right match of feature 1
+  EXPECT_EQ(s[0].frame, 0u);
+  EXPECT_EQ(s[0].kind, 1);
+  EXPECT_EQ(s[0].age, 1);
+  EXPECT_NEAR(s[0].ex, -1.5, 1e-9);
+  EXPECT_NEAR(s[0].ey, 0.5, 1e-9);
+  EXPECT_EQ(s[1].id, 1u);  // frame 1: feature 1 exact
+  EXPECT_EQ(s[1].frame, 1u);
+  EXPECT_EQ(s[1].kind, 0);
+  EXPECT_EQ(s[1].age, 2);
+  EXPECT_NEAR(std::hypot(s[1].ex, s[1].ey), 0.0, 1e-9);
+  EXPECT_EQ(s[2].id, 2u);  // feature 2: 2 px right of and 1 px above the truth
+  EXPECT_EQ(s[2].kind, 0);
+  EXPECT_NEAR(s[2].ex, 2.0, 1e-9);
+  EXPECT_NEAR(s[2].ey, -1.0, 1e-9);
 }
 
 // One feature tracked 45 frames on a static camera, drifting 0.1 px per frame: at age a its

@@ -107,7 +107,7 @@ std::string fmt(double v, int prec = 3) {
 
 int main(int argc, char** argv) {
   CLI::App app{"Score the event front-end on a simulated dataset against ground truth"};
-  std::string dataset, json_out, scene_override;
+  std::string dataset, json_out, scene_override, samples_out;
   double frame_rate = 30.0, duration = 0.0, radius = 3.0;
   int max_features = 0;
   bool undistort = false;
@@ -118,6 +118,9 @@ int main(int argc, char** argv) {
   app.add_option("--frame-rate", frame_rate, "time-surface frames per second")
       ->capture_default_str();
   app.add_option("--json", json_out, "also write the numbers as JSON here");
+  app.add_option("--samples", samples_out,
+                 "also write every scored sample as CSV here: frame, track id, age, kind "
+                 "(temporal | stereo), error x / y [px] (tracked minus true)");
   app.add_option("--duration", duration, "only the first this many seconds (0 = all)");
   app.add_option("--max-features", max_features, "features per frame (0 = scaled default)");
   app.add_flag("--undistort", undistort, "track on undistorted images");
@@ -215,6 +218,7 @@ int main(int argc, char** argv) {
           std::make_unique<render::Renderer>(std::make_shared<render::GlContext>(), scene, ro);
     }
     frontend::truth::TrackEvaluator eval(rig, truth_opt);
+    eval.keepSamples(!samples_out.empty());
 
     // The span of the cameras that have events (an empty file's tFirst() is its t_offset, not
     // an event time; counting it could make a loop of 1e11 windows). The clocks must overlap:
@@ -449,6 +453,19 @@ int main(int argc, char** argv) {
       const std::string tmp = json_out + ".partial";
       std::ofstream(tmp) << j.dump(2) << "\n";
       fs::rename(tmp, json_out);
+    }
+    if (!samples_out.empty()) {
+      // Written to a side file and renamed, so a failed run leaves no half-written CSV.
+      const std::string tmp = samples_out + ".partial";
+      std::FILE* f = std::fopen(tmp.c_str(), "w");
+      if (!f) throw std::runtime_error(samples_out + ": cannot write");
+      std::fprintf(f, "# frame,id,age,kind,ex,ey\n");
+      for (const frontend::truth::ErrorSample& e : eval.samples())
+        std::fprintf(f, "%zu,%llu,%d,%s,%.4f,%.4f\n", e.frame,
+                     static_cast<unsigned long long>(e.id), e.age,
+                     e.kind == 0 ? "temporal" : "stereo", e.ex, e.ey);
+      if (std::fclose(f) != 0) throw std::runtime_error(samples_out + ": write failed");
+      fs::rename(tmp, samples_out);
     }
     return 0;
   });
