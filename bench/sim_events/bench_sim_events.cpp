@@ -3,10 +3,11 @@
 //                          on a drifting grating (a dense, realistic event load).
 //  BM_NoiseInjector      : noise of the "default"/"noisy" presets for a 1 ms interval at VGA.
 //  BM_SimulateBaseline / BM_SimulateLinear2Threads / BM_SimulateWarp /
-//  BM_SimulateWarpBeforeHalfPixels : the whole stream (stereo render + events + noise + IMU),
-//                          office / vector (VGA) and desk / rpg (240 x 180), today's path, its
-//                          two-thread form, the motion-compensated path and that path before
-//                          half-pixel images; counter "rtf" = simulated seconds per wall second.
+//  BM_SimulateWarpBeforeHalfPixels / BM_SimulateWarpSrgbTextures : the whole stream (stereo
+//                          render + events + noise + IMU), office / vector (VGA) and desk / rpg
+//                          (240 x 180), today's path, its two-thread form, the motion-compensated
+//                          path, that path before half-pixel images and with sRGB8 textures;
+//                          counter "rtf" = simulated seconds per wall second.
 // The generator step on a static image is the baseline of the first family (same binary).
 #include <benchmark/benchmark.h>
 
@@ -95,7 +96,8 @@ const SimCase kSimCases[] = {{"office", "vector", 0.1}, {"desk", "rpg", 0.3}};
 // 4 px apart, at least 50 Hz, half-pixel images, fine resampling of distorted cameras),
 // supersampling 2 with the renderer's separate depth pass (its default), two threads; 3: the
 // motion-compensated path before half-pixel images (2026-12-23: at least 200 Hz, output images
-// warped, former resampling).
+// warped, former resampling); 4: mode 2 with sRGB8 textures (RendererOptions::textures, the
+// storage before 2026-12-25).
 void simulateCase(benchmark::State& state, int mode) {
   const SimCase& c = kSimCases[state.range(0)];
   const render::Scene scene =
@@ -107,18 +109,31 @@ void simulateCase(benchmark::State& state, int mode) {
   opt = sim::baselineOptions(opt);
   opt.threads = mode == 0 ? 1 : 2;
   if (mode >= 2) {
+    const bool current = mode != 3;
     opt.interpolation = sim::Interpolation::kMotionCompensated;
     opt.render.separate_depth_pass = true;
-    opt.render.fine_resampling = mode == 2;
-    opt.warp_half_pixel = mode == 2;
-    opt.mc_render_pixel_motion = mode == 2 ? 0.0 : 4.0;  // 0: the default (8 px with half pixels)
-    opt.mc_min_rate_hz = mode == 2 ? 0.0 : 200.0;
+    opt.render.fine_resampling = current;
+    opt.warp_half_pixel = current;
+    opt.mc_render_pixel_motion = current ? 0.0 : 4.0;  // 0: the default (8 px with half pixels)
+    opt.mc_min_rate_hz = current ? 0.0 : 200.0;
   }
+  if (mode == 2) opt.render.textures = render::RendererOptions{}.textures;  // baselineOptions: sRGB8
   opt.duration = c.duration;
   const sim::Se3Spline traj =
       sim::makeTrajectory("handheld", sim::motionRegionOf(scene), opt.rig, 1.0, 3);
   opt.t_start = traj.t0() + 0.5;
   size_t events = 0, renders = 0;
+  {
+    // Warm-up, untimed: llvmpipe compiles a shader variant per texture format and state at its
+    // first draw (tens of ms per variant, once per process), which a 0.1 s run would otherwise
+    // count for whichever case runs first.
+    sim::SimulationOptions warm = opt;
+    warm.duration = 0.02;
+    sim::Simulation simulation(warm, scene, traj);
+    sim::SimPacket p;
+    while (simulation.next(&p)) {
+    }
+  }
   for (auto _ : state) {
     state.PauseTiming();
     auto simulation = std::make_unique<sim::Simulation>(opt, scene, traj);
@@ -137,7 +152,8 @@ void simulateCase(benchmark::State& state, int mode) {
   state.counters["renders/sim_s"] = double(renders) / sim_seconds;
   state.counters["Mev/sim_s"] = double(events) / sim_seconds / 1e6;
   const char* names[] = {" baseline (linear, 1 thread)", " linear, 2 threads", " warp, 2 threads",
-                         " warp before half pixels, 2 threads"};
+                         " warp before half pixels, 2 threads",
+                         " warp with sRGB8 textures, 2 threads"};
   state.SetLabel(std::string(c.scene) + " " + c.rig + names[mode]);
 }
 }  // namespace
@@ -146,6 +162,7 @@ static void BM_SimulateBaseline(benchmark::State& state) { simulateCase(state, 0
 static void BM_SimulateLinear2Threads(benchmark::State& state) { simulateCase(state, 1); }
 static void BM_SimulateWarp(benchmark::State& state) { simulateCase(state, 2); }
 static void BM_SimulateWarpBeforeHalfPixels(benchmark::State& state) { simulateCase(state, 3); }
+static void BM_SimulateWarpSrgbTextures(benchmark::State& state) { simulateCase(state, 4); }
 BENCHMARK(BM_SimulateBaseline)
     ->DenseRange(0, 1)
     ->Unit(benchmark::kSecond)
@@ -162,6 +179,11 @@ BENCHMARK(BM_SimulateWarp)
     ->Iterations(1)
     ->UseRealTime();
 BENCHMARK(BM_SimulateWarpBeforeHalfPixels)
+    ->DenseRange(0, 1)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime();
+BENCHMARK(BM_SimulateWarpSrgbTextures)
     ->DenseRange(0, 1)
     ->Unit(benchmark::kSecond)
     ->Iterations(1)

@@ -157,6 +157,27 @@ BENCHMARK(BM_RenderResampling)
     ->MinTime(0.5)
     ->UseRealTime();
 
+// Texture storage (RendererOptions::textures), supersampling 2 with the half-pixel image (what
+// the warp path renders): arg 0 the case (office VGA pinhole, desk DAVIS240 radtan), arg 1 the
+// storage: 0 sRGB8 (the baseline, the only storage before 2026-12-25), 1 luminance (default).
+void BM_RenderTextureStorage(benchmark::State& state) {
+  const int c = static_cast<int>(state.range(0));
+  RendererOptions opt;
+  opt.half_pixel_intensity = true;
+  opt.textures = state.range(1) == 0 ? RendererOptions::TextureStorage::kSrgb8
+                                     : RendererOptions::TextureStorage::kLuminance;
+  const Scene& sc = c == 0 ? scene(0) : scene(2);
+  Renderer r(context(), sc, opt);
+  timeRenders(state, r, sc.views.front().T_CtoW, c == 0 ? kVga : kDavis);
+  state.SetLabel(std::string(c == 0 ? "office VGA" : "desk DAVIS240") + " ss2, " +
+                 (state.range(1) == 0 ? "sRGB8 textures (baseline)" : "luminance textures"));
+}
+BENCHMARK(BM_RenderTextureStorage)
+    ->ArgsProduct({{0, 1}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(0.5)
+    ->UseRealTime();
+
 // A room cluttered with 300 spheres of 256 triangles (77 k triangles in 301 parts: the shape of a
 // furnished room built from many small meshes), one render at supersampling 2 from the room's
 // centre, VGA pinhole (arg 0 = 0) or the DAVIS240 radtan camera (arg 0 = 1), with frustum culling

@@ -116,7 +116,7 @@ void TrackEvaluator::addFrame(const TrackedFrame& f, const std::array<core::Pose
         const core::Vec2 e = feat.uv[0] - uv;
         temporal_.push_back(e.norm());
         temporal_by_age_[temporalAgeBin(feat.age)].push_back(temporal_.back());
-        if (keep_samples_) samples_.push_back({feat.id, frames_ - 1, feat.age, 0, e.x(), e.y()});
+        if (keep_samples_) samples_.push_back({feat.id, frames_ - 1, feat.age, 0, feat.uv[0].x(), feat.uv[0].y(), e.x(), e.y()});
       } else {
         ++temporal_out_of_view_;
       }
@@ -132,7 +132,8 @@ void TrackEvaluator::addFrame(const TrackedFrame& f, const std::array<core::Pose
           const core::Vec2 e = feat.uv[1] - uv1;
           stereo_.push_back(e.norm());
           if (keep_samples_)
-            samples_.push_back({feat.id, frames_ - 1, feat.age, 1, e.x(), e.y()});
+            samples_.push_back(
+                {feat.id, frames_ - 1, feat.age, 1, feat.uv[1].x(), feat.uv[1].y(), e.x(), e.y()});
         } else {
           ++stereo_out_of_view_;
         }

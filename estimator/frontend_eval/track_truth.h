@@ -95,6 +95,7 @@ struct ErrorSample {
   std::size_t frame = 0;  ///< index of the frame among those added
   int age = 0;            ///< frames the track has been seen, this one included
   int kind = 0;           ///< 0 temporal (left), 1 stereo (right)
+  double u = 0.0, v = 0.0;    ///< the tracked pixel (left for temporal, right for stereo)
   double ex = 0.0, ey = 0.0;
 };
 

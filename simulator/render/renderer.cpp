@@ -2,6 +2,7 @@
 
 #include <Eigen/LU>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -151,6 +152,18 @@ std::string RendererOptions::validate() const {
   return {};
 }
 
+namespace {
+// sRGB 8-bit code -> linear, the IEC 61966-2-1 curve evaluated in double and rounded to float.
+const std::array<float, 256> kSrgbToLinear = [] {
+  std::array<float, 256> t{};
+  for (int i = 0; i < 256; ++i) {
+    const double c = i / 255.0;
+    t[i] = static_cast<float>(c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4));
+  }
+  return t;
+}();
+}  // namespace
+
 struct Renderer::Gpu {
   struct Part {
     GLuint vao = 0, vbo = 0, ebo = 0;
@@ -230,6 +243,26 @@ Renderer::Renderer(std::shared_ptr<GlContext> context, const Scene& scene,
   float max_aniso = 1.0f;
   if (aniso) glGetFloatv(GL_MAX_TEXTURE_MAX_ANISOTROPY_EXT, &max_aniso);
   glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  // TextureStorage::kLuminance: a texture whose every user has a grey diffuse colour and grey
+  // vertex colours only enters the image through its luminance: Y(kd c t) = kd c Y(t) for grey
+  // kd c, and filtering is linear, so Y(filter(t)) = filter(Y(t)). Such a texture is stored as
+  // one float channel (the Rec. 709 luminance of the driver's own sRGB mip levels, read back and
+  // decoded with the exact curve) swizzled to (Y, Y, Y, 1): the image of kLinearFloat to float
+  // rounding, and a fetch llvmpipe does 25-30 % faster than three sRGB channels. llvmpipe's own
+  // sRGB8 sampling (kSrgb8) approximates the curve: its images are up to 0.7 % off
+  // (tests/sim_render/test_luminance_textures.cpp, simulator/README.md).
+  std::vector<char> grey_only(scene.textures.size(), 0), coloured(scene.textures.size(), 0);
+  auto grey = [](const Eigen::Vector3f& c) { return c[0] == c[1] && c[1] == c[2]; };
+  for (const SceneObject& obj : scene.objects)
+    for (const MeshPart& p : obj.model.parts) {
+      const Material& mat = obj.model.materials.at(static_cast<size_t>(p.material));
+      if (mat.texture < 0 || p.uvs.empty()) continue;
+      bool ok = grey(mat.diffuse);
+      for (size_t v = 0; ok && v < p.colours.size(); ++v) ok = grey(p.colours[v]);
+      (ok ? grey_only : coloured).at(static_cast<size_t>(mat.texture)) = 1;
+    }
+  for (size_t i = 0; i < grey_only.size(); ++i) grey_only[i] = grey_only[i] && !coloured[i];
   for (size_t i = 0; i < scene.textures.size(); ++i) {
     cv::Mat img = scene.textures.image(static_cast<int>(i));
     if (!img.isContinuous()) img = img.clone();
@@ -239,6 +272,55 @@ Renderer::Renderer(std::shared_ptr<GlContext> context, const Scene& scene,
     glTexImage2D(GL_TEXTURE_2D, 0, GL_SRGB8, img.cols, img.rows, 0, GL_RGB, GL_UNSIGNED_BYTE,
                  img.data);
     glGenerateMipmap(GL_TEXTURE_2D);
+    const bool luminance =
+        options_.textures == RendererOptions::TextureStorage::kLuminance && grey_only[i];
+    if (luminance || options_.textures == RendererOptions::TextureStorage::kLinearFloat) {
+      // The driver's mip levels, read back as stored (pixel transfers do not decode sRGB) and
+      // decoded with the exact curve, as one luminance channel or as linear RGB.
+      const GLuint srgb = tex;
+      const int channels = luminance ? 1 : 3;
+      std::vector<std::vector<float>> levels;
+      std::vector<std::pair<int, int>> sizes;
+      std::vector<unsigned char> raw;
+      for (int level = 0;; ++level) {
+        GLint w = 0, h = 0;
+        glGetTexLevelParameteriv(GL_TEXTURE_2D, level, GL_TEXTURE_WIDTH, &w);
+        glGetTexLevelParameteriv(GL_TEXTURE_2D, level, GL_TEXTURE_HEIGHT, &h);
+        if (w <= 0 || h <= 0) break;
+        const size_t n = static_cast<size_t>(w) * h;
+        raw.resize(n * 3);
+        glGetTexImage(GL_TEXTURE_2D, level, GL_RGB, GL_UNSIGNED_BYTE, raw.data());
+        std::vector<float> out(n * channels);
+        for (size_t k = 0; k < n; ++k) {
+          const float r = kSrgbToLinear[raw[3 * k]], g1 = kSrgbToLinear[raw[3 * k + 1]],
+                      b1 = kSrgbToLinear[raw[3 * k + 2]];
+          if (luminance) {
+            out[k] = 0.2126f * r + 0.7152f * g1 + 0.0722f * b1;
+          } else {
+            out[3 * k] = r;
+            out[3 * k + 1] = g1;
+            out[3 * k + 2] = b1;
+          }
+        }
+        levels.push_back(std::move(out));
+        sizes.emplace_back(w, h);
+        if (w == 1 && h == 1) break;
+      }
+      glGenTextures(1, &tex);
+      glBindTexture(GL_TEXTURE_2D, tex);
+      for (size_t level = 0; level < levels.size(); ++level)
+        glTexImage2D(GL_TEXTURE_2D, static_cast<GLint>(level), luminance ? GL_R32F : GL_RGB32F,
+                     sizes[level].first, sizes[level].second, 0, luminance ? GL_RED : GL_RGB,
+                     GL_FLOAT, levels[level].data());
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_BASE_LEVEL, 0);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, static_cast<GLint>(levels.size()) - 1);
+      if (luminance) {
+        const GLint swizzle[4] = {GL_RED, GL_RED, GL_RED, GL_ONE};
+        glTexParameteriv(GL_TEXTURE_2D, GL_TEXTURE_SWIZZLE_RGBA, swizzle);
+      }
+      glDeleteTextures(1, &srgb);
+      luminance_textures_ += luminance ? 1 : 0;
+    }
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);

@@ -66,6 +66,17 @@ struct RendererOptions {
   /// pixel's, to the pixel footprint. false = the former resampling (before 2026-12-24; 5-6 %
   /// fewer events on the desk with the rpg rig, simulator/README.md).
   bool fine_resampling = true;
+  /// How textures are stored (their files are 8-bit sRGB):
+  ///   kSrgb8: as sRGB8, decoded by the driver when sampled (llvmpipe approximates the curve:
+  ///           up to 0.7 % off the exact decode); the only storage before 2026-12-25;
+  ///   kLinearFloat: decoded on the CPU with the exact curve, linear float RGB (4x the memory;
+  ///           the reference of the tests);
+  ///   kLuminance (default): a texture used only by grey materials (grey diffuse colour and
+  ///           vertex colours: only its luminance reaches the image) as its exactly decoded
+  ///           luminance in one float channel, the image of kLinearFloat to float rounding with
+  ///           25-30 % cheaper draws on llvmpipe; the others as kSrgb8.
+  enum class TextureStorage { kSrgb8, kLinearFloat, kLuminance };
+  TextureStorage textures = TextureStorage::kLuminance;
   /// Empty when valid, else "field: reason".
   std::string validate() const;
 };
@@ -106,6 +117,8 @@ class Renderer {
 
   const RendererOptions& options() const { return options_; }
   const RenderStats& lastStats() const { return stats_; }
+  /// Textures stored as luminance (RendererOptions::TextureStorage::kLuminance).
+  int luminanceTextureCount() const { return luminance_textures_; }
 
  private:
   struct Gpu;
@@ -122,6 +135,7 @@ class Renderer {
   RendererOptions options_;
   std::unique_ptr<Gpu> gpu_;
   RenderStats stats_;
+  int luminance_textures_ = 0;
   std::map<
       std::tuple<int, int, int, double, double, double, double, double, double, double, double>,
       std::unique_ptr<UndistortMap>>

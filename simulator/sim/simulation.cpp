@@ -27,6 +27,7 @@ SimulationOptions baselineOptions(SimulationOptions o) {
   o.render.supersampling = 2;
   o.render.separate_depth_pass = false;
   o.render.fine_resampling = false;
+  o.render.textures = render::RendererOptions::TextureStorage::kSrgb8;
   return o;
 }
 

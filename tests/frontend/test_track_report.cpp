@@ -74,14 +74,15 @@ TEST(TrackReport, ScoresASimulatedDatasetAgainstGroundTruth) {
   std::istringstream csv(slurp(samples));
   std::string line;
   ASSERT_TRUE(std::getline(csv, line));
-  EXPECT_EQ(line, "# frame,id,age,kind,ex,ey");
+  EXPECT_EQ(line, "# frame,id,age,kind,u,v,ex,ey");
   int temporal = 0, stereo = 0;
   double sum = 0.0;
   while (std::getline(csv, line)) {
     std::istringstream row(line);
-    std::string frame, id, age, kind, ex, ey;
+    std::string frame, id, age, kind, u, v, ex, ey;
     ASSERT_TRUE(std::getline(row, frame, ',') && std::getline(row, id, ',') &&
                 std::getline(row, age, ',') && std::getline(row, kind, ',') &&
+                std::getline(row, u, ',') && std::getline(row, v, ',') &&
                 std::getline(row, ex, ',') && std::getline(row, ey, ','))
         << line;
     if (kind == "temporal") {

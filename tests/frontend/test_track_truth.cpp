@@ -140,6 +140,8 @@ TEST(TrackTruth, SamplesCarryTrackAgeAndSignedErrorVectors) {
   EXPECT_NEAR(std::hypot(s[1].ex, s[1].ey), 0.0, 1e-9);
   EXPECT_EQ(s[2].id, 2u);  // feature 2: 2 px right of and 1 px above the truth
   EXPECT_EQ(s[2].kind, 0);
+  EXPECT_NEAR(s[2].u, b.x() - 8, 1e-9);
+  EXPECT_NEAR(s[2].v, b.y() - 1, 1e-9);
   EXPECT_NEAR(s[2].ex, 2.0, 1e-9);
   EXPECT_NEAR(s[2].ey, -1.0, 1e-9);
 }
