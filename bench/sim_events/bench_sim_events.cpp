@@ -97,7 +97,7 @@ const SimCase kSimCases[] = {{"office", "vector", 0.1}, {"desk", "rpg", 0.3}};
 // supersampling 2 with the renderer's separate depth pass (its default), two threads; 3: the
 // motion-compensated path before half-pixel images (2026-12-23: at least 200 Hz, output images
 // warped, former resampling); 4: mode 2 with sRGB8 textures (RendererOptions::textures, the
-// storage before 2026-12-25).
+// storage before 2026-12-24 (evening)).
 void simulateCase(benchmark::State& state, int mode) {
   const SimCase& c = kSimCases[state.range(0)];
   const render::Scene scene =

@@ -787,7 +787,7 @@ const Renderer::UndistortMap& Renderer::undistortMap(const core::CameraModel& ca
       }
     }
   }
-  // The taps of both maps, which render() computed per pixel per render before 2026-12-25.
+  // The taps of both maps, which render() computed per pixel per render before 2026-12-24 (evening).
   auto taps = [](const cv::Mat& map, int w, int h, std::vector<Tap>* out) {
     out->assign(map.total(), Tap{});
     for (int y = 0; y < map.rows; ++y) {

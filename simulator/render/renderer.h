@@ -68,7 +68,7 @@ struct RendererOptions {
   bool fine_resampling = true;
   /// How textures are stored (their files are 8-bit sRGB):
   ///   kSrgb8: as sRGB8, decoded by the driver when sampled (llvmpipe approximates the curve:
-  ///           up to 0.7 % off the exact decode); the only storage before 2026-12-25;
+  ///           up to 0.7 % off the exact decode); the only storage before 2026-12-24 (evening);
   ///   kLinearFloat: decoded on the CPU with the exact curve, linear float RGB (4x the memory;
   ///           the reference of the tests);
   ///   kLuminance (default): a texture used only by grey materials (grey diffuse colour and
