@@ -41,10 +41,11 @@ struct EventFrontendOptions {
   /// an edge's decaying trail, and the Shi-Tomasi corner and the KLT window sit inside it, so a
   /// tracked feature shows where the scene was a few milliseconds before the frame, not at it.
   /// esvio_track_report --truth-delay on office s2 (eta 25 ms): temporal error 1.586 px scored at
-  /// the frame time, 1.303 px at 6 ms before it (the minimum; 4.5 ms for eta 10 ms, 9 ms for eta
+  /// the frame time, 1.303 px at 6 ms before it (the minimum; 4-5 ms for eta 10 ms, 9 ms for eta
   /// 50 ms). Stamping the frame at that time is what the filter needs (estimator/frontend/
-  /// README.md: ATE with and without). 0 = the frame time.
-  double latency = 0.006;
+  /// README.md: ATE with and without). 0 = the frame time. 4 ms goes with the default eta of
+  /// 10 ms (6 ms went with 25 ms); set the two together.
+  double latency = 0.004;
   /// 1, or 2: a second thread records and renders the right camera's time surface while the
   /// left one is, computes the detector's response and the right pyramid during the temporal
   /// KLT, and matches the carried-over tracks in stereo during detection

@@ -19,7 +19,10 @@
 namespace esvio::frontend {
 
 struct TimeSurfaceOptions {
-  double eta = 0.025;          ///< decay constant [s] (paper's eta)
+  /// Decay constant [s] (paper's eta). 10 ms since 2026-12-24 (25 ms before): with the 4 ms
+  /// latency stamp it lowers the temporal error on all 17 report datasets and the ATE on most
+  /// of them (estimator/frontend/README.md, "A 10 ms decay").
+  double eta = 0.010;
   bool polarity = false;       ///< signed variant 128 +- 127 T
   /// Empty when valid, else "field: reason".
   std::string validate() const;

@@ -8,6 +8,8 @@
 // (--datasets) makes none; a changed sweep file resumed into the same folder is refused.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -178,13 +180,17 @@ TEST(EsvioSweep, CiSweepRunsResumesAndReports) {
     const std::string row = md.substr(at, md.find('\n', at) - at);
     EXPECT_EQ(std::count(row.begin(), row.end(), '|'), 5) << row;
     EXPECT_EQ(row.find("failed"), std::string::npos) << row;
-    // Exactly one best (bold) cell, and it holds the row's lower mean ATE.
-    const std::size_t b = row.find("**");
-    ASSERT_NE(b, std::string::npos) << row;
-    EXPECT_EQ(row.find("**", row.find("**", b + 2) + 2), std::string::npos) << row;
+    // The bold cells are those whose mean ATE, at the table's 0.1 mm, is the row's lowest: one,
+    // or both when they read the same.
     const int i = noise == std::string("clean") ? 0 : 2;
-    const bool full_best = num(rows[i], "ate_se3_m") <= num(rows[i + 1], "ate_se3_m");
-    EXPECT_EQ(b < row.find(" | ", head.size() + 1), full_best) << row;
+    const long long full = std::llround(num(rows[i], "ate_se3_m") * 1e4);
+    const long long none = std::llround(num(rows[i + 1], "ate_se3_m") * 1e4);
+    const std::size_t split = row.find(" | ", head.size() + 1);  // end of the full cell
+    ASSERT_NE(split, std::string::npos) << row;
+    const std::string full_cell = row.substr(head.size(), split - head.size());
+    const std::string none_cell = row.substr(split);
+    EXPECT_EQ(full_cell.find("**") != std::string::npos, full <= none) << row;
+    EXPECT_EQ(none_cell.find("**") != std::string::npos, none <= full) << row;
   }
   EXPECT_NE(md.find("| sequence | noise | events from noise | full |"), std::string::npos);
   EXPECT_NE(md.find("on a surface ("), std::string::npos);

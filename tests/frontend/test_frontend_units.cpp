@@ -72,7 +72,7 @@ cv::Mat tsTexture(int w, int h, double dx, double dy, uint32_t seed = 7) {
 // ---------------------------------------------------------------- time surface
 
 TEST(TimeSurface, ExactValuesForKnownEventTimes) {
-  TimeSurface ts(4, 3);  // eta = 25 ms
+  TimeSurface ts(4, 3, TimeSurfaceOptions{0.025, false});
   ts.addEvents(eventsOf({{0.100, 1, 1, 1}, {0.125, 2, 0, -1}, {0.150, 3, 2, 1}, {0.2, 9, 0, 1}}));
   EXPECT_EQ(ts.eventsSkipped(), 1u);  // x = 9 is off the sensor
   const cv::Mat T = ts.render(0.150);
@@ -425,6 +425,7 @@ TEST(EventFrontend, FixedRateAndEventCountFrameTimes) {
   {
     EventFrontendOptions o;
     o.frame_rate = 100.0;
+    o.time_surface.eta = 0.025;  // the value below
     EventFrontend fe(rig, o);
     std::vector<double> times;
     // Two batches: [0, 0.5] and (0.5, 0.999].
