@@ -117,7 +117,8 @@ void simulateCase(benchmark::State& state, int mode) {
     opt.mc_render_pixel_motion = current ? 0.0 : 4.0;  // 0: the default (8 px with half pixels)
     opt.mc_min_rate_hz = current ? 0.0 : 200.0;
   }
-  if (mode == 2) opt.render.textures = render::RendererOptions{}.textures;  // baselineOptions: sRGB8
+  if (mode == 2)
+    opt.render.textures = render::RendererOptions{}.textures;  // baselineOptions: sRGB8
   opt.duration = c.duration;
   const sim::Se3Spline traj =
       sim::makeTrajectory("handheld", sim::motionRegionOf(scene), opt.rig, 1.0, 3);

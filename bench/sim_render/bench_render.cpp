@@ -159,7 +159,8 @@ BENCHMARK(BM_RenderResampling)
 
 // Texture storage (RendererOptions::textures), supersampling 2 with the half-pixel image (what
 // the warp path renders): arg 0 the case (office VGA pinhole, desk DAVIS240 radtan), arg 1 the
-// storage: 0 sRGB8 (the baseline, the only storage before 2026-12-24 (evening)), 1 luminance (default).
+// storage: 0 sRGB8 (the baseline, the only storage before 2026-12-24 (evening)), 1 luminance
+// (default).
 void BM_RenderTextureStorage(benchmark::State& state) {
   const int c = static_cast<int>(state.range(0));
   RendererOptions opt;

@@ -116,7 +116,9 @@ void TrackEvaluator::addFrame(const TrackedFrame& f, const std::array<core::Pose
         const core::Vec2 e = feat.uv[0] - uv;
         temporal_.push_back(e.norm());
         temporal_by_age_[temporalAgeBin(feat.age)].push_back(temporal_.back());
-        if (keep_samples_) samples_.push_back({feat.id, frames_ - 1, feat.age, 0, feat.uv[0].x(), feat.uv[0].y(), e.x(), e.y()});
+        if (keep_samples_)
+          samples_.push_back(
+              {feat.id, frames_ - 1, feat.age, 0, feat.uv[0].x(), feat.uv[0].y(), e.x(), e.y()});
       } else {
         ++temporal_out_of_view_;
       }

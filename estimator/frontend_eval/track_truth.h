@@ -92,10 +92,10 @@ bool depthAt(const cv::Mat& depth, const core::Vec2& uv, double edge_ratio, doub
 /// samples (kind 1) are the right match of that frame.
 struct ErrorSample {
   uint64_t id = 0;
-  std::size_t frame = 0;  ///< index of the frame among those added
-  int age = 0;            ///< frames the track has been seen, this one included
-  int kind = 0;           ///< 0 temporal (left), 1 stereo (right)
-  double u = 0.0, v = 0.0;    ///< the tracked pixel (left for temporal, right for stereo)
+  std::size_t frame = 0;    ///< index of the frame among those added
+  int age = 0;              ///< frames the track has been seen, this one included
+  int kind = 0;             ///< 0 temporal (left), 1 stereo (right)
+  double u = 0.0, v = 0.0;  ///< the tracked pixel (left for temporal, right for stereo)
   double ex = 0.0, ey = 0.0;
 };
 

@@ -515,8 +515,8 @@ float bilinearSample(const cv::Mat& img, const T& t) {
   const float* i0 = img.ptr<float>() + t.index;
   const float* i1 = i0 + img.cols;
   const double a = t.a, b = t.b;
-  return static_cast<float>((1 - a) * (1 - b) * i0[0] + a * (1 - b) * i0[1] +
-                            (1 - a) * b * i1[0] + a * b * i1[1]);
+  return static_cast<float>((1 - a) * (1 - b) * i0[0] + a * (1 - b) * i0[1] + (1 - a) * b * i1[0] +
+                            a * b * i1[1]);
 }
 
 // The output image at the even positions of the half-pixel image.
@@ -787,7 +787,8 @@ const Renderer::UndistortMap& Renderer::undistortMap(const core::CameraModel& ca
       }
     }
   }
-  // The taps of both maps, which render() computed per pixel per render before 2026-12-24 (evening).
+  // The taps of both maps, which render() computed per pixel per render before 2026-12-24
+  // (evening).
   auto taps = [](const cv::Mat& map, int w, int h, std::vector<Tap>* out) {
     out->assign(map.total(), Tap{});
     for (int y = 0; y < map.rows; ++y) {

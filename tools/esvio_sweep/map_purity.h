@@ -90,7 +90,8 @@ GeometricPurity geometricPurity(const std::vector<MapPointRecord>& points,
 
 struct NoiseSupportOptions {
   int radius_px = 3;         ///< half size of the square support around the birth pixel
-  double eta = 0.010;        ///< time-surface decay [s] (frontend.time_surface.eta; the job runner reads the run's own)
+  double eta = 0.010;  ///< time-surface decay [s] (frontend.time_surface.eta; the job runner reads
+                       ///< the run's own)
   double max_age_eta = 6.3;  ///< older events weigh < 255 e^-6.3 < 0.5 grey levels: none
   double born_threshold = 0.5;
   std::string validate() const;
