@@ -125,9 +125,9 @@ void simulateCase(benchmark::State& state, int mode) {
   opt.t_start = traj.t0() + 0.5;
   size_t events = 0, renders = 0;
   {
-    // Warm-up, untimed: llvmpipe compiles a shader variant per texture format and state at its
-    // first draw (tens of ms per variant, once per process), which a 0.1 s run would otherwise
-    // count for whichever case runs first.
+    // Warm-up, untimed: llvmpipe compiles shader variants at the first draws. Without this a
+    // 0.1 s run charged that to whichever case ran first (measured: the sRGB8 and luminance
+    // cases swapped places with the order they ran in; with it they do not).
     sim::SimulationOptions warm = opt;
     warm.duration = 0.02;
     sim::Simulation simulation(warm, scene, traj);

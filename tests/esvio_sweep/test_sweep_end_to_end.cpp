@@ -169,8 +169,8 @@ TEST(EsvioSweep, CiSweepRunsResumesAndReports) {
     }
   }
 
-  // report.md: the Table V layout with both rows and both columns, one bold cell per row, the
-  // purity table, the plots, the conditions and the command.
+  // report.md: the Table V layout with both rows and both columns, the row's best cell(s) in
+  // bold, the purity table, the plots, the conditions and the command.
   const std::string md = tp::readAll(out / "report.md");
   EXPECT_NE(md.find("| sequence | noise | full | no map points |"), std::string::npos) << md;
   for (const char* noise : {"clean", "default"}) {
@@ -180,17 +180,25 @@ TEST(EsvioSweep, CiSweepRunsResumesAndReports) {
     const std::string row = md.substr(at, md.find('\n', at) - at);
     EXPECT_EQ(std::count(row.begin(), row.end(), '|'), 5) << row;
     EXPECT_EQ(row.find("failed"), std::string::npos) << row;
-    // The bold cells are those whose mean ATE, at the table's 0.1 mm, is the row's lowest: one,
-    // or both when they read the same.
-    const int i = noise == std::string("clean") ? 0 : 2;
-    const long long full = std::llround(num(rows[i], "ate_se3_m") * 1e4);
-    const long long none = std::llround(num(rows[i + 1], "ate_se3_m") * 1e4);
+    // The bold cells are those whose mean ATE as printed (0.1 mm) is the row's lowest: one, or
+    // both when they read the same. The printed values are read from the cells themselves.
     const std::size_t split = row.find(" | ", head.size() + 1);  // end of the full cell
     ASSERT_NE(split, std::string::npos) << row;
     const std::string full_cell = row.substr(head.size(), split - head.size());
-    const std::string none_cell = row.substr(split);
+    const std::string none_cell = row.substr(split + 3);
+    auto shown = [](const std::string& cell) {
+      const std::size_t d = cell.find_first_of("0123456789");
+      return d == std::string::npos ? -1.0 : std::stod(cell.substr(d));
+    };
+    const double full = shown(full_cell), none = shown(none_cell);
+    ASSERT_GT(full, 0.0) << row;
+    ASSERT_GT(none, 0.0) << row;
     EXPECT_EQ(full_cell.find("**") != std::string::npos, full <= none) << row;
     EXPECT_EQ(none_cell.find("**") != std::string::npos, none <= full) << row;
+    // The CSV's means agree with the printed cells.
+    const int i = noise == std::string("clean") ? 0 : 2;
+    EXPECT_NEAR(num(rows[i], "ate_se3_m"), full, 0.6e-4) << row;
+    EXPECT_NEAR(num(rows[i + 1], "ate_se3_m"), none, 0.6e-4) << row;
   }
   EXPECT_NE(md.find("| sequence | noise | events from noise | full |"), std::string::npos);
   EXPECT_NE(md.find("on a surface ("), std::string::npos);

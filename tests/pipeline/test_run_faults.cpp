@@ -413,7 +413,7 @@ TEST(RunFaults, CameraBlackedOutForOneSecondDegradesAndRecovers) {
       EXPECT_GE(r.st.frames_one_camera[0], 30u);
       EXPECT_EQ(r.fs.frames_imu_only, 0u);
     } else {
-      // IMU only: the surface fades within a few eta (25 ms), so nearly all dark frames.
+      // IMU only: the surface fades within a few eta (10 ms), so nearly all dark frames.
       EXPECT_GE(r.fs.frames_imu_only, 25u);
       EXPECT_GT(r.fs.imu_only_max_s, 0.8);
       EXPECT_LT(r.fs.imu_only_max_s, msckf::MsckfOptions{}.faults.max_featureless_time);

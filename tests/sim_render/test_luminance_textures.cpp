@@ -53,8 +53,11 @@ TEST(LuminanceTextures, GreyMaterialsGiveTheExactlyDecodedImageToFloatRounding) 
           const RenderResult c = r_srgb.render(view.T_CtoW, cam);
           EXPECT_LT(worstRelative(a.intensity, b.intensity), 1e-5)
               << name << " k " << k << " camera " << cam.width();
-          EXPECT_LT(worstRelative(a.intensity, c.intensity), 0.01)
-              << name << " k " << k << " camera " << cam.width();
+          // The exact decode is not llvmpipe's (so the test above compares two real paths), and
+          // llvmpipe's is within 1 % of it (measured 0.66-0.72 %).
+          const double srgb_off = worstRelative(a.intensity, c.intensity);
+          EXPECT_GT(srgb_off, 1e-3) << name << " k " << k << " camera " << cam.width();
+          EXPECT_LT(srgb_off, 0.01) << name << " k " << k << " camera " << cam.width();
         }
     }
   }
@@ -79,6 +82,26 @@ TEST(LuminanceTextures, TexturesOfColouredMaterialsStaySrgb) {
                           a.intensity.total() * a.intensity.elemSize()),
               0);
   }
+}
+
+TEST(LuminanceTextures, ATextureSharedWithAColouredMaterialStaysSrgb) {
+  // A tinted copy of the desk's crate shares the crate's texture with the grey original: that
+  // texture must stay sRGB8 (one luminance texture fewer), the others are unaffected.
+  const Scene grey = Scene::load(esvio::test::sourceDir() / "scenes" / "desk.yaml");
+  ASSERT_GE(grey.objects.size(), 2u);
+  Scene shared = grey;
+  SceneObject copy = grey.objects[1];  // the crate (scenes/desk.yaml), with a texture
+  bool textured = false;
+  for (Material& m : copy.model.materials) {
+    textured = textured || m.texture >= 0;
+    m.diffuse = Eigen::Vector3f(0.9f, 0.7f, 0.5f);
+  }
+  ASSERT_TRUE(textured);
+  copy.T_MtoW.p += core::Vec3(0.0, 0.3, 0.0);
+  shared.objects.push_back(copy);
+  Renderer r_grey(context(), grey, RendererOptions{}), r_shared(context(), shared, RendererOptions{});
+  EXPECT_GT(r_grey.luminanceTextureCount(), 0);
+  EXPECT_EQ(r_shared.luminanceTextureCount(), r_grey.luminanceTextureCount() - 1);
 }
 
 }  // namespace

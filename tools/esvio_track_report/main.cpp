@@ -119,8 +119,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--json", json_out, "also write the numbers as JSON here");
   app.add_option("--samples", samples_out,
-                 "also write every scored sample as CSV here: frame, track id, age, kind "
-                 "(temporal | stereo), tracked pixel u / v, error x / y [px] (tracked minus true)");
+                 "also write every scored sample as CSV here: frame (index among the frames "
+                 "scored), track id, age, kind (temporal | stereo), tracked pixel u / v, error "
+                 "x / y [px] (tracked minus true)");
   app.add_option("--duration", duration, "only the first this many seconds (0 = all)");
   app.add_option("--max-features", max_features, "features per frame (0 = scaled default)");
   app.add_flag("--undistort", undistort, "track on undistorted images");
@@ -455,16 +456,22 @@ int main(int argc, char** argv) {
       fs::rename(tmp, json_out);
     }
     if (!samples_out.empty()) {
-      // Written to a side file and renamed, so a failed run leaves no half-written CSV.
+      // Written to a side file and renamed, so a failed run leaves no half-written CSV (and
+      // no side file either).
       const std::string tmp = samples_out + ".partial";
       std::FILE* f = std::fopen(tmp.c_str(), "w");
       if (!f) throw std::runtime_error(samples_out + ": cannot write");
-      std::fprintf(f, "# frame,id,age,kind,u,v,ex,ey\n");
+      bool ok = std::fprintf(f, "# frame,id,age,kind,u,v,ex,ey\n") > 0;
       for (const frontend::truth::ErrorSample& e : eval.samples())
-        std::fprintf(f, "%zu,%llu,%d,%s,%.4f,%.4f,%.4f,%.4f\n", e.frame,
-                     static_cast<unsigned long long>(e.id), e.age,
-                     e.kind == 0 ? "temporal" : "stereo", e.u, e.v, e.ex, e.ey);
-      if (std::fclose(f) != 0) throw std::runtime_error(samples_out + ": write failed");
+        ok = ok && std::fprintf(f, "%zu,%llu,%d,%s,%.4f,%.4f,%.4f,%.4f\n", e.frame,
+                                static_cast<unsigned long long>(e.id), e.age,
+                                e.kind == 0 ? "temporal" : "stereo", e.u, e.v, e.ex, e.ey) > 0;
+      ok = !std::ferror(f) && ok;
+      if (std::fclose(f) != 0 || !ok) {
+        std::error_code ec;
+        fs::remove(tmp, ec);
+        throw std::runtime_error(samples_out + ": write failed");
+      }
       fs::rename(tmp, samples_out);
     }
     return 0;
