@@ -144,6 +144,18 @@ std::string vertexShaderWithoutGeometryStage() {
 
 }  // namespace
 
+const char* toString(RendererOptions::TextureStorage storage) {
+  switch (storage) {
+    case RendererOptions::TextureStorage::kSrgb8:
+      return "srgb8";
+    case RendererOptions::TextureStorage::kLinearFloat:
+      return "linear_float";
+    case RendererOptions::TextureStorage::kLuminance:
+      return "luminance";
+  }
+  return "?";
+}
+
 std::string RendererOptions::validate() const {
   if (supersampling < 1 || supersampling > 8) return "supersampling: must be in [1, 8]";
   if (!(near_m > 0.0)) return "near_m: must be > 0";

@@ -81,6 +81,9 @@ struct RendererOptions {
   std::string validate() const;
 };
 
+/// "srgb8", "linear_float" or "luminance" (esvio_sim's meta.yaml: render.textures).
+const char* toString(RendererOptions::TextureStorage storage);
+
 /// What the last render drew (per rendered view: a radtan camera is one pinhole view).
 struct RenderStats {
   int parts_drawn = 0;

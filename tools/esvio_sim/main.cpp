@@ -252,12 +252,7 @@ int main(int argc, char** argv) {
     meta["render.interpolation"] = interpolation;
     // How the renderer stored the textures and resampled the lens: both change the images
     // (simulator/README.md), so datasets made before and after can be told apart.
-    meta["render.textures"] =
-        std::string(opt.render.textures == render::RendererOptions::TextureStorage::kLuminance
-                        ? "luminance"
-                        : opt.render.textures == render::RendererOptions::TextureStorage::kSrgb8
-                              ? "srgb8"
-                              : "linear_float");
+    meta["render.textures"] = std::string(render::toString(opt.render.textures));
     meta["render.fine_resampling"] = opt.render.fine_resampling;
     if (interpolation == "warp") meta["render.warp_render_px"] = warp_render_px;
     meta["stats.renders"] = static_cast<int64_t>(renders);
