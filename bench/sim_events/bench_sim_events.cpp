@@ -3,10 +3,12 @@
 //                          on a drifting grating (a dense, realistic event load).
 //  BM_NoiseInjector      : noise of the "default"/"noisy" presets for a 1 ms interval at VGA.
 //  BM_SimulateBaseline / BM_SimulateLinear2Threads / BM_SimulateWarp /
-//  BM_SimulateWarpBeforeHalfPixels / BM_SimulateWarpSrgbTextures : the whole stream (stereo
+//  BM_SimulateWarpBeforeHalfPixels / BM_SimulateWarpSrgbTextures /
+//  BM_SimulateWarpEverySample : the whole stream (stereo
 //                          render + events + noise + IMU), office / vector (VGA) and desk / rpg
 //                          (240 x 180), today's path, its two-thread form, the motion-compensated
-//                          path, that path before half-pixel images and with sRGB8 textures;
+//                          path, that path before half-pixel images, with sRGB8 textures and
+//                          evaluating every warped sample;
 //                          counter "rtf" = simulated seconds per wall second.
 // The generator step on a static image is the baseline of the first family (same binary).
 #include <benchmark/benchmark.h>
@@ -97,7 +99,8 @@ const SimCase kSimCases[] = {{"office", "vector", 0.1}, {"desk", "rpg", 0.3}};
 // supersampling 2 with the renderer's separate depth pass (its default), two threads; 3: the
 // motion-compensated path before half-pixel images (2026-12-23: at least 200 Hz, output images
 // warped, former resampling); 4: mode 2 with sRGB8 textures (RendererOptions::textures, the
-// storage before 2026-12-24 (evening)).
+// storage before 2026-12-24 (evening)); 5: mode 2 evaluating every warped sample
+// (EventGeneratorOptions::warp_sample_bounds off, the path before 2026-12-24 (night)).
 void simulateCase(benchmark::State& state, int mode) {
   const SimCase& c = kSimCases[state.range(0)];
   const render::Scene scene =
@@ -117,8 +120,9 @@ void simulateCase(benchmark::State& state, int mode) {
     opt.mc_render_pixel_motion = current ? 0.0 : 4.0;  // 0: the default (8 px with half pixels)
     opt.mc_min_rate_hz = current ? 0.0 : 200.0;
   }
-  if (mode == 2)
+  if (mode == 2 || mode == 5)
     opt.render.textures = render::RendererOptions{}.textures;  // baselineOptions: sRGB8
+  if (mode == 5) opt.events.warp_sample_bounds = false;
   opt.duration = c.duration;
   const sim::Se3Spline traj =
       sim::makeTrajectory("handheld", sim::motionRegionOf(scene), opt.rig, 1.0, 3);
@@ -154,7 +158,8 @@ void simulateCase(benchmark::State& state, int mode) {
   state.counters["Mev/sim_s"] = double(events) / sim_seconds / 1e6;
   const char* names[] = {" baseline (linear, 1 thread)", " linear, 2 threads", " warp, 2 threads",
                          " warp before half pixels, 2 threads",
-                         " warp with sRGB8 textures, 2 threads"};
+                         " warp with sRGB8 textures, 2 threads",
+                         " warp sampling every sample, 2 threads"};
   state.SetLabel(std::string(c.scene) + " " + c.rig + names[mode]);
 }
 }  // namespace
@@ -164,6 +169,7 @@ static void BM_SimulateLinear2Threads(benchmark::State& state) { simulateCase(st
 static void BM_SimulateWarp(benchmark::State& state) { simulateCase(state, 2); }
 static void BM_SimulateWarpBeforeHalfPixels(benchmark::State& state) { simulateCase(state, 3); }
 static void BM_SimulateWarpSrgbTextures(benchmark::State& state) { simulateCase(state, 4); }
+static void BM_SimulateWarpEverySample(benchmark::State& state) { simulateCase(state, 5); }
 BENCHMARK(BM_SimulateBaseline)
     ->DenseRange(0, 1)
     ->Unit(benchmark::kSecond)
@@ -185,6 +191,11 @@ BENCHMARK(BM_SimulateWarpBeforeHalfPixels)
     ->Iterations(1)
     ->UseRealTime();
 BENCHMARK(BM_SimulateWarpSrgbTextures)
+    ->DenseRange(0, 1)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime();
+BENCHMARK(BM_SimulateWarpEverySample)
     ->DenseRange(0, 1)
     ->Unit(benchmark::kSecond)
     ->Iterations(1)

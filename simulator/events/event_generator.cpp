@@ -183,6 +183,20 @@ inline float bicubic(const float* img, int w, int h, float x, float y) {
   const float hi = std::max(std::max(r1[cx[1]], r1[cx[2]]), std::max(r2[cx[1]], r2[cx[2]]));
   return std::clamp(sum, lo, hi);
 }
+
+// The range bicubic() clamps its value to at (x, y): [lo, hi] of the four nearest pixels, with the
+// same clamping of the position and the taps (so bicubic(x, y) lies in it bit for bit).
+inline void bicubicRange(const float* img, int w, int h, float x, float y, float* lo, float* hi) {
+  x = std::clamp(x, 0.0f, static_cast<float>(w - 1));
+  y = std::clamp(y, 0.0f, static_cast<float>(h - 1));
+  const int xi = static_cast<int>(x), yi = static_cast<int>(y);
+  const int cx1 = std::clamp(xi, 0, w - 1), cx2 = std::clamp(xi + 1, 0, w - 1);
+  const int cy1 = std::clamp(yi, 0, h - 1), cy2 = std::clamp(yi + 1, 0, h - 1);
+  const float* r1 = img + static_cast<size_t>(cy1) * w;
+  const float* r2 = img + static_cast<size_t>(cy2) * w;
+  *lo = std::min(std::min(r1[cx1], r1[cx2]), std::min(r2[cx1], r2[cx2]));
+  *hi = std::max(std::max(r1[cx1], r1[cx2]), std::max(r2[cx1], r2[cx2]));
+}
 }  // namespace
 
 void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv::Mat& L1m,
@@ -272,6 +286,7 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
   const double* cp = cur_pos_.ptr<double>();
   const double* cn = cur_neg_.ptr<double>();
 
+  uint64_t samples = 0, evaluated = 0;
   for (int y = 0, i = 0; y < height_; ++y) {
     for (int x = 0; x < width_; ++x, ++i) {
       const float d0x = d0[2 * i], d0y = d0[2 * i + 1], d1x = d1[2 * i], d1y = d1[2 * i + 1];
@@ -286,32 +301,83 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
         if (hi < ref[i] + cp[i] && lo > ref[i] - cn[i]) n = 1;
       }
       // A pixel that moves less than sample_px gets one sample (L1 itself): the linear path.
-      double Lprev = L[i];
-      double fc_decay = 0.0;
-      if (lowpass) {
-        const double fc = opt_.lowpass_cutoff_hz * std::max(static_cast<double>(I[i]), 0.05);
-        fc_decay = 1.0 - std::exp(-2.0 * M_PI * fc * dt / n);
-      }
-      for (int k = 1; k <= n; ++k) {
-        double Lk;
-        if (k == n) {
-          Lk = L1[i];
-        } else {
-          const float a = static_cast<float>(k) / static_cast<float>(n);
-          const float s0 = half ? bicubic(H0, hw, hh, 2 * (x - a * d0x), 2 * (y - a * d0y))
-                                : bicubic(L0, width_, height_, x - a * d0x, y - a * d0y);
-          const float s1 =
-              half ? bicubic(H1, hw, hh, 2 * (x + (1 - a) * d1x), 2 * (y + (1 - a) * d1y))
-                   : bicubic(L1, width_, height_, x + (1 - a) * d1x, y + (1 - a) * d1y);
-          Lk = (1 - a) * s0 + a * s1;
+      // Sample k of n (a = k / n); the last one is L1 itself.
+      auto sample = [&](int k) -> double {
+        if (k == n) return L1[i];
+        const float a = static_cast<float>(k) / static_cast<float>(n);
+        const float s0 = half ? bicubic(H0, hw, hh, 2 * (x - a * d0x), 2 * (y - a * d0y))
+                              : bicubic(L0, width_, height_, x - a * d0x, y - a * d0y);
+        const float s1 = half ? bicubic(H1, hw, hh, 2 * (x + (1 - a) * d1x), 2 * (y + (1 - a) * d1y))
+                              : bicubic(L1, width_, height_, x + (1 - a) * d1x, y + (1 - a) * d1y);
+        return (1 - a) * s0 + a * s1;
+      };
+      if (lowpass || !opt_.warp_sample_bounds) {
+        samples += static_cast<uint64_t>(n - 1);
+        evaluated += static_cast<uint64_t>(n - 1);
+        double Lprev = L[i];
+        double fc_decay = 0.0;
+        if (lowpass) {
+          const double fc = opt_.lowpass_cutoff_hz * std::max(static_cast<double>(I[i]), 0.05);
+          fc_decay = 1.0 - std::exp(-2.0 * M_PI * fc * dt / n);
         }
-        if (lowpass) Lk = Lprev + fc_decay * (Lk - Lprev);
+        for (int k = 1; k <= n; ++k) {
+          double Lk = sample(k);
+          if (lowpass) Lk = Lprev + fc_decay * (Lk - Lprev);
+          crossings(i, Lprev, Lk, t0 + dt * (k - 1) / n, dt / n);
+          Lprev = Lk;
+        }
+        L[i] = Lprev;
+        continue;
+      }
+      // Exact shortcut per sample (EventGeneratorOptions::warp_sample_bounds). crossings() acts
+      // only when its end value leaves the band (ref - cn, ref + cp), and then needs the start
+      // value too. A bicubic lookup is clamped to the range of its four nearest pixels, and
+      // (1 - a) s0 + a s1 in float rounding is monotone in s0 and s1 (a, 1 - a >= 0), so the same
+      // blend of those ranges bounds the sample bit for bit: a sample whose bound lies inside the
+      // band is not evaluated, and the previous one is evaluated only when a crossing needs it.
+      // Same samples, same crossings, same random draws as sampling every one.
+      double Lprev = L[i];
+      bool prev_known = true;
+      samples += static_cast<uint64_t>(n - 1);
+      for (int k = 1; k <= n; ++k) {
+        const double up = ref[i] + cp[i], down = ref[i] - cn[i];
+        if (k < n) {
+          const float a = static_cast<float>(k) / static_cast<float>(n);
+          float lo0, hi0, lo1, hi1;
+          if (half) {
+            bicubicRange(H0, hw, hh, 2 * (x - a * d0x), 2 * (y - a * d0y), &lo0, &hi0);
+            bicubicRange(H1, hw, hh, 2 * (x + (1 - a) * d1x), 2 * (y + (1 - a) * d1y), &lo1,
+                         &hi1);
+          } else {
+            bicubicRange(L0, width_, height_, x - a * d0x, y - a * d0y, &lo0, &hi0);
+            bicubicRange(L1, width_, height_, x + (1 - a) * d1x, y + (1 - a) * d1y, &lo1, &hi1);
+          }
+          const double b_lo = (1 - a) * lo0 + a * lo1, b_hi = (1 - a) * hi0 + a * hi1;
+          if (b_hi < up && b_lo > down) {
+            prev_known = false;
+            continue;
+          }
+        }
+        const double Lk = sample(k);
+        if (k < n) ++evaluated;
+        if (Lk < up && Lk > down) {
+          Lprev = Lk;
+          prev_known = true;
+          continue;
+        }
+        if (!prev_known) {
+          Lprev = sample(k - 1);
+          ++evaluated;
+        }
         crossings(i, Lprev, Lk, t0 + dt * (k - 1) / n, dt / n);
         Lprev = Lk;
+        prev_known = true;
       }
       L[i] = Lprev;
     }
   }
+  warp_stats_.samples += samples;
+  warp_stats_.evaluated += evaluated;
   emitPending(out);
   t_ = t;
 }

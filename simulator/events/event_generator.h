@@ -33,6 +33,12 @@ struct EventGeneratorOptions {
   /// (fc(I) = lowpass_cutoff_hz * max(I, 0.05)), as in v2e. 0 disables the filter.
   double lowpass_cutoff_hz = 0.0;
   uint64_t seed = 1;
+  /// stepWarped: evaluate a warped sample only when a bound from its lookups' pixel ranges says
+  /// it may leave the threshold band (or a crossing needs it as the start of its segment).
+  /// Exact: the events are the same bit for bit (tests/sim_events); false samples every one, the
+  /// path before 2026-12-24 (bench_sim_events keeps it as a baseline). Not used with the
+  /// low-pass filter, whose state needs every sample.
+  bool warp_sample_bounds = true;
 
   /// Empty when valid, else "field: reason".
   std::string validate() const;
@@ -89,6 +95,15 @@ class EventGenerator {
   const cv::Mat& logIntensity() const { return L_; }
   const cv::Mat& reference() const { return L_ref_; }
 
+  /// stepWarped's intermediate samples (a < 1) since construction: how many the pixels took and
+  /// how many of them were evaluated (the rest were bounded inside the band:
+  /// EventGeneratorOptions::warp_sample_bounds).
+  struct WarpStats {
+    uint64_t samples = 0;
+    uint64_t evaluated = 0;
+  };
+  const WarpStats& warpStats() const { return warp_stats_; }
+
  private:
   void checkImage(const cv::Mat& intensity) const;
   void emitPending(core::EventArray* out);
@@ -107,6 +122,7 @@ class EventGenerator {
   std::vector<double> t_last_event_;
   double t_ = 0.0;
   bool initialized_ = false;
+  WarpStats warp_stats_;
 
   struct Pending {
     double t;

@@ -191,6 +191,7 @@ struct Renderer::Gpu {
   Target intensity_target{{GL_R32F}, true};                 ///< shading, at k x resolution
   Target plane_target{{GL_R32F, GL_RGBA32F}, false};        ///< plane pass: depth, plane
   cv::Mat fine_intensity;  ///< read-back buffer of the supersampled pass, reused
+  cv::Mat box_rows;        ///< halfPixelBoxes' scratch, reused
   std::vector<const Part*> visible;
   std::vector<Part> parts;
   std::vector<Eigen::Matrix4d> M_to_W;  ///< per object, scale included
@@ -478,12 +479,20 @@ namespace {
 // footprint of an output pixel centred at each half output pixel. Fine sample i covers output
 // coordinates centred at (i + 0.5) / k - 0.5, so the box starting at fine (k/2) i is centred at
 // ((k/2) i + k/2) / k - 0.5 = i / 2. Summed in float in a fixed order (deterministic).
-void halfPixelBoxes(const cv::Mat& fine, int k, int width, int height, cv::Mat* half) {
+// `rows` is scratch (reused between renders).
+void halfPixelBoxes(const cv::Mat& fine, int k, int width, int height, cv::Mat* rows,
+                    cv::Mat* half) {
   const int s = k / 2, hw = 2 * width - 1, hh = 2 * height - 1;
-  cv::Mat rows(fine.rows, hw, CV_32FC1);  // horizontal k-sums at stride s
+  rows->create(fine.rows, hw, CV_32FC1);  // horizontal k-sums at stride s
   for (int y = 0; y < fine.rows; ++y) {
     const float* f = fine.ptr<float>(y);
-    float* r = rows.ptr<float>(y);
+    float* r = rows->ptr<float>(y);
+    if (k == 2) {
+      // The general sum below for k = 2 (stride 1), in the same order (0 + a + b: the same bits,
+      // signed zeros included), in a form the compiler vectorises.
+      for (int i = 0; i < hw; ++i) r[i] = (0.0f + f[i]) + f[i + 1];
+      continue;
+    }
     for (int i = 0; i < hw; ++i) {
       float sum = 0.0f;
       for (int d = 0; d < k; ++d) sum += f[s * i + d];
@@ -496,7 +505,7 @@ void halfPixelBoxes(const cv::Mat& fine, int k, int width, int height, cv::Mat* 
     float* o = half->ptr<float>(j);
     for (int i = 0; i < hw; ++i) o[i] = 0.0f;
     for (int d = 0; d < k; ++d) {
-      const float* r = rows.ptr<float>(s * j + d);
+      const float* r = rows->ptr<float>(s * j + d);
       for (int i = 0; i < hw; ++i) o[i] += r[i];
     }
     for (int i = 0; i < hw; ++i) o[i] *= inv;
@@ -673,7 +682,7 @@ Renderer::Samples Renderer::renderSamples(const core::Pose& T_CtoW, int width, i
     fine_depth.setTo(kInf, fine_depth <= 0.0f);
     const bool half = want_half && k % 2 == 0;
     if (half) {
-      halfPixelBoxes(g.fine_intensity, k, width, height, &out.half);
+      halfPixelBoxes(g.fine_intensity, k, width, height, &g.box_rows, &out.half);
       evenPositions(out.half, &out.intensity);
     } else {
       out.intensity.create(height, width, CV_32FC1);
@@ -716,7 +725,7 @@ Renderer::Samples Renderer::renderSamples(const core::Pose& T_CtoW, int width, i
     read(GL_COLOR_ATTACHMENT1, GL_RGBA, out.plane);
     // k x k box average (an integer factor: INTER_AREA is the exact box filter).
     if (want_half && k % 2 == 0) {
-      halfPixelBoxes(g.fine_intensity, k, width, height, &out.half);
+      halfPixelBoxes(g.fine_intensity, k, width, height, &g.box_rows, &out.half);
       evenPositions(out.half, &out.intensity);
     } else {
       cv::resize(g.fine_intensity, out.intensity, cv::Size(width, height), 0, 0, cv::INTER_AREA);

@@ -248,6 +248,93 @@ TEST(EventGenerator, HalfPixelImagesKeepFineTextureBetweenSparseRenders) {
   EXPECT_LT(dt_half, 0.5 * dt_plain);
 }
 
+// warp_sample_bounds evaluates a warped sample only where a bound from its lookups' pixel ranges
+// says it may leave the threshold band. It must change nothing: the same events bit for bit, the
+// same pixel state and the same random draws (threshold noise) as sampling every one, with and
+// without half-pixel images, on textured images with per-pixel displacements of up to ~6 px.
+TEST(EventGenerator, WarpSampleBoundsGiveTheSameEventsAsEverySample) {
+  const int w = 96, h = 72, renders = 6;
+  cv::RNG rng(7);
+  auto texture = [&](int tw, int th, double t) {
+    cv::Mat I(th, tw, CV_32FC1);
+    for (int y = 0; y < th; ++y)
+      for (int x = 0; x < tw; ++x) {
+        const double u = x * double(w) / tw, v = y * double(h) / th;
+        const double g = 0.5 + 0.2 * std::sin(0.35 * u - 10.0 * t) * std::cos(0.3 * v + 6.0 * t);
+        const double edge = ((static_cast<int>(u + 300.0 * t) / 9 + static_cast<int>(v) / 11) % 2)
+                                ? 0.25
+                                : 0.0;
+        I.at<float>(y, x) = static_cast<float>(g + edge - 0.1);
+      }
+    return I;
+  };
+  std::vector<cv::Mat> d(renders + 1);
+  for (int r = 0; r <= renders; ++r) {
+    d[r].create(h, w, CV_32FC2);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        // Smooth, with a band of still pixels and a little per-pixel jitter.
+        const float s = x < 8 ? 0.0f
+                              : static_cast<float>(0.75 + 0.2 * std::sin(x / 15.0 + r) +
+                                                   rng.uniform(-0.05, 0.05));
+        d[r].at<cv::Vec2f>(y, x) = cv::Vec2f(s * 5.0f * (y - h / 2) / h, -s * 6.0f * x / w);
+      }
+  }
+  const double dt = 4e-3;
+  for (const bool half : {false, true}) {
+    auto run = [&](bool bounds, EventGenerator::WarpStats* stats, cv::Mat* ref_out) {
+      EventGeneratorOptions opt;
+      opt.threshold_mismatch = 0.03;
+      opt.threshold_noise = 0.02;
+      opt.refractory_period = 2e-4;
+      opt.C_pos = opt.C_neg = 0.2;
+      opt.warp_sample_bounds = bounds;
+      EventGenerator gen(w, h, opt);
+      gen.reset(texture(w, h, 0.0), 0.0);
+      cv::Mat L0, H0;
+      EventGenerator::logImage(texture(w, h, 0.0), opt.log_eps, &L0);
+      EventGenerator::logImage(texture(2 * w - 1, 2 * h - 1, 0.0), opt.log_eps, &H0);
+      core::EventArray all;
+      for (int r = 1; r <= renders; ++r) {
+        const cv::Mat I = texture(w, h, r * dt);
+        cv::Mat L1, H1;
+        EventGenerator::logImage(I, opt.log_eps, &L1);
+        EventGenerator::logImage(texture(2 * w - 1, 2 * h - 1, r * dt), opt.log_eps, &H1);
+        gen.stepWarped(L0, d[r - 1], L1, d[r], I, 0.5, 64, r * dt, &all, half ? &H0 : nullptr,
+                       half ? &H1 : nullptr);
+        L0 = L1;
+        H0 = H1;
+      }
+      *stats = gen.warpStats();
+      *ref_out = gen.reference().clone();
+      return all;
+    };
+    EventGenerator::WarpStats every{}, bounded{};
+    cv::Mat ref_every, ref_bounded;
+    const core::EventArray a = run(false, &every, &ref_every);
+    const core::EventArray b = run(true, &bounded, &ref_bounded);
+    SCOPED_TRACE(half ? "half-pixel images" : "output images");
+    ASSERT_GT(a.size(), 5000u);
+    ASSERT_EQ(a.size(), b.size());
+    for (size_t i = 0; i < a.size(); ++i) {
+      ASSERT_EQ(a.t[i], b.t[i]) << i;
+      ASSERT_EQ(a.x[i], b.x[i]) << i;
+      ASSERT_EQ(a.y[i], b.y[i]) << i;
+      ASSERT_EQ(a.p[i], b.p[i]) << i;
+    }
+    EXPECT_EQ(cv::norm(ref_every, ref_bounded, cv::NORM_INF), 0.0);
+    // The bound must do its job: every sample is counted, far fewer are evaluated.
+    EXPECT_EQ(every.samples, bounded.samples);
+    EXPECT_EQ(every.evaluated, every.samples);
+    EXPECT_GT(bounded.samples, 100000u);
+    EXPECT_LT(bounded.evaluated, bounded.samples / 2);
+    std::printf("%s: %zu events, %llu samples, %llu evaluated with bounds\n",
+                half ? "half pixels" : "output images", a.size(),
+                static_cast<unsigned long long>(bounded.samples),
+                static_cast<unsigned long long>(bounded.evaluated));
+  }
+}
+
 TEST(EventGenerator, LogImageMatchesStdLog) {
   cv::Mat I(1, 100001, CV_32FC1);
   for (int i = 0; i < I.cols; ++i) I.at<float>(0, i) = static_cast<float>(i * 1e-5);
