@@ -156,7 +156,9 @@ void simulateCase(benchmark::State& state, int mode) {
   state.counters["rtf"] = benchmark::Counter(sim_seconds, benchmark::Counter::kIsRate);
   state.counters["renders/sim_s"] = double(renders) / sim_seconds;
   state.counters["Mev/sim_s"] = double(events) / sim_seconds / 1e6;
-  const char* names[] = {" baseline (linear, 1 thread)", " linear, 2 threads", " warp, 2 threads",
+  const char* names[] = {" baseline (linear, 1 thread)",
+                         " linear, 2 threads",
+                         " warp, 2 threads",
                          " warp before half pixels, 2 threads",
                          " warp with sRGB8 textures, 2 threads",
                          " warp sampling every sample, 2 threads"};

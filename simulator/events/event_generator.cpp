@@ -307,8 +307,9 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
         const float a = static_cast<float>(k) / static_cast<float>(n);
         const float s0 = half ? bicubic(H0, hw, hh, 2 * (x - a * d0x), 2 * (y - a * d0y))
                               : bicubic(L0, width_, height_, x - a * d0x, y - a * d0y);
-        const float s1 = half ? bicubic(H1, hw, hh, 2 * (x + (1 - a) * d1x), 2 * (y + (1 - a) * d1y))
-                              : bicubic(L1, width_, height_, x + (1 - a) * d1x, y + (1 - a) * d1y);
+        const float s1 = half
+                             ? bicubic(H1, hw, hh, 2 * (x + (1 - a) * d1x), 2 * (y + (1 - a) * d1y))
+                             : bicubic(L1, width_, height_, x + (1 - a) * d1x, y + (1 - a) * d1y);
         return (1 - a) * s0 + a * s1;
       };
       if (lowpass || !opt_.warp_sample_bounds) {
@@ -346,8 +347,7 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
           float lo0, hi0, lo1, hi1;
           if (half) {
             bicubicRange(H0, hw, hh, 2 * (x - a * d0x), 2 * (y - a * d0y), &lo0, &hi0);
-            bicubicRange(H1, hw, hh, 2 * (x + (1 - a) * d1x), 2 * (y + (1 - a) * d1y), &lo1,
-                         &hi1);
+            bicubicRange(H1, hw, hh, 2 * (x + (1 - a) * d1x), 2 * (y + (1 - a) * d1y), &lo1, &hi1);
           } else {
             bicubicRange(L0, width_, height_, x - a * d0x, y - a * d0y, &lo0, &hi0);
             bicubicRange(L1, width_, height_, x + (1 - a) * d1x, y + (1 - a) * d1y, &lo1, &hi1);

@@ -261,9 +261,8 @@ TEST(EventGenerator, WarpSampleBoundsGiveTheSameEventsAsEverySample) {
       for (int x = 0; x < tw; ++x) {
         const double u = x * double(w) / tw, v = y * double(h) / th;
         const double g = 0.5 + 0.2 * std::sin(0.35 * u - 10.0 * t) * std::cos(0.3 * v + 6.0 * t);
-        const double edge = ((static_cast<int>(u + 300.0 * t) / 9 + static_cast<int>(v) / 11) % 2)
-                                ? 0.25
-                                : 0.0;
+        const double edge =
+            ((static_cast<int>(u + 300.0 * t) / 9 + static_cast<int>(v) / 11) % 2) ? 0.25 : 0.0;
         I.at<float>(y, x) = static_cast<float>(g + edge - 0.1);
       }
     return I;
