@@ -1,5 +1,7 @@
 #include "simulator/events/event_generator.h"
 
+#include "simulator/events/time_sort.h"
+
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -120,14 +122,14 @@ void EventGenerator::step(const cv::Mat& intensity, double t, core::EventArray* 
     L[i] = L1;
     crossings(i, L0, L1, t0, dt);
   }
-  emitPending(out);
+  emitPending(t, out);
   t_ = t;
 }
 
-void EventGenerator::emitPending(core::EventArray* out) {
-  // Pixels were visited in index order, so a stable sort by time gives ties by pixel index.
-  std::stable_sort(pending_.begin(), pending_.end(),
-                   [](const Pending& a, const Pending& b) { return a.t < b.t; });
+void EventGenerator::emitPending(double t_end, core::EventArray* out) {
+  // Pixels were visited in index order, so a stable sort by time gives ties by pixel index
+  // (linear-time, std::stable_sort's order: time_sort.h).
+  stableSortByTime(pending_, t_, t_end, sort_scratch_, sort_count_);
   out->reserve(out->size() + pending_.size());
   for (const Pending& e : pending_) {
     out->push_back(core::Event{e.t, static_cast<uint16_t>(e.pixel % width_),
@@ -184,18 +186,43 @@ inline float bicubic(const float* img, int w, int h, float x, float y) {
   return std::clamp(sum, lo, hi);
 }
 
-// The range bicubic() clamps its value to at (x, y): [lo, hi] of the four nearest pixels, with the
-// same clamping of the position and the taps (so bicubic(x, y) lies in it bit for bit).
-inline void bicubicRange(const float* img, int w, int h, float x, float y, float* lo, float* hi) {
+// The 2 x 2 ranges bicubic() clamps its values to: lo(j, i) / hi(j, i) = min / max of the pixels
+// (i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1), the ones beyond the last column or row replaced
+// by it, as bicubic() clamps its taps.
+void blockRanges(const cv::Mat& img, cv::Mat* lo, cv::Mat* hi, std::vector<float>* rows) {
+  const int w = img.cols, h = img.rows;
+  lo->create(h, w, CV_32FC1);
+  hi->create(h, w, CV_32FC1);
+  rows->resize(2 * static_cast<size_t>(w));
+  float* rmin = rows->data();
+  float* rmax = rmin + w;
+  for (int j = 0; j < h; ++j) {
+    const float* r1 = img.ptr<float>(j);
+    const float* r2 = img.ptr<float>(std::min(j + 1, h - 1));
+    for (int i = 0; i < w; ++i) {
+      rmin[i] = std::min(r1[i], r2[i]);
+      rmax[i] = std::max(r1[i], r2[i]);
+    }
+    float* l = lo->ptr<float>(j);
+    float* u = hi->ptr<float>(j);
+    for (int i = 0; i + 1 < w; ++i) {
+      l[i] = std::min(rmin[i], rmin[i + 1]);
+      u[i] = std::max(rmax[i], rmax[i + 1]);
+    }
+    l[w - 1] = rmin[w - 1];
+    u[w - 1] = rmax[w - 1];
+  }
+}
+
+// The range bicubic() clamps its value to at (x, y), from blockRanges(): the same clamping of the
+// position, so bicubic(x, y) lies in [lo, hi] bit for bit (the min / max of the same four values).
+inline void bicubicRange(const float* lo_img, const float* hi_img, int w, int h, float x, float y,
+                         float* lo, float* hi) {
   x = std::clamp(x, 0.0f, static_cast<float>(w - 1));
   y = std::clamp(y, 0.0f, static_cast<float>(h - 1));
-  const int xi = static_cast<int>(x), yi = static_cast<int>(y);
-  const int cx1 = std::clamp(xi, 0, w - 1), cx2 = std::clamp(xi + 1, 0, w - 1);
-  const int cy1 = std::clamp(yi, 0, h - 1), cy2 = std::clamp(yi + 1, 0, h - 1);
-  const float* r1 = img + static_cast<size_t>(cy1) * w;
-  const float* r2 = img + static_cast<size_t>(cy2) * w;
-  *lo = std::min(std::min(r1[cx1], r1[cx2]), std::min(r2[cx1], r2[cx2]));
-  *hi = std::max(std::max(r1[cx1], r1[cx2]), std::max(r2[cx1], r2[cx2]));
+  const size_t at = static_cast<size_t>(static_cast<int>(y)) * w + static_cast<int>(x);
+  *lo = lo_img[at];
+  *hi = hi_img[at];
 }
 }  // namespace
 
@@ -286,6 +313,16 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
   const double* cp = cur_pos_.ptr<double>();
   const double* cn = cur_neg_.ptr<double>();
 
+  // The lookups' 2 x 2 ranges, for the per-sample bound.
+  const bool bounds = !lowpass && opt_.warp_sample_bounds;
+  if (bounds) {
+    blockRanges(half ? *H0m : L0m, &block_lo_[0], &block_hi_[0], &block_rows_);
+    blockRanges(half ? *H1m : L1m, &block_lo_[1], &block_hi_[1], &block_rows_);
+  }
+  const float* blo0 = bounds ? block_lo_[0].ptr<float>() : nullptr;
+  const float* bhi0 = bounds ? block_hi_[0].ptr<float>() : nullptr;
+  const float* blo1 = bounds ? block_lo_[1].ptr<float>() : nullptr;
+  const float* bhi1 = bounds ? block_hi_[1].ptr<float>() : nullptr;
   uint64_t samples = 0, evaluated = 0;
   for (int y = 0, i = 0; y < height_; ++y) {
     for (int x = 0; x < width_; ++x, ++i) {
@@ -312,7 +349,7 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
                              : bicubic(L1, width_, height_, x + (1 - a) * d1x, y + (1 - a) * d1y);
         return (1 - a) * s0 + a * s1;
       };
-      if (lowpass || !opt_.warp_sample_bounds) {
+      if (!bounds) {
         samples += static_cast<uint64_t>(n - 1);
         evaluated += static_cast<uint64_t>(n - 1);
         double Lprev = L[i];
@@ -346,11 +383,13 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
           const float a = static_cast<float>(k) / static_cast<float>(n);
           float lo0, hi0, lo1, hi1;
           if (half) {
-            bicubicRange(H0, hw, hh, 2 * (x - a * d0x), 2 * (y - a * d0y), &lo0, &hi0);
-            bicubicRange(H1, hw, hh, 2 * (x + (1 - a) * d1x), 2 * (y + (1 - a) * d1y), &lo1, &hi1);
+            bicubicRange(blo0, bhi0, hw, hh, 2 * (x - a * d0x), 2 * (y - a * d0y), &lo0, &hi0);
+            bicubicRange(blo1, bhi1, hw, hh, 2 * (x + (1 - a) * d1x), 2 * (y + (1 - a) * d1y),
+                         &lo1, &hi1);
           } else {
-            bicubicRange(L0, width_, height_, x - a * d0x, y - a * d0y, &lo0, &hi0);
-            bicubicRange(L1, width_, height_, x + (1 - a) * d1x, y + (1 - a) * d1y, &lo1, &hi1);
+            bicubicRange(blo0, bhi0, width_, height_, x - a * d0x, y - a * d0y, &lo0, &hi0);
+            bicubicRange(blo1, bhi1, width_, height_, x + (1 - a) * d1x, y + (1 - a) * d1y, &lo1,
+                         &hi1);
           }
           const double b_lo = (1 - a) * lo0 + a * lo1, b_hi = (1 - a) * hi0 + a * hi1;
           if (b_hi < up && b_lo > down) {
@@ -378,7 +417,7 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
   }
   warp_stats_.samples += samples;
   warp_stats_.evaluated += evaluated;
-  emitPending(out);
+  emitPending(t, out);
   t_ = t;
 }
 

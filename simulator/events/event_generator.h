@@ -106,7 +106,8 @@ class EventGenerator {
 
  private:
   void checkImage(const cv::Mat& intensity) const;
-  void emitPending(core::EventArray* out);
+  /// Appends pending_ sorted by time (the step's interval is (t_, t_end]).
+  void emitPending(double t_end, core::EventArray* out);
   /// Events of pixel i while its log intensity goes linearly from L0 at t0 to L1 at t0 + dt.
   void crossings(int i, double L0, double L1, double t0, double dt);
   double drawThreshold(double frozen);
@@ -123,6 +124,8 @@ class EventGenerator {
   double t_ = 0.0;
   bool initialized_ = false;
   WarpStats warp_stats_;
+  cv::Mat block_lo_[2], block_hi_[2];  ///< stepWarped's 2 x 2 lookup ranges, reused buffers
+  std::vector<float> block_rows_;
 
   struct Pending {
     double t;
@@ -130,6 +133,8 @@ class EventGenerator {
     int8_t p;
   };
   std::vector<Pending> pending_;  ///< reused buffer for one step's events
+  std::vector<Pending> sort_scratch_;  ///< emitPending's scratch
+  std::vector<uint32_t> sort_count_;
 };
 
 }  // namespace esvio::sim

@@ -1,5 +1,7 @@
 #include "simulator/events/noise_model.h"
 
+#include "simulator/events/time_sort.h"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -196,49 +198,9 @@ void NoiseInjector::apply(double t0, double t1, const cv::Mat& intensity, core::
 
 namespace esvio::sim {
 
-// A counting sort into n buckets of equal width over (t0, t1], then an insertion sort of each
-// bucket (one or two events on average: the noise times are uniform, jittered signal events
-// nearly so). The bucket index floor((t - t0) * n / (t1 - t0)) never decreases with t (rounded
-// subtraction and multiplication are monotone), equal times share a bucket, and the scatter and
-// the insertion sort keep the order of ties, so the result is std::stable_sort's, element for
-// element; it was 30 % of esvio_noise's time on VGA background noise. A bucket of more than 32
-// (bursts, ties) falls back to std::stable_sort.
+// simulator/events/time_sort.h says why this is std::stable_sort's order.
 void NoiseInjector::sortByTime(double t0, double t1) {
-  const auto earlier = [](const Tagged& a, const Tagged& b) { return a.t < b.t; };
-  const std::size_t n = buffer_.size();
-  if (n < 64) {
-    std::stable_sort(buffer_.begin(), buffer_.end(), earlier);
-    return;
-  }
-  const double scale = static_cast<double>(n) / (t1 - t0);
-  const auto bucket = [&](double t) -> std::size_t {
-    const double b = (t - t0) * scale;
-    if (!(b > 0.0)) return 0;
-    if (b >= static_cast<double>(n)) return n - 1;
-    return static_cast<std::size_t>(b);
-  };
-  sort_count_.assign(n + 1, 0);
-  for (const Tagged& e : buffer_) ++sort_count_[bucket(e.t) + 1];
-  for (std::size_t b = 1; b <= n; ++b) sort_count_[b] += sort_count_[b - 1];
-  sort_buffer_.resize(n);
-  for (const Tagged& e : buffer_) sort_buffer_[sort_count_[bucket(e.t)]++] = e;
-  // sort_count_[b] is now the end of bucket b, and the end of bucket b - 1 its begin.
-  std::size_t begin = 0;
-  for (std::size_t b = 0; b < n; ++b) {
-    const std::size_t end = sort_count_[b];
-    if (end - begin > 32) {
-      std::stable_sort(sort_buffer_.begin() + begin, sort_buffer_.begin() + end, earlier);
-    } else {
-      for (std::size_t i = begin + 1; i < end; ++i) {
-        const Tagged e = sort_buffer_[i];
-        std::size_t j = i;
-        for (; j > begin && e.t < sort_buffer_[j - 1].t; --j) sort_buffer_[j] = sort_buffer_[j - 1];
-        sort_buffer_[j] = e;
-      }
-    }
-    begin = end;
-  }
-  buffer_.swap(sort_buffer_);
+  stableSortByTime(buffer_, t0, t1, sort_buffer_, sort_count_);
 }
 
 }  // namespace esvio::sim

@@ -472,6 +472,11 @@ struct Renderer::Samples {
   cv::Mat half;       ///< CV_32FC1 (2h - 1) x (2w - 1) when asked for, else empty
   cv::Mat depth;      ///< CV_32FC1, +inf = none
   cv::Mat plane;      ///< CV_32FC4 (n, d) of the representative sample
+  /// With the separate depth pass: the k x k samples as read back, whose box averages
+  /// (intensity, half) are left to boxes(), off the GL thread. Else empty.
+  cv::Mat fine;
+  int width = 0, height = 0;
+  bool want_half = false;
 };
 
 namespace {
@@ -717,29 +722,66 @@ Renderer::Samples Renderer::renderSamples(const core::Pose& T_CtoW, int width, i
     const core::Vec4 Fk(k * F[0], k * F[1], k * (F[2] + 0.5) - 0.5, k * (F[3] + 0.5) - 0.5);
     ensureTarget(g.intensity_target, W, H, g.max_size);
     pass(g.shading, g.intensity_target, W, H, Fk);
-    g.fine_intensity.create(H, W, CV_32FC1);
-    read(GL_COLOR_ATTACHMENT0, GL_RED, g.fine_intensity);
+    // Its own matrix, not a reused buffer: the box averages are made by finish(), possibly on
+    // another thread while this one draws the next view.
+    out.fine.create(H, W, CV_32FC1);
+    read(GL_COLOR_ATTACHMENT0, GL_RED, out.fine);
     ensureTarget(g.plane_target, width, height, g.max_size);
     pass(g.plane, g.plane_target, width, height, F);
     read(GL_COLOR_ATTACHMENT0, GL_RED, out.depth);
     read(GL_COLOR_ATTACHMENT1, GL_RGBA, out.plane);
-    // k x k box average (an integer factor: INTER_AREA is the exact box filter).
-    if (want_half && k % 2 == 0) {
-      halfPixelBoxes(g.fine_intensity, k, width, height, &g.box_rows, &out.half);
-      evenPositions(out.half, &out.intensity);
-    } else {
-      cv::resize(g.fine_intensity, out.intensity, cv::Size(width, height), 0, 0, cv::INTER_AREA);
-    }
+    out.width = width;
+    out.height = height;
+    out.want_half = want_half && k % 2 == 0;
   }
   checkGl("render");
   out.depth.setTo(kInf, out.depth <= 0.0f);
   return out;
 }
 
+namespace {
+// The k x k box averages of a view whose samples were read back (Samples::fine): the output
+// intensity and, when asked for, the half-pixel image (an integer factor: INTER_AREA is the exact
+// box filter). Touches no shared state (own scratch).
+void boxes(int k, cv::Mat* fine, int width, int height, bool want_half, cv::Mat* intensity,
+           cv::Mat* half) {
+  if (fine->empty()) return;
+  if (want_half) {
+    cv::Mat rows;
+    halfPixelBoxes(*fine, k, width, height, &rows, half);
+    evenPositions(*half, intensity);
+  } else {
+    cv::resize(*fine, *intensity, cv::Size(width, height), 0, 0, cv::INTER_AREA);
+  }
+  fine->release();
+}
+}  // namespace
+
+struct Renderer::Drawn::Data {
+  Samples samples;
+  const UndistortMap* map = nullptr;  ///< null: the pinhole view is the output
+  bool no_surface_rays = false;       ///< the camera's map is empty: black image, no depth
+  int width = 0, height = 0;          ///< of the output image
+};
+
+Renderer::Drawn::Drawn() = default;
+Renderer::Drawn::~Drawn() = default;
+Renderer::Drawn::Drawn(Drawn&&) noexcept = default;
+Renderer::Drawn& Renderer::Drawn::operator=(Drawn&&) noexcept = default;
+
+Renderer::Drawn Renderer::drawPinhole(const core::Pose& T_CtoW, int width, int height,
+                                      const core::Vec4& F) {
+  Drawn d;
+  d.data_ = std::make_unique<Drawn::Data>();
+  d.data_->samples = renderSamples(T_CtoW, width, height, F, options_.half_pixel_intensity);
+  d.data_->width = width;
+  d.data_->height = height;
+  return d;
+}
+
 RenderResult Renderer::renderPinhole(const core::Pose& T_CtoW, int width, int height,
                                      const core::Vec4& F) {
-  Samples s = renderSamples(T_CtoW, width, height, F, options_.half_pixel_intensity);
-  return {s.intensity, s.depth, s.half};
+  return finish(drawPinhole(T_CtoW, width, height, F));
 }
 
 const Renderer::UndistortMap& Renderer::undistortMap(const core::CameraModel& cam) {
@@ -830,28 +872,52 @@ const Renderer::UndistortMap& Renderer::undistortMap(const core::CameraModel& ca
   return *(maps_[key] = std::move(m));
 }
 
-RenderResult Renderer::render(const core::Pose& T_CtoW, const core::CameraModel& cam) {
+Renderer::Drawn Renderer::draw(const core::Pose& T_CtoW, const core::CameraModel& cam) {
   if (const std::string e = cam.validate(); !e.empty())
     throw std::invalid_argument("Renderer: camera " + e);
   // Radtan with all-zero coefficients is the plain pinhole: render it directly, no resampling.
   // (Equidistant with zero coefficients is the ideal fisheye r = f theta, not a pinhole.)
   if (cam.model() == core::DistortionModel::kRadTan && cam.distortion().isZero(0.0))
-    return renderPinhole(T_CtoW, cam.width(), cam.height(), cam.intrinsics());
+    return drawPinhole(T_CtoW, cam.width(), cam.height(), cam.intrinsics());
 
   const UndistortMap& m = undistortMap(cam);
+  Drawn d;
+  d.data_ = std::make_unique<Drawn::Data>();
+  d.data_->map = &m;
+  d.data_->width = cam.width();
+  d.data_->height = cam.height();
+  if (m.width == 0) {
+    d.data_->no_surface_rays = true;
+    return d;
+  }
+  d.data_->samples = renderSamples(T_CtoW, m.width, m.height, m.F, !m.map_half.empty());
+  return d;
+}
+
+RenderResult Renderer::render(const core::Pose& T_CtoW, const core::CameraModel& cam) {
+  return finish(draw(T_CtoW, cam));
+}
+
+RenderResult Renderer::finish(Drawn drawn) const {
+  if (!drawn.data_) throw std::invalid_argument("Renderer::finish: nothing drawn");
+  Drawn::Data& dd = *drawn.data_;
+  Samples& v = dd.samples;
+  boxes(options_.supersampling, &v.fine, v.width, v.height, v.want_half, &v.intensity, &v.half);
+  if (!dd.map && !dd.no_surface_rays) return {v.intensity, v.depth, v.half};
+
   RenderResult out;
-  out.intensity = cv::Mat(cam.height(), cam.width(), CV_32FC1, cv::Scalar(0.0f));
-  out.depth = cv::Mat(cam.height(), cam.width(), CV_32FC1, cv::Scalar(kInf));
-  if (m.width == 0) return out;
+  out.intensity = cv::Mat(dd.height, dd.width, CV_32FC1, cv::Scalar(0.0f));
+  out.depth = cv::Mat(dd.height, dd.width, CV_32FC1, cv::Scalar(kInf));
+  if (dd.no_surface_rays) return out;
+  const UndistortMap& m = *dd.map;
   const bool fine = !m.map_half.empty();  // fine_resampling with an even k
-  const Samples v = renderSamples(T_CtoW, m.width, m.height, m.F, fine);
   // Intensity: bilinear, in double precision (cv::remap quantises positions to 1/32 px). With
   // fine resampling from the virtual image's half-pixel grid (map_half: twice the virtual
   // position), a pixel-sized footprint blurred by half a pixel's bilinear resampling instead of
   // a whole pixel's; with half_pixel_intensity the half pixels between the output pixels too.
   if (fine && options_.half_pixel_intensity) {
     out.intensity_half =
-        cv::Mat(2 * cam.height() - 1, 2 * cam.width() - 1, CV_32FC1, cv::Scalar(0.0f));
+        cv::Mat(2 * dd.height - 1, 2 * dd.width - 1, CV_32FC1, cv::Scalar(0.0f));
     const Tap* tp = m.taps_half.data();
     float* oi = out.intensity_half.ptr<float>();
     for (size_t i = 0; i < out.intensity_half.total(); ++i)
@@ -860,14 +926,14 @@ RenderResult Renderer::render(const core::Pose& T_CtoW, const core::CameraModel&
   }
   // Depth: plane of the nearest virtual pixel evaluated on this pixel's own ray (xn, 1), which
   // the map encodes as xn = (p - c_v) / f_v.
-  for (int y = 0; y < cam.height(); ++y) {
+  for (int y = 0; y < dd.height; ++y) {
     const auto* mp = m.map.ptr<cv::Vec2f>(y);
-    const Tap* tp = m.taps.data() + static_cast<size_t>(y) * cam.width();
+    const Tap* tp = m.taps.data() + static_cast<size_t>(y) * dd.width;
     const Tap* tp_half =
-        fine ? m.taps_half.data() + static_cast<size_t>(2 * y) * (2 * cam.width() - 1) : nullptr;
+        fine ? m.taps_half.data() + static_cast<size_t>(2 * y) * (2 * dd.width - 1) : nullptr;
     float* oi = out.intensity.ptr<float>(y);
     float* oz = out.depth.ptr<float>(y);
-    for (int x = 0; x < cam.width(); ++x) {
+    for (int x = 0; x < dd.width; ++x) {
       const Tap& t = tp[x];
       if (t.index < 0) continue;
       if (!fine)

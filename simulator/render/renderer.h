@@ -111,8 +111,31 @@ class Renderer {
   Renderer& operator=(const Renderer&) = delete;
 
   /// Renders the scene seen by a camera at T_CtoW (x_W = T_CtoW * x_C). Throws
-  /// std::invalid_argument when cam.validate() fails.
+  /// std::invalid_argument when cam.validate() fails. Equal to finish(draw(T_CtoW, cam)).
   RenderResult render(const core::Pose& T_CtoW, const core::CameraModel& cam);
+
+  /// A view drawn by the driver and read back, not yet turned into images (box averages of the
+  /// supersamples, lens resampling, depth along each output ray). Move-only.
+  class Drawn {
+   public:
+    Drawn();
+    ~Drawn();
+    Drawn(Drawn&&) noexcept;
+    Drawn& operator=(Drawn&&) noexcept;
+    bool empty() const { return !data_; }
+
+   private:
+    friend class Renderer;
+    struct Data;
+    std::unique_ptr<Data> data_;
+  };
+  /// The GL half of render(), on the thread that owns the context.
+  Drawn draw(const core::Pose& T_CtoW, const core::CameraModel& cam);
+  /// The CPU half of render(). It touches no GL and no state of the renderer but its options and
+  /// the camera's lens map (made by draw() and never changed after), so it may run on another
+  /// thread while draw() makes the next view (the simulator does: sim::Simulation). The same
+  /// result bit for bit, on whichever thread. Throws std::invalid_argument for an empty Drawn.
+  RenderResult finish(Drawn drawn) const;
 
   /// Pinhole image of size width x height with intrinsics (fx, fy, cx, cy), no distortion.
   RenderResult renderPinhole(const core::Pose& T_CtoW, int width, int height,
@@ -133,6 +156,7 @@ class Renderer {
   Samples renderSamples(const core::Pose& T_CtoW, int width, int height, const core::Vec4& F,
                         bool want_half);
   const UndistortMap& undistortMap(const core::CameraModel& cam);
+  Drawn drawPinhole(const core::Pose& T_CtoW, int width, int height, const core::Vec4& F);
 
   std::shared_ptr<GlContext> context_;
   RendererOptions options_;

@@ -6,6 +6,7 @@
 #include <exception>
 #include <limits>
 #include <stdexcept>
+#include <future>
 #include <thread>
 
 namespace esvio::sim {
@@ -313,29 +314,48 @@ bool Simulation::next(SimPacket* packet) {
         r[i] = renderer_->render(cameraPose(i, t1), opt_.rig.cam[i].model);
     // One worker per camera: with few renders (warp) the events are the longer task, and the
     // cameras share nothing (each worker writes its own generator, noise source, log_last_[i]
-    // and packet->events[i]).
+    // and packet->events[i]). This thread draws the next interval's views (GL stays here); the
+    // worker of each camera then finishes its view (Renderer::finish: box averages, lens
+    // resampling, depth), which would otherwise hold up the drawing: the draws are the critical
+    // path (simulator/README.md, cost).
+    std::array<render::Renderer::Drawn, 2> drawn;
+    std::array<std::promise<bool>, 2> drawn_ready;  // false: no view to finish
+    std::array<std::future<bool>, 2> drawn_wait;
+    std::array<bool, 2> signalled{false, false};
+    for (int i = 0; i < 2; ++i) drawn_wait[i] = drawn_ready[i].get_future();
+    auto signal = [&](int i, bool ready) {
+      if (signalled[i]) return;
+      drawn_ready[i].set_value(ready);
+      signalled[i] = true;
+    };
     std::array<std::exception_ptr, 2> worker_error;
     std::array<std::thread, 2> worker;
     for (int i = 0; i < 2; ++i)
       worker[i] = std::thread([&, i] {
         try {
           events(i);
+          if (drawn_wait[i].get()) ahead_[i] = renderer_->finish(std::move(drawn[i]));
         } catch (...) {
           worker_error[i] = std::current_exception();
         }
       });
     try {
       if (t1 < t_end_) {
-        // The workers read r, last_ and log_last_: the next renders go to ahead_.
+        // The workers read r, last_ and log_last_: the next views go to drawn, then ahead_.
         ahead_t_ = intervalEnd(t1, r, 0.0);
-        for (int i = 0; i < 2; ++i)
-          ahead_[i] = renderer_->render(cameraPose(i, ahead_t_), opt_.rig.cam[i].model);
+        for (int i = 0; i < 2; ++i) {
+          drawn[i] = renderer_->draw(cameraPose(i, ahead_t_), opt_.rig.cam[i].model);
+          signal(i, true);
+        }
         have_ahead_ = true;
       }
     } catch (...) {
+      for (int i = 0; i < 2; ++i) signal(i, false);
       for (std::thread& w : worker) w.join();
+      have_ahead_ = false;
       throw;
     }
+    for (int i = 0; i < 2; ++i) signal(i, false);
     for (std::thread& w : worker) w.join();
     for (const std::exception_ptr& e : worker_error)
       if (e) std::rethrow_exception(e);
