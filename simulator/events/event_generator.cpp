@@ -384,8 +384,8 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
           float lo0, hi0, lo1, hi1;
           if (half) {
             bicubicRange(blo0, bhi0, hw, hh, 2 * (x - a * d0x), 2 * (y - a * d0y), &lo0, &hi0);
-            bicubicRange(blo1, bhi1, hw, hh, 2 * (x + (1 - a) * d1x), 2 * (y + (1 - a) * d1y),
-                         &lo1, &hi1);
+            bicubicRange(blo1, bhi1, hw, hh, 2 * (x + (1 - a) * d1x), 2 * (y + (1 - a) * d1y), &lo1,
+                         &hi1);
           } else {
             bicubicRange(blo0, bhi0, width_, height_, x - a * d0x, y - a * d0y, &lo0, &hi0);
             bicubicRange(blo1, bhi1, width_, height_, x + (1 - a) * d1x, y + (1 - a) * d1y, &lo1,

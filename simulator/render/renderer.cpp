@@ -916,8 +916,7 @@ RenderResult Renderer::finish(Drawn drawn) const {
   // position), a pixel-sized footprint blurred by half a pixel's bilinear resampling instead of
   // a whole pixel's; with half_pixel_intensity the half pixels between the output pixels too.
   if (fine && options_.half_pixel_intensity) {
-    out.intensity_half =
-        cv::Mat(2 * dd.height - 1, 2 * dd.width - 1, CV_32FC1, cv::Scalar(0.0f));
+    out.intensity_half = cv::Mat(2 * dd.height - 1, 2 * dd.width - 1, CV_32FC1, cv::Scalar(0.0f));
     const Tap* tp = m.taps_half.data();
     float* oi = out.intensity_half.ptr<float>();
     for (size_t i = 0; i < out.intensity_half.total(); ++i)

@@ -4,9 +4,9 @@
 #include <algorithm>
 #include <cmath>
 #include <exception>
+#include <future>
 #include <limits>
 #include <stdexcept>
-#include <future>
 #include <thread>
 
 namespace esvio::sim {
