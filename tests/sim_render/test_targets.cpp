@@ -1,3 +1,4 @@
+// Also: Renderer::draw / finish on two threads.
 // One renderer drawing cameras of different sizes (the ground-truth feature tracker draws both
 // cameras of a rig whose virtual images differ): each image equals that of a renderer that drew
 // only that camera. The buffers now only grow; re-allocating them at every size change grew the
@@ -5,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <thread>
 #include <vector>
 
 #include "simulator/render/renderer.h"
@@ -44,6 +46,46 @@ TEST(RenderTargets, CamerasOfDifferentSizesShareOneRendererWithoutChangingTheirI
         EXPECT_TRUE(identical(r.depth, own[c].depth)) << "k " << k << " camera " << c;
       }
   }
+}
+
+// Renderer::draw on this thread and Renderer::finish on another while the next view is drawn, as
+// the simulator does: the images equal render()'s bit for bit (pinhole and distorted, with and
+// without the half-pixel image), and finish refuses an empty Drawn.
+TEST(RenderTargets, FinishingOnAnotherThreadWhileDrawingGivesRendersImages) {
+  const Scene scene = Scene::load(esvio::test::sourceDir() / "scenes" / "office.yaml");
+  const std::vector<core::CameraModel> cams = {test::pinhole(160, 120, 125.0, 79.5, 59.5),
+                                               test::davis240()};
+  for (const bool half : {false, true}) {
+    RendererOptions opt;
+    opt.half_pixel_intensity = half;
+    Renderer r(context(), scene, opt);
+    for (const auto& cam : cams) {
+      std::vector<RenderResult> direct;
+      std::vector<core::Pose> poses;
+      for (const auto& v : scene.views) poses.push_back(v.T_CtoW);
+      for (const auto& T : poses) direct.push_back(r.render(T, cam));
+      std::vector<RenderResult> split(poses.size());
+      Renderer::Drawn d = r.draw(poses[0], cam);
+      for (size_t i = 0; i < poses.size(); ++i) {
+        std::thread finisher([&, i, drawn = std::move(d)]() mutable {
+          split[i] = r.finish(std::move(drawn));
+        });
+        if (i + 1 < poses.size()) d = r.draw(poses[i + 1], cam);
+        finisher.join();
+      }
+      for (size_t i = 0; i < poses.size(); ++i) {
+        EXPECT_TRUE(identical(split[i].intensity, direct[i].intensity)) << i;
+        EXPECT_TRUE(identical(split[i].depth, direct[i].depth)) << i;
+        EXPECT_EQ(split[i].intensity_half.empty(), direct[i].intensity_half.empty());
+        if (!direct[i].intensity_half.empty()) {
+          EXPECT_TRUE(identical(split[i].intensity_half, direct[i].intensity_half)) << i;
+        }
+      }
+      EXPECT_GT(cv::countNonZero(direct[0].intensity), 0);
+    }
+  }
+  Renderer r(context(), scene, RendererOptions{});
+  EXPECT_THROW(r.finish(Renderer::Drawn{}), std::invalid_argument);
 }
 
 }  // namespace
