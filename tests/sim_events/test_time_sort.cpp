@@ -38,13 +38,14 @@ TEST(TimeSort, EqualsStdStableSortElementForElement) {
   std::vector<uint32_t> count;
   const double t0 = 10.0, t1 = 10.01;
   for (const int kind : {0, 1, 2, 3}) {
-    for (const size_t n : {size_t{0}, size_t{5}, size_t{63}, size_t{64}, size_t{1000}, size_t{50000}}) {
+    for (const size_t n :
+         {size_t{0}, size_t{5}, size_t{63}, size_t{64}, size_t{1000}, size_t{50000}}) {
       std::vector<Item> v(n);
       for (size_t i = 0; i < n; ++i) {
         double t = t0 + (t1 - t0) * u(rng);
         if (kind == 1) t = t0 + (t1 - t0) * std::floor(u(rng) * 20.0) / 20.0;  // bursts of ties
         if (kind == 2 && i % 7 == 0) t = i % 2 ? t0 - 1e-3 : t1 + 1e-3;        // outside
-        if (kind == 3) t = t1;                                                  // all equal
+        if (kind == 3) t = t1;                                                 // all equal
         v[i] = {t, static_cast<uint32_t>(i)};
       }
       const std::vector<Item> want = reference(v);

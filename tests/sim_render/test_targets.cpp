@@ -67,9 +67,8 @@ TEST(RenderTargets, FinishingOnAnotherThreadWhileDrawingGivesRendersImages) {
       std::vector<RenderResult> split(poses.size());
       Renderer::Drawn d = r.draw(poses[0], cam);
       for (size_t i = 0; i < poses.size(); ++i) {
-        std::thread finisher([&, i, drawn = std::move(d)]() mutable {
-          split[i] = r.finish(std::move(drawn));
-        });
+        std::thread finisher(
+            [&, i, drawn = std::move(d)]() mutable { split[i] = r.finish(std::move(drawn)); });
         if (i + 1 < poses.size()) d = r.draw(poses[i + 1], cam);
         finisher.join();
       }
