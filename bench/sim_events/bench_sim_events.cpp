@@ -91,7 +91,12 @@ struct SimCase {
   const char* rig;
   double duration;
 };
-const SimCase kSimCases[] = {{"office", "vector", 0.1}, {"desk", "rpg", 0.3}};
+// 0, 1: short windows (every mode, the baselines included); 2, 3: whole seconds of the same
+// motions, for the warp modes only. The hand-held motion speeds up after the short windows (the
+// office's event rate goes from 2.9 to 15 M events/s per camera), so the short windows flatter the
+// real-time factor of a whole run: 2 and 3 are what a user's run sees.
+const SimCase kSimCases[] = {
+    {"office", "vector", 0.1}, {"desk", "rpg", 0.3}, {"office", "vector", 1.0}, {"desk", "rpg", 2.0}};
 
 // mode 0: today's path (linear, 0.5 px, supersampling 2, one thread); 1: the same with the
 // second thread (identical events); 2: motion-compensated interpolation with its defaults (renders
@@ -125,7 +130,8 @@ void simulateCase(benchmark::State& state, int mode) {
   if (mode == 5) opt.events.warp_sample_bounds = false;
   opt.duration = c.duration;
   const sim::Se3Spline traj =
-      sim::makeTrajectory("handheld", sim::motionRegionOf(scene), opt.rig, 1.0, 3);
+      sim::makeTrajectory("handheld", sim::motionRegionOf(scene), opt.rig,
+                          c.duration <= 0.5 ? 1.0 : 1.0 + c.duration, 3);
   opt.t_start = traj.t0() + 0.5;
   size_t events = 0, renders = 0;
   {
@@ -183,7 +189,7 @@ BENCHMARK(BM_SimulateLinear2Threads)
     ->Iterations(1)
     ->UseRealTime();
 BENCHMARK(BM_SimulateWarp)
-    ->DenseRange(0, 1)
+    ->DenseRange(0, 3)
     ->Unit(benchmark::kSecond)
     ->Iterations(1)
     ->UseRealTime();
@@ -198,7 +204,7 @@ BENCHMARK(BM_SimulateWarpSrgbTextures)
     ->Iterations(1)
     ->UseRealTime();
 BENCHMARK(BM_SimulateWarpEverySample)
-    ->DenseRange(0, 1)
+    ->DenseRange(0, 3)
     ->Unit(benchmark::kSecond)
     ->Iterations(1)
     ->UseRealTime();

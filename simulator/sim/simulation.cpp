@@ -130,6 +130,12 @@ Simulation::Simulation(const SimulationOptions& options, const render::Scene& sc
   // The warp reads the image at sub-pixel shifts (EventGenerator::stepWarped, H0 / H1).
   ro.half_pixel_intensity = opt_.usesHalfPixels();
   renderer_ = std::make_unique<render::Renderer>(gl_, scene, ro);
+  // bench_sim_events, 1 s office / VGA and 2 s desk / 240 x 180 windows, finishing on the workers
+  // against this thread: VGA 8.44-8.48 s against 7.90-8.05 s, 240 x 180 2.38-2.39 s against
+  // 2.60-2.65 s. The bound lies between the two sensors (43 k and 307 k pixels).
+  constexpr int kFinishOnWorkersMaxPixels = 100000;
+  finish_on_workers_ = opt_.rig.cam[0].model.width() * opt_.rig.cam[0].model.height() <=
+                       kFinishOnWorkersMaxPixels;
   imu_ = synthesizeImu(opt_, traj_);
 
   const double td = opt_.rig.timeshift_cam_imu;
@@ -312,12 +318,15 @@ bool Simulation::next(SimPacket* packet) {
     if (!rendered)
       for (int i = 0; i < 2; ++i)
         r[i] = renderer_->render(cameraPose(i, t1), opt_.rig.cam[i].model);
-    // One worker per camera: with few renders (warp) the events are the longer task, and the
-    // cameras share nothing (each worker writes its own generator, noise source, log_last_[i]
-    // and packet->events[i]). This thread draws the next interval's views (GL stays here); the
-    // worker of each camera then finishes its view (Renderer::finish: box averages, lens
-    // resampling, depth), which would otherwise hold up the drawing: the draws are the critical
-    // path (simulator/README.md, cost).
+    // One worker per camera: the cameras share nothing (each worker writes its own generator,
+    // noise source, log_last_[i] and packet->events[i]). This thread draws the next interval's
+    // views (GL stays here). On small sensors the views are then finished (Renderer::finish: box
+    // averages, lens resampling, depth) by their camera's worker after its events: llvmpipe
+    // leaves a core idle during small draws, and finishing there takes that work off the draws,
+    // the critical path. At VGA both cores are busy rasterising and the workers' events are as
+    // long as the draws, so the views are finished here, where their read-back is in cache
+    // (finish_on_workers_; measured in simulator/README.md, cost). finish() is pure: who runs it
+    // changes no output bit.
     std::array<render::Renderer::Drawn, 2> drawn;
     std::array<std::promise<bool>, 2> drawn_ready;  // false: no view to finish
     std::array<std::future<bool>, 2> drawn_wait;
@@ -345,7 +354,12 @@ bool Simulation::next(SimPacket* packet) {
         ahead_t_ = intervalEnd(t1, r, 0.0);
         for (int i = 0; i < 2; ++i) {
           drawn[i] = renderer_->draw(cameraPose(i, ahead_t_), opt_.rig.cam[i].model);
-          signal(i, true);
+          if (finish_on_workers_) {
+            signal(i, true);
+          } else {
+            ahead_[i] = renderer_->finish(std::move(drawn[i]));
+            signal(i, false);
+          }
         }
         have_ahead_ = true;
       }

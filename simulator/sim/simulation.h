@@ -168,6 +168,9 @@ class Simulation {
   std::array<render::RenderResult, 2> ahead_;
   double ahead_t_ = 0.0;
   bool have_ahead_ = false;
+  /// Render ahead: the next interval's views are finished by the event workers (sensors of at
+  /// most 100 k pixels per camera) or by the GL thread. Only timing depends on it.
+  bool finish_on_workers_ = false;
 };
 
 }  // namespace esvio::sim
