@@ -95,8 +95,10 @@ struct SimCase {
 // motions, for the warp modes only. The hand-held motion speeds up after the short windows (the
 // office's event rate goes from 2.9 to 15 M events/s per camera), so the short windows flatter the
 // real-time factor of a whole run: 2 and 3 are what a user's run sees.
-const SimCase kSimCases[] = {
-    {"office", "vector", 0.1}, {"desk", "rpg", 0.3}, {"office", "vector", 1.0}, {"desk", "rpg", 2.0}};
+const SimCase kSimCases[] = {{"office", "vector", 0.1},
+                             {"desk", "rpg", 0.3},
+                             {"office", "vector", 1.0},
+                             {"desk", "rpg", 2.0}};
 
 // mode 0: today's path (linear, 0.5 px, supersampling 2, one thread); 1: the same with the
 // second thread (identical events); 2: motion-compensated interpolation with its defaults (renders
@@ -129,9 +131,8 @@ void simulateCase(benchmark::State& state, int mode) {
     opt.render.textures = render::RendererOptions{}.textures;  // baselineOptions: sRGB8
   if (mode == 5) opt.events.warp_sample_bounds = false;
   opt.duration = c.duration;
-  const sim::Se3Spline traj =
-      sim::makeTrajectory("handheld", sim::motionRegionOf(scene), opt.rig,
-                          c.duration <= 0.5 ? 1.0 : 1.0 + c.duration, 3);
+  const sim::Se3Spline traj = sim::makeTrajectory("handheld", sim::motionRegionOf(scene), opt.rig,
+                                                  c.duration <= 0.5 ? 1.0 : 1.0 + c.duration, 3);
   opt.t_start = traj.t0() + 0.5;
   size_t events = 0, renders = 0;
   {

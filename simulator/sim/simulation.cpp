@@ -134,8 +134,8 @@ Simulation::Simulation(const SimulationOptions& options, const render::Scene& sc
   // against this thread: VGA 8.44-8.48 s against 7.90-8.05 s, 240 x 180 2.38-2.39 s against
   // 2.60-2.65 s. The bound lies between the two sensors (43 k and 307 k pixels).
   constexpr int kFinishOnWorkersMaxPixels = 100000;
-  finish_on_workers_ = opt_.rig.cam[0].model.width() * opt_.rig.cam[0].model.height() <=
-                       kFinishOnWorkersMaxPixels;
+  finish_on_workers_ =
+      opt_.rig.cam[0].model.width() * opt_.rig.cam[0].model.height() <= kFinishOnWorkersMaxPixels;
   imu_ = synthesizeImu(opt_, traj_);
 
   const double td = opt_.rig.timeshift_cam_imu;
