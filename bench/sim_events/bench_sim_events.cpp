@@ -91,10 +91,11 @@ struct SimCase {
   const char* rig;
   double duration;
 };
-// 0, 1: short windows (every mode, the baselines included); 2, 3: whole seconds of the same
-// motions, for the warp modes only. The hand-held motion speeds up after the short windows (the
-// office's event rate goes from 2.9 to 15 M events/s per camera), so the short windows flatter the
-// real-time factor of a whole run: 2 and 3 are what a user's run sees.
+// 0, 1: short windows (every mode, the baselines included) of a 1 s trajectory; 2, 3: whole
+// seconds, for the warp modes only, of trajectories made 2 s and 3 s long (the same generator and
+// seed; the generator's motion depends on its length, so these are other, busier motions: 11 M
+// events/s for the office's two cameras against 5.7 M in its short window). The short windows
+// flatter a whole run's real-time factor; 2 and 3 are closer to what a user's run sees.
 const SimCase kSimCases[] = {{"office", "vector", 0.1},
                              {"desk", "rpg", 0.3},
                              {"office", "vector", 1.0},

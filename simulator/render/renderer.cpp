@@ -475,7 +475,7 @@ struct Renderer::Samples {
   /// With the separate depth pass: the k x k samples as read back, whose box averages
   /// (intensity, half) are left to boxes(), off the GL thread. Else empty.
   cv::Mat fine;
-  int width = 0, height = 0;
+  int k = 1, width = 0, height = 0;
   bool want_half = false;
 };
 
@@ -730,6 +730,7 @@ Renderer::Samples Renderer::renderSamples(const core::Pose& T_CtoW, int width, i
     pass(g.plane, g.plane_target, width, height, F);
     read(GL_COLOR_ATTACHMENT0, GL_RED, out.depth);
     read(GL_COLOR_ATTACHMENT1, GL_RGBA, out.plane);
+    out.k = k;
     out.width = width;
     out.height = height;
     out.want_half = want_half && k % 2 == 0;
@@ -758,6 +759,7 @@ void boxes(int k, cv::Mat* fine, int width, int height, bool want_half, cv::Mat*
 }  // namespace
 
 struct Renderer::Drawn::Data {
+  const Renderer* renderer = nullptr;  ///< that drew it (its lens map is the renderer's)
   Samples samples;
   const UndistortMap* map = nullptr;  ///< null: the pinhole view is the output
   bool no_surface_rays = false;       ///< the camera's map is empty: black image, no depth
@@ -773,6 +775,7 @@ Renderer::Drawn Renderer::drawPinhole(const core::Pose& T_CtoW, int width, int h
                                       const core::Vec4& F) {
   Drawn d;
   d.data_ = std::make_unique<Drawn::Data>();
+  d.data_->renderer = this;
   d.data_->samples = renderSamples(T_CtoW, width, height, F, options_.half_pixel_intensity);
   d.data_->width = width;
   d.data_->height = height;
@@ -883,6 +886,7 @@ Renderer::Drawn Renderer::draw(const core::Pose& T_CtoW, const core::CameraModel
   const UndistortMap& m = undistortMap(cam);
   Drawn d;
   d.data_ = std::make_unique<Drawn::Data>();
+  d.data_->renderer = this;
   d.data_->map = &m;
   d.data_->width = cam.width();
   d.data_->height = cam.height();
@@ -902,7 +906,9 @@ RenderResult Renderer::finish(Drawn drawn) const {
   if (!drawn.data_) throw std::invalid_argument("Renderer::finish: nothing drawn");
   Drawn::Data& dd = *drawn.data_;
   Samples& v = dd.samples;
-  boxes(options_.supersampling, &v.fine, v.width, v.height, v.want_half, &v.intensity, &v.half);
+  if (dd.renderer != this)
+    throw std::invalid_argument("Renderer::finish: drawn by another renderer");
+  boxes(v.k, &v.fine, v.width, v.height, v.want_half, &v.intensity, &v.half);
   if (!dd.map && !dd.no_surface_rays) return {v.intensity, v.depth, v.half};
 
   RenderResult out;

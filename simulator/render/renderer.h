@@ -115,7 +115,8 @@ class Renderer {
   RenderResult render(const core::Pose& T_CtoW, const core::CameraModel& cam);
 
   /// A view drawn by the driver and read back, not yet turned into images (box averages of the
-  /// supersamples, lens resampling, depth along each output ray). Move-only.
+  /// supersamples, lens resampling, depth along each output ray). Move-only; finish it with the
+  /// renderer that drew it, while that renderer lives (it refers to the renderer's lens maps).
   class Drawn {
    public:
     Drawn();
@@ -134,7 +135,8 @@ class Renderer {
   /// The CPU half of render(). It touches no GL and no state of the renderer but its options and
   /// the camera's lens map (made by draw() and never changed after), so it may run on another
   /// thread while draw() makes the next view (the simulator does: sim::Simulation). The same
-  /// result bit for bit, on whichever thread. Throws std::invalid_argument for an empty Drawn.
+  /// result bit for bit, on whichever thread. Throws std::invalid_argument for an empty Drawn
+  /// or one drawn by another renderer.
   RenderResult finish(Drawn drawn) const;
 
   /// Pinhole image of size width x height with intrinsics (fx, fy, cx, cy), no distortion.

@@ -134,8 +134,10 @@ Simulation::Simulation(const SimulationOptions& options, const render::Scene& sc
   // against this thread: VGA 8.44-8.48 s against 7.90-8.05 s, 240 x 180 2.38-2.39 s against
   // 2.60-2.65 s. The bound lies between the two sensors (43 k and 307 k pixels).
   constexpr int kFinishOnWorkersMaxPixels = 100000;
-  finish_on_workers_ =
-      opt_.rig.cam[0].model.width() * opt_.rig.cam[0].model.height() <= kFinishOnWorkersMaxPixels;
+  finish_on_workers_ = true;
+  for (const core::CameraCalibration& c : opt_.rig.cam)
+    finish_on_workers_ =
+        finish_on_workers_ && c.model.width() * c.model.height() <= kFinishOnWorkersMaxPixels;
   imu_ = synthesizeImu(opt_, traj_);
 
   const double td = opt_.rig.timeshift_cam_imu;
@@ -371,6 +373,11 @@ bool Simulation::next(SimPacket* packet) {
     }
     for (int i = 0; i < 2; ++i) signal(i, false);
     for (std::thread& w : worker) w.join();
+    if (worker_error[0] || worker_error[1]) {
+      // A worker may have left its view of the next interval unfinished: no render-ahead.
+      have_ahead_ = false;
+      ahead_ = {};
+    }
     for (const std::exception_ptr& e : worker_error)
       if (e) std::rethrow_exception(e);
   } else if (opt_.threads > 1) {

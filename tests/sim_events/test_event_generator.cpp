@@ -281,7 +281,8 @@ TEST(EventGenerator, WarpSampleBoundsGiveTheSameEventsAsEverySample) {
   }
   const double dt = 4e-3;
   for (const bool half : {false, true}) {
-    auto run = [&](bool bounds, EventGenerator::WarpStats* stats, cv::Mat* ref_out) {
+    auto run = [&](bool bounds, EventGenerator::WarpStats* stats, cv::Mat* ref_out,
+                   cv::Mat* log_out) {
       EventGeneratorOptions opt;
       opt.threshold_mismatch = 0.03;
       opt.threshold_noise = 0.02;
@@ -306,12 +307,13 @@ TEST(EventGenerator, WarpSampleBoundsGiveTheSameEventsAsEverySample) {
       }
       *stats = gen.warpStats();
       *ref_out = gen.reference().clone();
+      *log_out = gen.logIntensity().clone();
       return all;
     };
     EventGenerator::WarpStats every{}, bounded{};
-    cv::Mat ref_every, ref_bounded;
-    const core::EventArray a = run(false, &every, &ref_every);
-    const core::EventArray b = run(true, &bounded, &ref_bounded);
+    cv::Mat ref_every, ref_bounded, log_every, log_bounded;
+    const core::EventArray a = run(false, &every, &ref_every, &log_every);
+    const core::EventArray b = run(true, &bounded, &ref_bounded, &log_bounded);
     SCOPED_TRACE(half ? "half-pixel images" : "output images");
     ASSERT_GT(a.size(), 5000u);
     ASSERT_EQ(a.size(), b.size());
@@ -322,6 +324,7 @@ TEST(EventGenerator, WarpSampleBoundsGiveTheSameEventsAsEverySample) {
       ASSERT_EQ(a.p[i], b.p[i]) << i;
     }
     EXPECT_EQ(cv::norm(ref_every, ref_bounded, cv::NORM_INF), 0.0);
+    EXPECT_EQ(cv::norm(log_every, log_bounded, cv::NORM_INF), 0.0);
     // The bound must do its job: every sample is counted, far fewer are evaluated.
     EXPECT_EQ(every.samples, bounded.samples);
     EXPECT_EQ(every.evaluated, every.samples);

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -54,10 +55,24 @@ TEST(TimeSort, EqualsStdStableSortElementForElement) {
       expectSameOrder(v, want);
     }
   }
-  // An empty interval falls back to std::stable_sort.
-  std::vector<Item> v = {{2.0, 0}, {1.0, 1}, {2.0, 2}, {1.0, 3}};
+  // An empty or reversed interval falls back to std::stable_sort; infinite times go to the end
+  // buckets.
+  for (const double t_end : {1.0, 0.5}) {
+    std::vector<Item> v(200);
+    for (size_t i = 0; i < v.size(); ++i)
+      v[i] = {i % 3 == 0 ? 1.0 : 1.0 + 0.01 * u(rng), static_cast<uint32_t>(i)};
+    const std::vector<Item> want = reference(v);
+    esvio::sim::stableSortByTime(v, 1.0, t_end, scratch, count);
+    SCOPED_TRACE(::testing::Message() << "interval (1, " << t_end << "]");
+    expectSameOrder(v, want);
+  }
+  std::vector<Item> v(100);
+  const double inf = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < v.size(); ++i)
+    v[i] = {i % 10 == 0 ? (i % 20 == 0 ? inf : -inf) : t0 + (t1 - t0) * u(rng),
+            static_cast<uint32_t>(i)};
   const std::vector<Item> want = reference(v);
-  esvio::sim::stableSortByTime(v, 1.0, 1.0, scratch, count);
+  esvio::sim::stableSortByTime(v, t0, t1, scratch, count);
   expectSameOrder(v, want);
 }
 

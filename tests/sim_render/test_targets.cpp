@@ -83,8 +83,9 @@ TEST(RenderTargets, FinishingOnAnotherThreadWhileDrawingGivesRendersImages) {
       EXPECT_GT(cv::countNonZero(direct[0].intensity), 0);
     }
   }
-  Renderer r(context(), scene, RendererOptions{});
+  Renderer r(context(), scene, RendererOptions{}), other(context(), scene, RendererOptions{});
   EXPECT_THROW(r.finish(Renderer::Drawn{}), std::invalid_argument);
+  EXPECT_THROW(other.finish(r.draw(scene.views.front().T_CtoW, cams[1])), std::invalid_argument);
 }
 
 }  // namespace
