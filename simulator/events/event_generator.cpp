@@ -4,6 +4,10 @@
 
 #include <opencv2/imgproc.hpp>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -226,6 +230,73 @@ inline void bicubicRange(const float* lo_img, const float* hi_img, int w, int h,
 }
 }  // namespace
 
+namespace {
+// The bounds of a pixel's warped samples k = 1 .. n - 1 (lo[k], hi[k]): (1 - a) r0 + a r1 with
+// a = k / n and r0, r1 the 2 x 2 ranges (blockRanges) of its two lookups, the positions, their
+// clamping and the blend computed as bicubicRange() and the scalar expression do, so that each
+// sample lies in [lo[k], hi[k]] bit for bit. With SSE2 four samples at a time: the same IEEE
+// operations per lane (no fused multiply-add: event_generator.cpp is compiled without
+// contraction), the flat index y * w + x formed in float, exact below 2^24 (else scalar).
+void warpBounds(const float* lo0, const float* hi0, const float* lo1, const float* hi1, int w,
+                int h, bool half, int x, int y, float d0x, float d0y, float d1x, float d1y, int n,
+                float* lo, float* hi) {
+  int k = 1;
+#if defined(__SSE2__)
+  if (static_cast<double>(w) * h < 16777216.0) {
+    const __m128 fn = _mm_set1_ps(static_cast<float>(n)), one = _mm_set1_ps(1.0f),
+                 two = _mm_set1_ps(2.0f), zero = _mm_setzero_ps(),
+                 wmax = _mm_set1_ps(static_cast<float>(w - 1)),
+                 hmax = _mm_set1_ps(static_cast<float>(h - 1)), fw = _mm_set1_ps(static_cast<float>(w));
+    const __m128 fx = _mm_set1_ps(static_cast<float>(x)), fy = _mm_set1_ps(static_cast<float>(y));
+    const __m128 v0x = _mm_set1_ps(d0x), v0y = _mm_set1_ps(d0y), v1x = _mm_set1_ps(d1x),
+                 v1y = _mm_set1_ps(d1y);
+    auto index = [&](__m128 px, __m128 py) {
+      px = _mm_min_ps(_mm_max_ps(px, zero), wmax);
+      py = _mm_min_ps(_mm_max_ps(py, zero), hmax);
+      const __m128 xi = _mm_cvtepi32_ps(_mm_cvttps_epi32(px));
+      const __m128 yi = _mm_cvtepi32_ps(_mm_cvttps_epi32(py));
+      return _mm_cvtps_epi32(_mm_add_ps(_mm_mul_ps(yi, fw), xi));
+    };
+    for (; k + 3 < n; k += 4) {
+      const __m128 kk = _mm_set_ps(static_cast<float>(k + 3), static_cast<float>(k + 2),
+                                   static_cast<float>(k + 1), static_cast<float>(k));
+      const __m128 a = _mm_div_ps(kk, fn), oma = _mm_sub_ps(one, a);
+      __m128 p0x = _mm_sub_ps(fx, _mm_mul_ps(a, v0x)), p0y = _mm_sub_ps(fy, _mm_mul_ps(a, v0y));
+      __m128 p1x = _mm_add_ps(fx, _mm_mul_ps(oma, v1x)), p1y = _mm_add_ps(fy, _mm_mul_ps(oma, v1y));
+      if (half) {
+        p0x = _mm_mul_ps(two, p0x);
+        p0y = _mm_mul_ps(two, p0y);
+        p1x = _mm_mul_ps(two, p1x);
+        p1y = _mm_mul_ps(two, p1y);
+      }
+      alignas(16) int32_t i0[4], i1[4];
+      _mm_store_si128(reinterpret_cast<__m128i*>(i0), index(p0x, p0y));
+      _mm_store_si128(reinterpret_cast<__m128i*>(i1), index(p1x, p1y));
+      const __m128 l0 = _mm_set_ps(lo0[i0[3]], lo0[i0[2]], lo0[i0[1]], lo0[i0[0]]);
+      const __m128 u0 = _mm_set_ps(hi0[i0[3]], hi0[i0[2]], hi0[i0[1]], hi0[i0[0]]);
+      const __m128 l1 = _mm_set_ps(lo1[i1[3]], lo1[i1[2]], lo1[i1[1]], lo1[i1[0]]);
+      const __m128 u1 = _mm_set_ps(hi1[i1[3]], hi1[i1[2]], hi1[i1[1]], hi1[i1[0]]);
+      _mm_storeu_ps(lo + k, _mm_add_ps(_mm_mul_ps(oma, l0), _mm_mul_ps(a, l1)));
+      _mm_storeu_ps(hi + k, _mm_add_ps(_mm_mul_ps(oma, u0), _mm_mul_ps(a, u1)));
+    }
+  }
+#endif
+  for (; k < n; ++k) {
+    const float a = static_cast<float>(k) / static_cast<float>(n);
+    float l0, u0, l1, u1;
+    if (half) {
+      bicubicRange(lo0, hi0, w, h, 2 * (x - a * d0x), 2 * (y - a * d0y), &l0, &u0);
+      bicubicRange(lo1, hi1, w, h, 2 * (x + (1 - a) * d1x), 2 * (y + (1 - a) * d1y), &l1, &u1);
+    } else {
+      bicubicRange(lo0, hi0, w, h, x - a * d0x, y - a * d0y, &l0, &u0);
+      bicubicRange(lo1, hi1, w, h, x + (1 - a) * d1x, y + (1 - a) * d1y, &l1, &u1);
+    }
+    lo[k] = (1 - a) * l0 + a * l1;
+    hi[k] = (1 - a) * u0 + a * u1;
+  }
+}
+}  // namespace
+
 void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv::Mat& L1m,
                                 const cv::Mat& d1m, const cv::Mat& intensity1, double sample_px,
                                 int max_samples, double t, core::EventArray* out,
@@ -280,29 +351,44 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
   const bool can_skip = !lowpass && std::isfinite(r_f) && r_f <= 63.0f;
   const int R = can_skip ? static_cast<int>(std::ceil(r_f)) + 1 : 1;
   const cv::Mat window = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * R + 1, 2 * R + 1));
+  // The 2 x 2 ranges of the lookups (blockRanges): for the per-sample bound below, and with
+  // half-pixel images for the per-pixel windows.
+  const bool bounds = !lowpass && opt_.warp_sample_bounds;
+  if (bounds || (can_skip && half)) {
+    blockRanges(half ? *H0m : L0m, &block_lo_[0], &block_hi_[0], &block_rows_);
+    blockRanges(half ? *H1m : L1m, &block_lo_[1], &block_hi_[1], &block_rows_);
+  }
   // With half-pixel images a lookup within R - 1 px of x reads half pixels within 2 R - 1 of
   // (2x, 2y); those lie in the 3 x 3 half-pixel blocks around (2x', 2y') of the pixels x'
   // within R of x: the range is taken per block first, then over the window as without them.
-  auto blockRange = [&](const cv::Mat& H, bool max) {
-    cv::Mat e, out(height_, width_, CV_32FC1);
-    const cv::Mat k3 = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3));
-    if (max)
-      cv::dilate(H, e, k3, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
-    else
-      cv::erode(H, e, k3, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
-    for (int y = 0; y < height_; ++y)
-      for (int x = 0; x < width_; ++x) out.at<float>(y, x) = e.at<float>(2 * y, 2 * x);
+  // The 3 x 3 block around (2x, 2y) (replicated at the borders) is the union of the 2 x 2 blocks
+  // at (2x - 1 or 2x, 2y - 1 or 2y), each clamped to >= 0: the same values, as a min / max of
+  // four entries of blockRanges' images (before 2026-12-24 (night): a 3 x 3 erode / dilate of the
+  // half-pixel image).
+  auto blockRange = [&](int which, bool max) {
+    const cv::Mat& B = max ? block_hi_[which] : block_lo_[which];
+    cv::Mat out(height_, width_, CV_32FC1);
+    for (int y = 0; y < height_; ++y) {
+      const float* r0 = B.ptr<float>(std::max(2 * y - 1, 0));
+      const float* r1 = B.ptr<float>(2 * y);
+      float* o = out.ptr<float>(y);
+      for (int x = 0; x < width_; ++x) {
+        const int c0 = std::max(2 * x - 1, 0), c1 = 2 * x;
+        o[x] = max ? std::max(std::max(r0[c0], r0[c1]), std::max(r1[c0], r1[c1]))
+                   : std::min(std::min(r0[c0], r0[c1]), std::min(r1[c0], r1[c1]));
+      }
+    }
     return out;
   };
   cv::Mat lo0, hi0, lo1, hi1;
   if (can_skip) {
-    cv::erode(half ? blockRange(*H0m, false) : L0m, lo0, window, cv::Point(-1, -1), 1,
+    cv::erode(half ? blockRange(0, false) : L0m, lo0, window, cv::Point(-1, -1), 1,
               cv::BORDER_REPLICATE);
-    cv::dilate(half ? blockRange(*H0m, true) : L0m, hi0, window, cv::Point(-1, -1), 1,
+    cv::dilate(half ? blockRange(0, true) : L0m, hi0, window, cv::Point(-1, -1), 1,
                cv::BORDER_REPLICATE);
-    cv::erode(half ? blockRange(*H1m, false) : L1m, lo1, window, cv::Point(-1, -1), 1,
+    cv::erode(half ? blockRange(1, false) : L1m, lo1, window, cv::Point(-1, -1), 1,
               cv::BORDER_REPLICATE);
-    cv::dilate(half ? blockRange(*H1m, true) : L1m, hi1, window, cv::Point(-1, -1), 1,
+    cv::dilate(half ? blockRange(1, true) : L1m, hi1, window, cv::Point(-1, -1), 1,
                cv::BORDER_REPLICATE);
   }
   const float* plo0 = lo0.ptr<float>();
@@ -313,16 +399,14 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
   const double* cp = cur_pos_.ptr<double>();
   const double* cn = cur_neg_.ptr<double>();
 
-  // The lookups' 2 x 2 ranges, for the per-sample bound.
-  const bool bounds = !lowpass && opt_.warp_sample_bounds;
-  if (bounds) {
-    blockRanges(half ? *H0m : L0m, &block_lo_[0], &block_hi_[0], &block_rows_);
-    blockRanges(half ? *H1m : L1m, &block_lo_[1], &block_hi_[1], &block_rows_);
-  }
   const float* blo0 = bounds ? block_lo_[0].ptr<float>() : nullptr;
   const float* bhi0 = bounds ? block_hi_[0].ptr<float>() : nullptr;
   const float* blo1 = bounds ? block_lo_[1].ptr<float>() : nullptr;
   const float* bhi1 = bounds ? block_hi_[1].ptr<float>() : nullptr;
+  // Per pixel: the bounds of its samples (at most max_samples, + 3 for the last group of four).
+  std::vector<float> bounds_buffer(bounds ? 2 * (static_cast<size_t>(max_samples) + 4) : 0);
+  float* bound_lo = bounds ? bounds_buffer.data() : nullptr;
+  float* bound_hi = bounds ? bound_lo + max_samples + 4 : nullptr;
   uint64_t samples = 0, evaluated = 0;
   for (int y = 0, i = 0; y < height_; ++y) {
     for (int x = 0; x < width_; ++x, ++i) {
@@ -377,25 +461,14 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
       double Lprev = L[i];
       bool prev_known = true;
       samples += static_cast<uint64_t>(n - 1);
+      // The bounds of samples 1 .. n - 1 do not depend on the band: made first, four at a time.
+      warpBounds(blo0, bhi0, blo1, bhi1, half ? hw : width_, half ? hh : height_,
+                 half, x, y, d0x, d0y, d1x, d1y, n, bound_lo, bound_hi);
       for (int k = 1; k <= n; ++k) {
         const double up = ref[i] + cp[i], down = ref[i] - cn[i];
-        if (k < n) {
-          const float a = static_cast<float>(k) / static_cast<float>(n);
-          float lo0, hi0, lo1, hi1;
-          if (half) {
-            bicubicRange(blo0, bhi0, hw, hh, 2 * (x - a * d0x), 2 * (y - a * d0y), &lo0, &hi0);
-            bicubicRange(blo1, bhi1, hw, hh, 2 * (x + (1 - a) * d1x), 2 * (y + (1 - a) * d1y), &lo1,
-                         &hi1);
-          } else {
-            bicubicRange(blo0, bhi0, width_, height_, x - a * d0x, y - a * d0y, &lo0, &hi0);
-            bicubicRange(blo1, bhi1, width_, height_, x + (1 - a) * d1x, y + (1 - a) * d1y, &lo1,
-                         &hi1);
-          }
-          const double b_lo = (1 - a) * lo0 + a * lo1, b_hi = (1 - a) * hi0 + a * hi1;
-          if (b_hi < up && b_lo > down) {
-            prev_known = false;
-            continue;
-          }
+        if (k < n && bound_hi[k] < up && bound_lo[k] > down) {
+          prev_known = false;
+          continue;
         }
         const double Lk = sample(k);
         if (k < n) ++evaluated;
