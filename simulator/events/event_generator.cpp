@@ -246,7 +246,8 @@ void warpBounds(const float* lo0, const float* hi0, const float* lo1, const floa
     const __m128 fn = _mm_set1_ps(static_cast<float>(n)), one = _mm_set1_ps(1.0f),
                  two = _mm_set1_ps(2.0f), zero = _mm_setzero_ps(),
                  wmax = _mm_set1_ps(static_cast<float>(w - 1)),
-                 hmax = _mm_set1_ps(static_cast<float>(h - 1)), fw = _mm_set1_ps(static_cast<float>(w));
+                 hmax = _mm_set1_ps(static_cast<float>(h - 1)),
+                 fw = _mm_set1_ps(static_cast<float>(w));
     const __m128 fx = _mm_set1_ps(static_cast<float>(x)), fy = _mm_set1_ps(static_cast<float>(y));
     const __m128 v0x = _mm_set1_ps(d0x), v0y = _mm_set1_ps(d0y), v1x = _mm_set1_ps(d1x),
                  v1y = _mm_set1_ps(d1y);
@@ -462,8 +463,8 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
       bool prev_known = true;
       samples += static_cast<uint64_t>(n - 1);
       // The bounds of samples 1 .. n - 1 do not depend on the band: made first, four at a time.
-      warpBounds(blo0, bhi0, blo1, bhi1, half ? hw : width_, half ? hh : height_,
-                 half, x, y, d0x, d0y, d1x, d1y, n, bound_lo, bound_hi);
+      warpBounds(blo0, bhi0, blo1, bhi1, half ? hw : width_, half ? hh : height_, half, x, y, d0x,
+                 d0y, d1x, d1y, n, bound_lo, bound_hi);
       for (int k = 1; k <= n; ++k) {
         const double up = ref[i] + cp[i], down = ref[i] - cn[i];
         if (k < n && bound_hi[k] < up && bound_lo[k] > down) {
