@@ -244,7 +244,7 @@ void warpBounds(const float* lo0, const float* hi0, const float* lo1, const floa
 #if defined(__SSE2__)
   if (static_cast<double>(w) * h < 16777216.0) {
     const __m128 fn = _mm_set1_ps(static_cast<float>(n)), one = _mm_set1_ps(1.0f),
-                 two = _mm_set1_ps(2.0f), zero = _mm_setzero_ps(),
+                 scale = _mm_set1_ps(half ? 2.0f : 1.0f), zero = _mm_setzero_ps(),
                  wmax = _mm_set1_ps(static_cast<float>(w - 1)),
                  hmax = _mm_set1_ps(static_cast<float>(h - 1)),
                  fw = _mm_set1_ps(static_cast<float>(w));
@@ -264,12 +264,13 @@ void warpBounds(const float* lo0, const float* hi0, const float* lo1, const floa
       const __m128 a = _mm_div_ps(kk, fn), oma = _mm_sub_ps(one, a);
       __m128 p0x = _mm_sub_ps(fx, _mm_mul_ps(a, v0x)), p0y = _mm_sub_ps(fy, _mm_mul_ps(a, v0y));
       __m128 p1x = _mm_add_ps(fx, _mm_mul_ps(oma, v1x)), p1y = _mm_add_ps(fy, _mm_mul_ps(oma, v1y));
-      if (half) {
-        p0x = _mm_mul_ps(two, p0x);
-        p0y = _mm_mul_ps(two, p0y);
-        p1x = _mm_mul_ps(two, p1x);
-        p1y = _mm_mul_ps(two, p1y);
-      }
+      // Always multiplied (by 2 with half-pixel images, else by 1: exact), no branch: GCC 12 with
+      // AVX-512VL turned `if (half)` here into a multiply masked by the bool's byte, which scaled
+      // lane 0 only (found in review with -march=native when the function is not inlined).
+      p0x = _mm_mul_ps(scale, p0x);
+      p0y = _mm_mul_ps(scale, p0y);
+      p1x = _mm_mul_ps(scale, p1x);
+      p1y = _mm_mul_ps(scale, p1y);
       alignas(16) int32_t i0[4], i1[4];
       _mm_store_si128(reinterpret_cast<__m128i*>(i0), index(p0x, p0y));
       _mm_store_si128(reinterpret_cast<__m128i*>(i1), index(p1x, p1y));
@@ -405,9 +406,14 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
   const float* blo1 = bounds ? block_lo_[1].ptr<float>() : nullptr;
   const float* bhi1 = bounds ? block_hi_[1].ptr<float>() : nullptr;
   // Per pixel: the bounds of its samples (at most max_samples, + 3 for the last group of four).
-  std::vector<float> bounds_buffer(bounds ? 2 * (static_cast<size_t>(max_samples) + 4) : 0);
+  // A pixel takes at most min(max_samples, ceil(r_f / sample_px)) samples (its |d| <= r_f).
+  const size_t n_cap = static_cast<size_t>(
+      std::isfinite(r_f) ? std::min(static_cast<double>(max_samples),
+                                    std::ceil(static_cast<double>(r_f * inv_step)) + 1.0)
+                         : static_cast<double>(max_samples));
+  std::vector<float> bounds_buffer(bounds ? 2 * (n_cap + 4) : 0);
   float* bound_lo = bounds ? bounds_buffer.data() : nullptr;
-  float* bound_hi = bounds ? bound_lo + max_samples + 4 : nullptr;
+  float* bound_hi = bounds ? bound_lo + (n_cap + 4) : nullptr;
   uint64_t samples = 0, evaluated = 0;
   for (int y = 0, i = 0; y < height_; ++y) {
     for (int x = 0; x < width_; ++x, ++i) {
