@@ -411,8 +411,8 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
       std::isfinite(r_f) ? std::min(static_cast<double>(max_samples),
                                     std::ceil(static_cast<double>(r_f * inv_step)) + 1.0)
                          : static_cast<double>(max_samples));
-  std::vector<float> bounds_buffer(bounds ? 2 * (n_cap + 4) : 0);
-  float* bound_lo = bounds ? bounds_buffer.data() : nullptr;
+  if (bounds) bound_buffer_.resize(2 * (n_cap + 4));
+  float* bound_lo = bounds ? bound_buffer_.data() : nullptr;
   float* bound_hi = bounds ? bound_lo + (n_cap + 4) : nullptr;
   uint64_t samples = 0, evaluated = 0;
   for (int y = 0, i = 0; y < height_; ++y) {

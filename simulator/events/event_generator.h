@@ -126,6 +126,7 @@ class EventGenerator {
   WarpStats warp_stats_;
   cv::Mat block_lo_[2], block_hi_[2];  ///< stepWarped's 2 x 2 lookup ranges, reused buffers
   std::vector<float> block_rows_;
+  std::vector<float> bound_buffer_;  ///< stepWarped's per-pixel sample bounds, reused
 
   struct Pending {
     double t;

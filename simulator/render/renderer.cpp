@@ -191,7 +191,6 @@ struct Renderer::Gpu {
   Target intensity_target{{GL_R32F}, true};                 ///< shading, at k x resolution
   Target plane_target{{GL_R32F, GL_RGBA32F}, false};        ///< plane pass: depth, plane
   cv::Mat fine_intensity;  ///< read-back buffer of the supersampled pass, reused
-  cv::Mat box_rows;        ///< halfPixelBoxes' scratch, reused
   std::vector<const Part*> visible;
   std::vector<Part> parts;
   std::vector<Eigen::Matrix4d> M_to_W;  ///< per object, scale included
@@ -484,10 +483,12 @@ namespace {
 // footprint of an output pixel centred at each half output pixel. Fine sample i covers output
 // coordinates centred at (i + 0.5) / k - 0.5, so the box starting at fine (k/2) i is centred at
 // ((k/2) i + k/2) / k - 0.5 = i / 2. Summed in float in a fixed order (deterministic).
-// `rows` is scratch (reused between renders).
-void halfPixelBoxes(const cv::Mat& fine, int k, int width, int height, cv::Mat* rows,
-                    cv::Mat* half) {
+// The row sums go to a per-thread scratch buffer, reused between renders on that thread (finish()
+// may run on any thread).
+void halfPixelBoxes(const cv::Mat& fine, int k, int width, int height, cv::Mat* half) {
   const int s = k / 2, hw = 2 * width - 1, hh = 2 * height - 1;
+  thread_local cv::Mat scratch;
+  cv::Mat* rows = &scratch;
   rows->create(fine.rows, hw, CV_32FC1);  // horizontal k-sums at stride s
   for (int y = 0; y < fine.rows; ++y) {
     const float* f = fine.ptr<float>(y);
@@ -687,7 +688,7 @@ Renderer::Samples Renderer::renderSamples(const core::Pose& T_CtoW, int width, i
     fine_depth.setTo(kInf, fine_depth <= 0.0f);
     const bool half = want_half && k % 2 == 0;
     if (half) {
-      halfPixelBoxes(g.fine_intensity, k, width, height, &g.box_rows, &out.half);
+      halfPixelBoxes(g.fine_intensity, k, width, height, &out.half);
       evenPositions(out.half, &out.intensity);
     } else {
       out.intensity.create(height, width, CV_32FC1);
@@ -743,13 +744,12 @@ Renderer::Samples Renderer::renderSamples(const core::Pose& T_CtoW, int width, i
 namespace {
 // The k x k box averages of a view whose samples were read back (Samples::fine): the output
 // intensity and, when asked for, the half-pixel image (an integer factor: INTER_AREA is the exact
-// box filter). Touches no shared state (own scratch).
+// box filter). Touches no shared state (per-thread scratch).
 void boxes(int k, cv::Mat* fine, int width, int height, bool want_half, cv::Mat* intensity,
            cv::Mat* half) {
   if (fine->empty()) return;
   if (want_half) {
-    cv::Mat rows;
-    halfPixelBoxes(*fine, k, width, height, &rows, half);
+    halfPixelBoxes(*fine, k, width, height, half);
     evenPositions(*half, intensity);
   } else {
     cv::resize(*fine, *intensity, cv::Size(width, height), 0, 0, cv::INTER_AREA);
