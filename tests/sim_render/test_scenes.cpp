@@ -2,7 +2,9 @@
 // plenty of corners, and rendering is deterministic.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <opencv2/imgproc.hpp>
 
 #include "simulator/render/clutter_scene.h"
@@ -69,6 +71,54 @@ TEST_P(BundledScene, RendersEveryViewWithFewBlankPixelsAndManyCorners) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenes, BundledScene, ::testing::Values("office", "street", "desk"));
+
+// The lounge (scenes/lounge.yaml): third-party furniture with photographic textures, extracted
+// from Debian's sweethome3d-furniture by tools/thirdparty_scene/make_lounge.py; skipped when
+// scenes/thirdparty/ is absent. Every texture is found, every piece of furniture stands inside
+// the room (the script's placement: Sweet Home 3D's catalogue size in cm, y-up models turned to
+// z up), the 20 pieces placed on the floor and the room touch z = 0, and every view renders
+// with few blank pixels and many corners.
+TEST(LoungeScene, FurnitureStandsInsideTheRoomAndEveryViewRenders) {
+  const auto root = esvio::test::sourceDir() / "scenes";
+  if (!std::filesystem::exists(root / "thirdparty" / "katorlegaz"))
+    GTEST_SKIP() << "scenes/thirdparty/ absent (python3 tools/thirdparty_scene/make_lounge.py)";
+  const Scene scene = Scene::load(root / "lounge.yaml");
+  for (const std::string& m : scene.warnings.messages()) ADD_FAILURE() << m;
+  ASSERT_EQ(scene.objects.size(), 25u);
+  EXPECT_GE(scene.textures.size(), 20u);
+  int on_floor = 0;
+  for (const SceneObject& obj : scene.objects) {
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = -lo;
+    for (const MeshPart& part : obj.model.parts)
+      for (const Eigen::Vector3f& v : part.positions) {
+        const Eigen::Vector3d w = obj.T_MtoW * Eigen::Vector3d(obj.scale.cwiseProduct(v.cast<double>()));
+        lo = lo.cwiseMin(w);
+        hi = hi.cwiseMax(w);
+      }
+    const double slack = 0.01;
+    EXPECT_GE(lo.x(), -3.5 - slack) << obj.model.file;
+    EXPECT_LE(hi.x(), 3.5 + slack) << obj.model.file;
+    EXPECT_GE(lo.y(), -3.0 - slack) << obj.model.file;
+    EXPECT_LE(hi.y(), 3.0 + slack) << obj.model.file;
+    EXPECT_GE(lo.z(), -0.001) << obj.model.file;
+    EXPECT_LE(hi.z(), 2.8 + slack) << obj.model.file;
+    on_floor += std::abs(lo.z()) < 0.001 ? 1 : 0;
+  }
+  EXPECT_EQ(on_floor, 21);
+  Renderer r(context(), scene);
+  const core::CameraModel vga = test::pinhole(640, 480, 320.0, 319.5, 239.5);
+  const auto dir = esvio::test::scratchDir();
+  ASSERT_EQ(scene.views.size(), 3u);
+  for (const SceneView& v : scene.views) {
+    const RenderResult out = r.render(v.T_CtoW, vga);
+    savePreview(dir / ("lounge_" + v.name + ".png"), out);
+    const ViewStats s = stats(out);
+    std::cout << "lounge/" << v.name << " VGA: blank " << 100 * s.blank << " %, " << s.corners
+              << " corners\n";
+    EXPECT_LT(s.blank, 0.01) << v.name;
+    EXPECT_GT(s.corners, 300) << v.name;
+  }
+}
 
 bool identical(const cv::Mat& a, const cv::Mat& b) {
   return a.size() == b.size() && a.type() == b.type() && a.isContinuous() && b.isContinuous() &&
