@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs every build and test dependency of Voxel-ESVIO from Debian 12 packages.
-# Idempotent: when everything is present it only runs dpkg-query and exits (~0.1 s).
+# Idempotent: when everything is present it only runs dpkg-query and exits (~0.1 s; the first
+# run also extracts the lounge scene's third-party models, about 1 s).
 set -euo pipefail
 
 PACKAGES=(
@@ -20,7 +21,10 @@ PACKAGES=(
   nlohmann-json3-dev
   libgtest-dev libgmock-dev
   libbenchmark-dev
+  sweethome3d-furniture
 )
+# sweethome3d-furniture: the third-party furniture (meshes with photographic textures) of the
+# lounge scene, extracted into scenes/thirdparty/ below (scenes/README.md).
 
 missing=()
 for p in "${PACKAGES[@]}"; do
@@ -31,12 +35,17 @@ done
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install_deps: all ${#PACKAGES[@]} packages present"
-  exit 0
+else
+  echo "install_deps: installing ${missing[*]}"
+  SUDO=""
+  if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-echo "install_deps: installing ${missing[*]}"
-SUDO=""
-if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+# The lounge scene's models, once (about 1 s; git-ignored).
+here="$(cd "$(dirname "$0")" && pwd)"
+if [ ! -f "$here/../scenes/thirdparty/.complete" ]; then
+  python3 "$here/thirdparty_scene/make_lounge.py" && touch "$here/../scenes/thirdparty/.complete"
+fi
