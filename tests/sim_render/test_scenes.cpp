@@ -86,6 +86,8 @@ TEST(LoungeScene, FurnitureStandsInsideTheRoomAndEveryViewRenders) {
   for (const std::string& m : scene.warnings.messages()) ADD_FAILURE() << m;
   ASSERT_EQ(scene.objects.size(), 25u);
   EXPECT_GE(scene.textures.size(), 20u);
+  std::cout << "lounge: " << scene.triangleCount() << " triangles, " << scene.textures.size()
+            << " textures\n";
   int on_floor = 0;
   for (const SceneObject& obj : scene.objects) {
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = -lo;
