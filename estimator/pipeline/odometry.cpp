@@ -321,6 +321,7 @@ void Odometry::toFilter(PendingFrame& f) {
   if (!stats_.initialized && msckf_->initialized()) {
     stats_.initialized = true;
     stats_.t_init = msckf_->state().imu.t;
+    stats_.imu_at_init = msckf_->state().imu;
   }
   if (!ok) {
     if (!msckf_->initialized()) ++stats_.frames_before_init;

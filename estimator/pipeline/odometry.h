@@ -84,6 +84,9 @@ struct OdometryStats {
   uint64_t observations = 0;        ///< FeatureObservations handed to the filter (both cameras)
   bool initialized = false;
   double t_init = 0.0;   ///< IMU time of the initialisation
+  /// The filter's IMU state right after the frame that initialised it (for the initial error
+  /// against ground truth: esvio_run's summary.json, "initialisation").
+  msckf::ImuState imu_at_init;
   double t_first = 0.0;  ///< IMU time of the first datum fed (any stream)
   double t_last = 0.0;   ///< IMU time of the last datum fed
   bool have_data = false;

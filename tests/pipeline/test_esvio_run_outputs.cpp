@@ -240,6 +240,15 @@ TEST(EsvioRunOutputs, FolderHoldsTrajectoryTimingMapAndSummary) {
     EXPECT_LT(a["rmse_m"].get<double>(), 0.02);  // test_esvio_run.cpp (a)'s bound
   }
   EXPECT_EQ(s["initialisation"]["method"], "groundtruth");
+  {
+    // The state after the first frame of a ground-truth start: the truth, up to that frame's
+    // update and the central difference of the ground truth's 200 Hz samples.
+    const nlohmann::json& e = s["initialisation"]["error_vs_ground_truth"];
+    ASSERT_TRUE(e.is_object()) << s["initialisation"].dump();
+    EXPECT_LT(e["tilt_deg"].get<double>(), 0.1);
+    EXPECT_LT(e["velocity_error_m_s"].get<double>(), 0.01);
+    EXPECT_NEAR(e["speed_ratio"].get<double>(), 1.0, 0.01);
+  }
   EXPECT_EQ(s["faults"]["resets"], 0);
   EXPECT_EQ(s["map"]["enabled"], true);
   // calibration: nothing estimated by default, so the dataset's rig comes back unchanged.
@@ -487,6 +496,16 @@ TEST(EsvioRunOutputs, EventsRunFillsTheFrontEndColumnsAndRates) {
   EXPECT_NEAR(s["events"]["per_second"].get<double>() * s["data_duration_s"].get<double>(), events,
               1e-6 * events);
   EXPECT_EQ(s["initialisation"]["method"], "dynamic");
+  {
+    // The dynamic initialiser's state against the truth, within a few times what it measures on
+    // the 10 s event datasets of estimator/pipeline/README.md (0.2-0.8 deg, 3-8 cm/s).
+    const nlohmann::json& e = s["initialisation"]["error_vs_ground_truth"];
+    ASSERT_TRUE(e.is_object()) << s["initialisation"].dump();
+    std::printf("[events] initial tilt error %.3f deg, velocity error %.3f m/s\n",
+                e["tilt_deg"].get<double>(), e["velocity_error_m_s"].get<double>());
+    EXPECT_LT(e["tilt_deg"].get<double>(), 3.0);
+    EXPECT_LT(e["velocity_error_m_s"].get<double>(), 0.3);
+  }
   EXPECT_GT(s["features"]["stereo_per_frame"]["mean"].get<double>(), 5.0);
   EXPECT_TRUE(s["ate"]["posyaw"].contains("rmse_m")) << s["ate"].dump();
   std::printf("[events] ATE posyaw %.4f m, %.3g events/s, init %.2f s\n",

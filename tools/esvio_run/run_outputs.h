@@ -6,7 +6,9 @@
 //   timing.csv      one row per frame: the paper's Table III columns (a)-(d) and their total [ms]
 //   map.ply         ASCII PLY of the final voxel-map points (empty but valid with map points off)
 //   summary.json    ATE against groundtruth.txt (se3, posyaw), timing statistics, events per
-//                   second, features, map size, initialisation, faults, status
+//                   second, features, map size, initialisation (with ground truth also the
+//                   initial state's tilt and velocity error, and its bias estimates), faults,
+//                   status
 //   map_points.csv  with map points on: every map point the run registered (those that left the
 //                   map, then those still in it), with the pose estimate of its last moment and
 //                   the first observation of its track (for map-purity evaluation: esvio_sweep)
@@ -112,6 +114,10 @@ Status runStatus(const pipeline::InputFaults& input, const msckf::MsckfStats& fi
 /// aligned se3 and posyaw: {"se3": {...}, "posyaw": {...}}; an alignment that cannot be
 /// evaluated is {"error": "..."}.
 nlohmann::json ateJson(const core::Trajectory& gt, const core::Trajectory& est);
+/// The filter's state right after initialisation against the ground truth at its time: tilt
+/// [deg] and IMU-frame velocity error [m/s] (both free of the yaw / position gauge), the true
+/// speed and the speed ratio, and the bias estimates; null when t is outside the ground truth.
+nlohmann::json initErrorJson(const core::Trajectory& gt, const msckf::ImuState& s);
 
 /// Per-frame feature counts seen by the filter (Odometry::setFrameObserver).
 struct FeatureCounts {
