@@ -34,7 +34,7 @@ meshes:
     T_MtoW: {p: [-3.145878, -1.387789, 0], q_wxyz: [0.5, 0.5, 0.5, 0.5]}
     scale: [0.010009, 0.010001, 0.009995]
   - file: thirdparty/scopia/dart_game/dart_game.obj
-    T_MtoW: {p: [-3.491474, -2.2, 1.5265], q_wxyz: [0.5, 0.5, 0.5, 0.5]}
+    T_MtoW: {p: [-3.481474, -2.2, 1.5265], q_wxyz: [0.5, 0.5, 0.5, 0.5]}
     scale: [0.01, 0.01, 0.010026]
   - file: thirdparty/katorlegaz/oriental-rug/oriental-rug.obj
     T_MtoW: {p: [-1.200293, 0.199899, 0.00784], q_wxyz: [0.5, 0.5, 0.5, 0.5]}
@@ -76,7 +76,7 @@ meshes:
     T_MtoW: {p: [-0.934809, -2.09992, 0.018488], q_wxyz: [0.5, 0.5, -0.5, -0.5]}
     scale: [0.010001, 0.009999, 0.009997]
   - file: thirdparty/scopia/japanese_style_screen/japanese_style_screen.obj
-    T_MtoW: {p: [1.281153, -2.848242, 0], q_wxyz: [0, 0, 0.707107, 0.707107]}
+    T_MtoW: {p: [0.581153, -2.848242, 0], q_wxyz: [0, 0, 0.707107, 0.707107]}
     scale: [0.01, 0.01, 0.01]
   - file: thirdparty/blendswap-cc-0/table_football/table_football.obj
     T_MtoW: {p: [1.410977, -2.298115, 0.400804], q_wxyz: [0, 0, 0.707107, 0.707107]}

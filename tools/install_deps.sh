@@ -44,8 +44,6 @@ else
   $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-# The lounge scene's models, once (about 1 s; git-ignored).
+# The lounge scene's models (about 1 s when the extraction is stale; git-ignored).
 here="$(cd "$(dirname "$0")" && pwd)"
-if [ ! -f "$here/../scenes/thirdparty/.complete" ]; then
-  python3 "$here/thirdparty_scene/make_lounge.py" && touch "$here/../scenes/thirdparty/.complete"
-fi
+python3 "$here/thirdparty_scene/make_lounge.py" --if-stale

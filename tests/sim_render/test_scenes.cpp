@@ -74,13 +74,15 @@ INSTANTIATE_TEST_SUITE_P(Scenes, BundledScene, ::testing::Values("office", "stre
 
 // The lounge (scenes/lounge.yaml): third-party furniture with photographic textures, extracted
 // from Debian's sweethome3d-furniture by tools/thirdparty_scene/make_lounge.py; skipped when
-// scenes/thirdparty/ is absent. Every texture is found, every piece of furniture stands inside
-// the room (the script's placement: Sweet Home 3D's catalogue size in cm, y-up models turned to
-// z up), the 20 pieces placed on the floor and the room touch z = 0, and every view renders
-// with few blank pixels and many corners.
+// it has not been extracted. Every texture is found, every piece of furniture stands inside the
+// room (the script's placement: Sweet Home 3D's catalogue size in cm, y-up models turned to z
+// up), the 20 pieces placed on the floor and the room touch z = 0, three pieces have their
+// catalogue size along the right world axes at the listed place, the couch turns its back to
+// the +x side (its front faces the television), and every view renders with few blank pixels
+// and many corners.
 TEST(LoungeScene, FurnitureStandsInsideTheRoomAndEveryViewRenders) {
   const auto root = esvio::test::sourceDir() / "scenes";
-  if (!std::filesystem::exists(root / "thirdparty" / "katorlegaz"))
+  if (!std::filesystem::exists(root / "thirdparty" / ".complete"))
     GTEST_SKIP() << "scenes/thirdparty/ absent (python3 tools/thirdparty_scene/make_lounge.py)";
   const Scene scene = Scene::load(root / "lounge.yaml");
   for (const std::string& m : scene.warnings.messages()) ADD_FAILURE() << m;
@@ -88,25 +90,65 @@ TEST(LoungeScene, FurnitureStandsInsideTheRoomAndEveryViewRenders) {
   EXPECT_GE(scene.textures.size(), 20u);
   std::cout << "lounge: " << scene.triangleCount() << " triangles, " << scene.textures.size()
             << " textures\n";
-  int on_floor = 0;
-  for (const SceneObject& obj : scene.objects) {
-    Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = -lo;
+  auto worldVertices = [](const SceneObject& obj) {
+    std::vector<Eigen::Vector3d> w;
     for (const MeshPart& part : obj.model.parts)
-      for (const Eigen::Vector3f& v : part.positions) {
-        const Eigen::Vector3d w = obj.T_MtoW * Eigen::Vector3d(obj.scale.cwiseProduct(v.cast<double>()));
-        lo = lo.cwiseMin(w);
-        hi = hi.cwiseMax(w);
-      }
+      for (const Eigen::Vector3f& v : part.positions)
+        w.push_back(obj.T_MtoW * Eigen::Vector3d(obj.scale.cwiseProduct(v.cast<double>())));
+    return w;
+  };
+  std::vector<Eigen::Vector3d> lo(scene.objects.size()), hi(scene.objects.size());
+  int on_floor = 0;
+  for (size_t i = 0; i < scene.objects.size(); ++i) {
+    const SceneObject& obj = scene.objects[i];
+    lo[i] = Eigen::Vector3d::Constant(1e9);
+    hi[i] = -lo[i];
+    for (const Eigen::Vector3d& w : worldVertices(obj)) {
+      lo[i] = lo[i].cwiseMin(w);
+      hi[i] = hi[i].cwiseMax(w);
+    }
     const double slack = 0.01;
-    EXPECT_GE(lo.x(), -3.5 - slack) << obj.model.file;
-    EXPECT_LE(hi.x(), 3.5 + slack) << obj.model.file;
-    EXPECT_GE(lo.y(), -3.0 - slack) << obj.model.file;
-    EXPECT_LE(hi.y(), 3.0 + slack) << obj.model.file;
-    EXPECT_GE(lo.z(), -0.001) << obj.model.file;
-    EXPECT_LE(hi.z(), 2.8 + slack) << obj.model.file;
-    on_floor += std::abs(lo.z()) < 0.001 ? 1 : 0;
+    EXPECT_GE(lo[i].x(), -3.5 - slack) << obj.model.file;
+    EXPECT_LE(hi[i].x(), 3.5 + slack) << obj.model.file;
+    EXPECT_GE(lo[i].y(), -3.0 - slack) << obj.model.file;
+    EXPECT_LE(hi[i].y(), 3.0 + slack) << obj.model.file;
+    EXPECT_GE(lo[i].z(), -0.001) << obj.model.file;
+    EXPECT_LE(hi[i].z(), 2.8 + slack) << obj.model.file;
+    on_floor += std::abs(lo[i].z()) < 0.001 ? 1 : 0;
   }
   EXPECT_EQ(on_floor, 21);
+  // (scene index, centre x, y, world extents x, y, z [m]): a bookcase (yaw 0: width along x),
+  // the television cabinet (yaw 90: width along y), the pool table (yaw 90); catalogue sizes.
+  const struct {
+    size_t i;
+    double x, y, ex, ey, ez;
+  } pieces[] = {{1, -2.6, 2.8, 0.898, 0.347, 2.21},
+                {6, -3.15, 0.2, 0.693, 1.354, 1.6},
+                {13, 2.0, -0.6, 1.392, 2.56, 0.823}};
+  for (const auto& p : pieces) {
+    const Eigen::Vector3d c = 0.5 * (lo[p.i] + hi[p.i]), e = hi[p.i] - lo[p.i];
+    const std::string& f = scene.objects[p.i].model.file;
+    EXPECT_NEAR(c.x(), p.x, 1e-3) << f;
+    EXPECT_NEAR(c.y(), p.y, 1e-3) << f;
+    EXPECT_NEAR(e.x(), p.ex, 1e-3) << f;
+    EXPECT_NEAR(e.y(), p.ey, 1e-3) << f;
+    EXPECT_NEAR(e.z(), p.ez, 1e-3) << f;
+  }
+  {
+    // The couch (index 10, yaw -90: its front faces -x): the backrest, the vertices above its
+    // seat, lies on the +x side of its box.
+    const size_t couch = 10;
+    ASSERT_NE(scene.objects[couch].model.file.find("couch2"), std::string::npos);
+    double sx = 0.0;
+    int n = 0;
+    for (const Eigen::Vector3d& w : worldVertices(scene.objects[couch]))
+      if (w.z() > 0.7 * hi[couch].z()) {
+        sx += w.x();
+        ++n;
+      }
+    ASSERT_GT(n, 0);
+    EXPECT_GT(sx / n, 0.5 * (lo[couch].x() + hi[couch].x()) + 0.2);
+  }
   Renderer r(context(), scene);
   const core::CameraModel vga = test::pinhole(640, 480, 320.0, 319.5, 239.5);
   const auto dir = esvio::test::scratchDir();

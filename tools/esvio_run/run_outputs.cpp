@@ -210,32 +210,33 @@ Status runStatus(const pipeline::InputFaults& input, const msckf::MsckfStats& f,
 nlohmann::json initErrorJson(const core::Trajectory& gt, const msckf::ImuState& s) {
   // The initial state against the truth at its time, in quantities the gauge (yaw, position)
   // leaves alone: the tilt (angle between the estimated and the true gravity direction seen
-  // from the IMU) and the velocity in the IMU frame. The true velocity is the central
-  // difference of the two ground-truth samples around t (the first two at its start).
-  if (gt.size() < 2 || s.t < gt.front().t - 1e-9 || s.t > gt.back().t + 1e-9) return nullptr;
-  const auto it = std::lower_bound(gt.begin(), gt.end(), s.t,
-                                   [](const core::StampedPose& a, double t) { return a.t < t; });
-  const std::size_t i =
-      std::clamp<std::size_t>(static_cast<std::size_t>(it - gt.begin()), 1, gt.size() - 1);
-  const core::StampedPose& a = gt[i - 1];
-  const core::StampedPose& b = gt[i];
-  const double dt = b.t - a.t;
-  if (!(dt > 0.0)) return nullptr;
-  const core::Vec3 v_true = (b.T.p - a.T.p) / dt;
-  const core::Mat3 R_true = (s.t - a.t < b.t - s.t ? a : b).T.R();
+  // from the IMU) and the velocity in the IMU frame. The truth is interpolated at t (slerp +
+  // linear) and its velocity is a central difference of interpolated positions over +-5 ms,
+  // one-sided at the file's ends, as pipeline::GroundTruthInitializer does.
+  constexpr double h = 0.005;
+  if (gt.size() < 2 || s.t < gt.front().t || s.t > gt.back().t) return nullptr;
+  core::Pose T, T0, T1;
+  const double t0 = std::max(gt.front().t, s.t - h), t1 = std::min(gt.back().t, s.t + h);
+  if (!(t1 > t0) || !core::interpolateAt(gt, s.t, &T) || !core::interpolateAt(gt, t0, &T0) ||
+      !core::interpolateAt(gt, t1, &T1))
+    return nullptr;
+  const core::Vec3 v_true = (T1.p - T0.p) / (t1 - t0);
+  const core::Mat3 R_true = T.R();
   const core::Mat3 R_est = s.R_ItoG();
   const core::Vec3 g_true = R_true.transpose() * core::Vec3::UnitZ();
   const core::Vec3 g_est = R_est.transpose() * core::Vec3::UnitZ();
   const double tilt = std::atan2(g_true.cross(g_est).norm(), g_true.dot(g_est));
   const core::Vec3 vb_true = R_true.transpose() * v_true;
   const core::Vec3 vb_est = R_est.transpose() * s.v_IinG;
-  return {{"t", s.t},
-          {"tilt_deg", tilt * 180.0 / M_PI},
-          {"velocity_error_m_s", (vb_est - vb_true).norm()},
-          {"speed_true_m_s", v_true.norm()},
-          {"speed_ratio", v_true.norm() > 1e-6 ? s.v_IinG.norm() / v_true.norm() : 0.0},
-          {"bg_estimate_rad_s", {s.bg.x(), s.bg.y(), s.bg.z()}},
-          {"ba_estimate_m_s2", {s.ba.x(), s.ba.y(), s.ba.z()}}};
+  nlohmann::json j = {{"t", s.t},
+                      {"tilt_deg", tilt * 180.0 / M_PI},
+                      {"velocity_error_m_s", (vb_est - vb_true).norm()},
+                      {"speed_true_m_s", v_true.norm()},
+                      {"speed_ratio", nullptr},
+                      {"bg_estimate_rad_s", {s.bg.x(), s.bg.y(), s.bg.z()}},
+                      {"ba_estimate_m_s2", {s.ba.x(), s.ba.y(), s.ba.z()}}};
+  if (v_true.norm() > 1e-3) j["speed_ratio"] = s.v_IinG.norm() / v_true.norm();
+  return j;
 }
 
 nlohmann::json ateJson(const core::Trajectory& gt, const core::Trajectory& est) {

@@ -116,7 +116,8 @@ Status runStatus(const pipeline::InputFaults& input, const msckf::MsckfStats& fi
 nlohmann::json ateJson(const core::Trajectory& gt, const core::Trajectory& est);
 /// The filter's state right after initialisation against the ground truth at its time: tilt
 /// [deg] and IMU-frame velocity error [m/s] (both free of the yaw / position gauge), the true
-/// speed and the speed ratio, and the bias estimates; null when t is outside the ground truth.
+/// speed and the speed ratio (null below 1 mm/s), and the bias estimates; null when t is
+/// outside the ground truth.
 nlohmann::json initErrorJson(const core::Trajectory& gt, const msckf::ImuState& s);
 
 /// Per-frame feature counts seen by the filter (Odometry::setFrameObserver).

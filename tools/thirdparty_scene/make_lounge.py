@@ -6,7 +6,7 @@ additional furniture libraries: BlendSwap CC0, Kator Legaz CC-BY 3.0 US, Scopia 
 scenes/README.md). They are not copied into the repository: this script extracts the models the
 scene uses from the package's .sh3f archives (zip files) into scenes/thirdparty/ (git-ignored).
 
-    sudo apt-get install sweethome3d-furniture        # or: tools/install_deps.sh --thirdparty
+    sudo apt-get install sweethome3d-furniture        # tools/install_deps.sh does both steps
     python3 tools/thirdparty_scene/make_lounge.py      # extracts into scenes/thirdparty/
 
 With --write-scene it also rewrites scenes/lounge.yaml and the room shell
@@ -15,9 +15,12 @@ photographs); the committed files are its output, so they only need rewriting wh
 list below changes. Everything is deterministic: the placement scale of each model comes from
 the catalogue's size in cm (as Sweet Home 3D scales a model to it) and the model's own bounds.
 
+It writes scenes/thirdparty/.complete last, holding a hash of the lists below; with
+--if-stale it does nothing when that marker is current (tools/install_deps.sh runs it so).
 Exit status 1 with a one-line reason when the package or a listed model is missing.
 """
 import argparse
+import hashlib
 import math
 import os
 import re
@@ -52,7 +55,7 @@ FURNITURE = [
     # -x wall (fronts face +x, yaw 90): television cabinet, a ficus, a dart board.
     ("BlendSwap-CC-0", "blendswap-cc-0/televisionCabinet/televisionCabinet.obj", -3.15, 0.2, 0.0, 90),
     ("Scopia", "scopia/ficus/ficus.obj", -3.1, -1.4, 0.0, 90),
-    ("Scopia", "scopia/dart_game/dart_game.obj", -3.42, -2.2, 1.3, 90),
+    ("Scopia", "scopia/dart_game/dart_game.obj", -3.41, -2.2, 1.3, 90),
     # Centre: an oriental rug, the couch facing the TV, a coffee table, a bonsai on it.
     ("KatorLegaz", "katorlegaz/oriental-rug/oriental-rug.obj", -1.2, 0.2, 0.0, 90),
     ("BlendSwap-CC-0", "blendswap-cc-0/couch2/couch2.obj", 0.0, 0.2, 0.0, -90),
@@ -71,7 +74,7 @@ FURNITURE = [
     ("BlendSwap-CC-0", "blendswap-cc-0/oakTable/oakTable.obj", -1.6, -2.1, 0.0, 0),
     ("BlendSwap-CC-0", "blendswap-cc-0/oakChair/oakChair.obj", -2.35, -2.1, 0.0, 90),
     ("BlendSwap-CC-0", "blendswap-cc-0/oakChair/oakChair.obj", -0.85, -2.1, 0.0, -90),
-    ("Scopia", "scopia/japanese_style_screen/japanese_style_screen.obj", 0.4, -2.85, 0.0, 180),
+    ("Scopia", "scopia/japanese_style_screen/japanese_style_screen.obj", -0.3, -2.85, 0.0, 180),
     ("BlendSwap-CC-0", "blendswap-cc-0/table_football/table_football.obj", 1.4, -2.3, 0.0, 180),
     ("BlendSwap-CC-0", "blendswap-cc-0/fireExtinguisher/fireExtinguisher.obj", 2.6, -2.85, 0.0, 180),
 ]
@@ -216,6 +219,11 @@ def placement(obj_path, size_cm, model_rotation, x, y, z, yaw_deg):
     for row in m:
         if sorted(abs(round(c, 6)) for c in row) != [0, 0, 1]:
             fail(f"{obj_path}: modelRotation is not an axis permutation")
+    det = (m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+           m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+           m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]))
+    if round(det) != 1:
+        fail(f"{obj_path}: modelRotation is a reflection")
     ext = [hi[i] - lo[i] for i in range(3)]
     ctr = [(hi[i] + lo[i]) / 2 for i in range(3)]
     # Extent and centre after M (in Sweet Home 3D's frame, before scaling).
@@ -251,25 +259,26 @@ def fmt(v):
 def write_room(meshes_dir):
     """The room shell: six quads facing inwards, UVs in tiles of each surface's texture."""
     x0, x1, y0, y1, z1 = ROOM["x0"], ROOM["x1"], ROOM["y0"], ROOM["y1"], ROOM["z1"]
-    quads = [  # (material, 4 corners counter-clockwise seen from inside, u axis, v axis)
-        ("floor", [(x0, y0, 0), (x1, y0, 0), (x1, y1, 0), (x0, y1, 0)], 0, 1),
-        ("ceiling", [(x0, y0, z1), (x0, y1, z1), (x1, y1, z1), (x1, y0, z1)], 0, 1),
-        ("wall_wood", [(x0, y1, 0), (x1, y1, 0), (x1, y1, z1), (x0, y1, z1)], 0, 2),      # +y
-        ("wall_teak", [(x1, y0, 0), (x0, y0, 0), (x0, y0, z1), (x1, y0, z1)], 0, 2),     # -y
-        ("wall_stone", [(x0, y0, 0), (x0, y1, 0), (x0, y1, z1), (x0, y0, z1)], 1, 2),     # -x
-        ("wall_tiles", [(x1, y1, 0), (x1, y0, 0), (x1, y0, z1), (x1, y1, z1)], 1, 2),   # +x
+    quads = [  # (material, 4 corners counter-clockwise seen from inside, u axis, its sign,
+        #          v axis): u grows to the right as seen from inside (textures not mirrored)
+        ("floor", [(x0, y0, 0), (x1, y0, 0), (x1, y1, 0), (x0, y1, 0)], 0, 1, 1),
+        ("ceiling", [(x0, y0, z1), (x0, y1, z1), (x1, y1, z1), (x1, y0, z1)], 0, 1, 1),
+        ("wall_wood", [(x0, y1, 0), (x1, y1, 0), (x1, y1, z1), (x0, y1, z1)], 0, 1, 2),    # +y
+        ("wall_teak", [(x1, y0, 0), (x0, y0, 0), (x0, y0, z1), (x1, y0, z1)], 0, -1, 2),   # -y
+        ("wall_stone", [(x0, y0, 0), (x0, y1, 0), (x0, y1, z1), (x0, y0, z1)], 1, 1, 2),   # -x
+        ("wall_tiles", [(x1, y1, 0), (x1, y0, 0), (x1, y0, z1), (x1, y1, z1)], 1, -1, 2),  # +x
     ]
     obj = ["# Room shell of the lounge scene (tools/thirdparty_scene/make_lounge.py): this",
            "# project's geometry, textured with photographs from sweethome3d-furniture.",
            "mtllib lounge_room.mtl"]
     vi = 1
-    for name, corners, ua, va in quads:
+    for name, corners, ua, us, va in quads:
         tu, tv = SURFACES[name][1], SURFACES[name][2]
         obj.append(f"o {name}")
         for p in corners:
             obj.append("v " + " ".join(fmt(c) for c in p))
         for p in corners:
-            obj.append(f"vt {fmt(p[ua] / tu)} {fmt(p[va] / tv)}")
+            obj.append(f"vt {fmt(us * p[ua] / tu)} {fmt(p[va] / tv)}")
         obj.append(f"usemtl {name}")
         obj.append(f"f {vi}/{vi} {vi + 1}/{vi + 1} {vi + 2}/{vi + 2} {vi + 3}/{vi + 3}")
         vi += 4
@@ -327,6 +336,10 @@ def write_scene(scenes_dir, thirdparty_dir):
         f.write("\n".join(lines) + "\n")
 
 
+def lists_hash():
+    return hashlib.sha256(repr((ROOM, SURFACES, FURNITURE)).encode()).hexdigest()
+
+
 def main():
     here = os.path.dirname(os.path.abspath(__file__))
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -334,14 +347,25 @@ def main():
                     help="the scenes folder (default: the repository's)")
     ap.add_argument("--write-scene", action="store_true",
                     help="also rewrite lounge.yaml and meshes/lounge_room.{obj,mtl}")
+    ap.add_argument("--if-stale", action="store_true",
+                    help="do nothing when scenes/thirdparty/.complete is current")
     args = ap.parse_args()
     scenes = os.path.abspath(args.scenes)
     out = os.path.join(scenes, "thirdparty")
+    marker = os.path.join(out, ".complete")
+    if args.if_stale and not args.write_scene and os.path.isfile(marker):
+        with open(marker) as f:
+            if f.read().strip() == lists_hash():
+                return
+    if os.path.isfile(marker):
+        os.remove(marker)
     os.makedirs(out, exist_ok=True)
     n = extract(out)
     if args.write_scene:
         write_room(os.path.join(scenes, "meshes"))
         write_scene(scenes, out)
+    with open(marker, "w") as f:
+        f.write(lists_hash() + "\n")
     print(f"make_lounge: {n} files in {out}" + (" ; wrote lounge.yaml" if args.write_scene else ""))
 
 
