@@ -61,7 +61,12 @@ DatasetWriter::DatasetWriter(const std::string& dir, const core::RigCalibration&
         i == 0 ? paths_.labels_left : paths_.labels_right, lo);
   }
   imu_ = std::make_unique<io::ImuCsvWriter>(paths_.imu);
-  bias_text_ = "t,bgx,bgy,bgz,bax,bay,baz\n";
+  // Streamed as the IMU is (a 1 kHz run adds ~0.12 MB of text per simulated second: held in
+  // memory until the end it made a long run's memory grow).
+  bias_path_ = (fs::path(partial_) / "imu_bias.csv").string();
+  bias_out_.open(bias_path_);
+  bias_out_ << "t,bgx,bgy,bgz,bax,bay,baz\n";
+  if (!bias_out_) throw std::runtime_error(bias_path_ + ": cannot write");
   if (opt_.preview_interval > 0.0) fs::create_directories(fs::path(partial_) / "preview");
 }
 
@@ -71,6 +76,7 @@ DatasetWriter::~DatasetWriter() {
     for (auto& w : events_) w.reset();
     for (auto& w : labels_) w.reset();
     imu_.reset();
+    bias_out_.close();
     std::error_code ec;
     fs::remove_all(partial_, ec);
   }
@@ -84,14 +90,17 @@ void DatasetWriter::write(const SimPacket& p) {
   }
   imu_->write(p.imu);
   imu_count_ += p.imu.size();
+  std::string text;
   for (const ImuBias& b : p.imu_bias) {
-    bias_text_ += exact(b.t);
+    text += exact(b.t);
     for (int k = 0; k < 6; ++k) {
-      bias_text_ += ',';
-      bias_text_ += exact(k < 3 ? b.bg[k] : b.ba[k - 3]);
+      text += ',';
+      text += exact(k < 3 ? b.bg[k] : b.ba[k - 3]);
     }
-    bias_text_ += '\n';
+    text += '\n';
   }
+  bias_out_ << text;
+  if (!bias_out_) throw std::runtime_error(bias_path_ + ": write failed");
   if (opt_.preview_interval > 0.0) writePreview(p);
 }
 
@@ -152,12 +161,8 @@ void DatasetWriter::finish(const Se3Spline& trajectory, double t_start, double t
     labels_[i]->close();
   }
   imu_->close();
-  {
-    const std::string tmp = (fs::path(partial_) / "imu_bias.csv").string();
-    std::ofstream out(tmp);
-    out << bias_text_;
-    if (!out) throw std::runtime_error(tmp + ": write failed");
-  }
+  bias_out_.close();
+  if (!bias_out_) throw std::runtime_error(bias_path_ + ": write failed");
   core::Trajectory gt;
   const double step = 1.0 / opt_.groundtruth_rate;
   for (long k = 0;; ++k) {

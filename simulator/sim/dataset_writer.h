@@ -6,6 +6,7 @@
 // Atomic: everything goes to "<dir>.partial/" and the folder is renamed to <dir> only by finish(),
 // so an interrupted run never leaves a dataset that looks complete. An existing <dir> is refused
 // unless `overwrite`, and even then it is replaced only once the new one is complete.
+#include <fstream>
 #include <memory>
 #include <string>
 
@@ -59,7 +60,8 @@ class DatasetWriter {
   std::array<std::unique_ptr<io::DsecEventWriter>, 2> events_;
   std::array<std::unique_ptr<io::DsecLabelWriter>, 2> labels_;
   std::unique_ptr<io::ImuCsvWriter> imu_;
-  std::string bias_text_;
+  std::string bias_path_;
+  std::ofstream bias_out_;  ///< imu_bias.csv, streamed
   std::array<size_t, 2> counts_{0, 0};
   size_t imu_count_ = 0;
   double next_preview_ = 0.0;
