@@ -37,55 +37,80 @@ ImuSynthResult ImuSynthesizer::synthesize(const Se3Spline& traj) const {
   return synthesize(traj, traj.t0(), traj.t1());
 }
 
-ImuSynthResult ImuSynthesizer::synthesize(const Se3Spline& traj, double t_begin,
-                                          double t_end) const {
+namespace {
+void checkRange(const Se3Spline& traj, double t_begin, double t_end) {
   if (traj.empty()) throw std::invalid_argument("ImuSynthesizer: empty trajectory");
   if (!std::isfinite(t_begin) || !std::isfinite(t_end) || t_end < t_begin)
     throw std::invalid_argument("ImuSynthesizer: need finite t_begin <= t_end");
   if (!traj.contains(t_begin) || !traj.contains(t_end))
     throw std::invalid_argument("ImuSynthesizer: [t_begin, t_end] outside the trajectory range");
-  const double rate = options_.rate;
-  const double dt = 1.0 / rate;
-  const auto n = static_cast<std::size_t>(std::floor((t_end - t_begin) * rate + 1e-9)) + 1;
+}
+}  // namespace
 
-  const core::ImuNoise& nz = options_.noise;
-  const double sig_g = nz.gyroscope_noise_density / std::sqrt(dt);
-  const double sig_a = nz.accelerometer_noise_density / std::sqrt(dt);
-  const double sig_bg = nz.gyroscope_random_walk * std::sqrt(dt);
-  const double sig_ba = nz.accelerometer_random_walk * std::sqrt(dt);
-  PortableRng rng_noise(PortableRng::mixSeed(options_.seed, 1));
-  PortableRng rng_bias(PortableRng::mixSeed(options_.seed, 2));
+ImuSynthResult ImuSynthesizer::synthesize(const Se3Spline& traj, double t_begin,
+                                          double t_end) const {
+  ImuStream stream(*this, traj, t_begin, t_end);
+  ImuSynthResult out;
+  out.samples.reserve(stream.size());
+  out.biases.reserve(stream.size());
+  core::ImuSample s;
+  ImuBias b;
+  while (stream.next(&s, &b)) {
+    out.samples.push_back(s);
+    out.biases.push_back(b);
+  }
+  return out;
+}
+
+ImuStream::ImuStream(const ImuSynthesizer& synth, const Se3Spline& traj, double t_begin,
+                     double t_end)
+    : synth_(synth),
+      traj_(&traj),
+      t_begin_(t_begin),
+      t_end_(t_end),
+      dt_(1.0 / synth.options().rate),
+      rng_noise_(PortableRng::mixSeed(synth.options().seed, 1)),
+      rng_bias_(PortableRng::mixSeed(synth.options().seed, 2)) {
+  checkRange(traj, t_begin, t_end);
+  const ImuSynthOptions& o = synth_.options();
+  n_ = static_cast<std::size_t>(std::floor((t_end - t_begin) * o.rate + 1e-9)) + 1;
+  const core::ImuNoise& nz = o.noise;
+  sig_g_ = nz.gyroscope_noise_density / std::sqrt(dt_);
+  sig_a_ = nz.accelerometer_noise_density / std::sqrt(dt_);
+  sig_bg_ = nz.gyroscope_random_walk * std::sqrt(dt_);
+  sig_ba_ = nz.accelerometer_random_walk * std::sqrt(dt_);
+  bg_ = o.initial_bg;
+  ba_ = o.initial_ba;
+}
+
+bool ImuStream::next(core::ImuSample* sample, ImuBias* bias) {
+  if (k_ >= n_) return false;
   auto normal3 = [](PortableRng& r) {
     const double x = r.normal(), y = r.normal(), z = r.normal();
     return Vec3(x, y, z);
   };
-
-  ImuSynthResult out;
-  out.samples.reserve(n);
-  out.biases.reserve(n);
-  Vec3 bg = options_.initial_bg, ba = options_.initial_ba;
-  for (std::size_t k = 0; k < n; ++k) {
-    const double t = std::min(t_begin + static_cast<double>(k) * dt, t_end);
-    core::ImuSample s = ideal(traj, t);
-    s.w += bg;
-    s.a += ba;
-    if (options_.enable_noise) {
-      // Gyro first, then accelerometer: fixed draw order for reproducibility.
-      const Vec3 ng = normal3(rng_noise);
-      const Vec3 na = normal3(rng_noise);
-      s.w += sig_g * ng;
-      s.a += sig_a * na;
-    }
-    out.samples.push_back(s);
-    out.biases.push_back({t, bg, ba});
-    if (options_.enable_bias_walk) {
-      const Vec3 wg = normal3(rng_bias);
-      const Vec3 wa = normal3(rng_bias);
-      bg += sig_bg * wg;
-      ba += sig_ba * wa;
-    }
+  const ImuSynthOptions& o = synth_.options();
+  const double t = std::min(t_begin_ + static_cast<double>(k_) * dt_, t_end_);
+  core::ImuSample s = synth_.ideal(*traj_, t);
+  s.w += bg_;
+  s.a += ba_;
+  if (o.enable_noise) {
+    // Gyro first, then accelerometer: fixed draw order for reproducibility.
+    const Vec3 ng = normal3(rng_noise_);
+    const Vec3 na = normal3(rng_noise_);
+    s.w += sig_g_ * ng;
+    s.a += sig_a_ * na;
   }
-  return out;
+  *sample = s;
+  *bias = {t, bg_, ba_};
+  if (o.enable_bias_walk) {
+    const Vec3 wg = normal3(rng_bias_);
+    const Vec3 wa = normal3(rng_bias_);
+    bg_ += sig_bg_ * wg;
+    ba_ += sig_ba_ * wa;
+  }
+  ++k_;
+  return true;
 }
 
 }  // namespace esvio::sim

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "estimator/core/imu.h"
+#include "simulator/motion/portable_rng.h"
 #include "simulator/motion/se3_spline.h"
 
 namespace esvio::sim {
@@ -68,6 +69,28 @@ class ImuSynthesizer {
 
  private:
   ImuSynthOptions options_;
+};
+
+/// The samples of ImuSynthesizer::synthesize(traj, t_begin, t_end) one at a time, the same values
+/// in the same order (synthesize is built on it), so that a long simulation holds none of them
+/// ahead of time. Keeps a reference to `traj`, which must outlive it.
+class ImuStream {
+ public:
+  /// Throws std::invalid_argument as synthesize does.
+  ImuStream(const ImuSynthesizer& synth, const Se3Spline& traj, double t_begin, double t_end);
+
+  /// The next sample and the bias inside it; false when all have been given.
+  bool next(core::ImuSample* sample, ImuBias* bias);
+  std::size_t size() const { return n_; }
+
+ private:
+  ImuSynthesizer synth_;
+  const Se3Spline* traj_;
+  double t_begin_, t_end_, dt_;
+  std::size_t n_ = 0, k_ = 0;
+  double sig_g_, sig_a_, sig_bg_, sig_ba_;
+  PortableRng rng_noise_, rng_bias_;
+  core::Vec3 bg_, ba_;
 };
 
 }  // namespace esvio::sim

@@ -99,11 +99,15 @@ void checkOptionsAndRange(const SimulationOptions& opt, const Se3Spline& traj) {
                                 std::to_string(t0) + ", " + std::to_string(t1) + "]");
 }
 
-ImuSynthResult synthesizeImu(const SimulationOptions& opt, const Se3Spline& traj) {
+ImuSynthesizer imuSynthesizer(const SimulationOptions& opt) {
   ImuSynthOptions imu = opt.imu;
   imu.noise = opt.rig.imu;
   imu.seed = deriveSeed(opt.seed, 100);
-  return ImuSynthesizer(imu).synthesize(traj, opt.t_start, opt.t_start + opt.duration);
+  return ImuSynthesizer(imu);
+}
+
+ImuSynthResult synthesizeImu(const SimulationOptions& opt, const Se3Spline& traj) {
+  return imuSynthesizer(opt).synthesize(traj, opt.t_start, opt.t_start + opt.duration);
 }
 }  // namespace
 
@@ -138,7 +142,8 @@ Simulation::Simulation(const SimulationOptions& options, const render::Scene& sc
   for (const core::CameraCalibration& c : opt_.rig.cam)
     finish_on_workers_ =
         finish_on_workers_ && c.model.width() * c.model.height() <= kFinishOnWorkersMaxPixels;
-  imu_ = synthesizeImu(opt_, traj_);
+  imu_ = std::make_unique<ImuStream>(imuSynthesizer(opt_), traj_, opt_.t_start,
+                                     opt_.t_start + opt_.duration);
 
   const double td = opt_.rig.timeshift_cam_imu;
   for (int i = 0; i < 2; ++i) {
@@ -412,15 +417,18 @@ bool Simulation::next(SimPacket* packet) {
 
   packet->imu.clear();
   packet->imu_bias.clear();
-  const bool first = imu_next_ == 0;
-  while (imu_next_ < imu_.samples.size()) {
-    const double ts = imu_.samples[imu_next_].t;
+  const bool first = imu_consumed_ == 0;
+  for (;;) {
+    if (!imu_have_pending_ && !imu_->next(&imu_pending_, &imu_pending_bias_)) break;
+    imu_have_pending_ = true;
+    const double ts = imu_pending_.t;
     if (ts > t1) break;
     if (ts > t_ || (first && ts >= t_)) {
-      packet->imu.push_back(imu_.samples[imu_next_]);
-      packet->imu_bias.push_back(imu_.biases[imu_next_]);
+      packet->imu.push_back(imu_pending_);
+      packet->imu_bias.push_back(imu_pending_bias_);
     }
-    ++imu_next_;
+    imu_have_pending_ = false;
+    ++imu_consumed_;
   }
   t_ = t1;
   return true;

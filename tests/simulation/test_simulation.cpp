@@ -24,6 +24,8 @@ struct SimRun {
   std::array<core::EventArray, 2> events;
   std::array<std::vector<uint8_t>, 2> labels;
   std::vector<core::ImuSample> imu;
+  std::vector<ImuBias> imu_bias;
+  ImuSynthResult imu_reference;  ///< simulateImu of the same options and trajectory: all at once
   std::vector<double> render_times;
 };
 
@@ -35,6 +37,7 @@ SimRun simulate(const fs::path& scene_yaml, const SimulationOptions& opt, uint64
   o.t_start = traj.t0();
   Simulation sim(o, scene, traj);
   SimRun run;
+  run.imu_reference = simulateImu(o, traj);
   SimPacket p;
   double last_end = o.t_start;
   while (sim.next(&p)) {
@@ -51,6 +54,7 @@ SimRun simulate(const fs::path& scene_yaml, const SimulationOptions& opt, uint64
       run.labels[i].insert(run.labels[i].end(), p.labels[i].begin(), p.labels[i].end());
     }
     run.imu.insert(run.imu.end(), p.imu.begin(), p.imu.end());
+    run.imu_bias.insert(run.imu_bias.end(), p.imu_bias.begin(), p.imu_bias.end());
   }
   EXPECT_DOUBLE_EQ(last_end, o.t_start + o.duration);
   return run;
@@ -86,6 +90,17 @@ TEST(Simulation, StreamIsOrderedLabelledAndComplete) {
   ASSERT_EQ(run.imu.size(), 301u);
   for (size_t k = 1; k < run.imu.size(); ++k)
     EXPECT_NEAR(run.imu[k].t - run.imu[k - 1].t, 1e-3, 1e-9);
+  // Synthesised as the simulation goes (ImuStream), sample for sample what synthesising the whole
+  // run at once gives: same times, rates, forces and biases, bit for bit, across the intervals.
+  ASSERT_EQ(run.imu_reference.samples.size(), run.imu.size());
+  ASSERT_EQ(run.imu_bias.size(), run.imu.size());
+  for (size_t k = 0; k < run.imu.size(); ++k) {
+    EXPECT_EQ(run.imu[k].t, run.imu_reference.samples[k].t) << k;
+    EXPECT_EQ(run.imu[k].w, run.imu_reference.samples[k].w) << k;
+    EXPECT_EQ(run.imu[k].a, run.imu_reference.samples[k].a) << k;
+    EXPECT_EQ(run.imu_bias[k].bg, run.imu_reference.biases[k].bg) << k;
+    EXPECT_EQ(run.imu_bias[k].ba, run.imu_reference.biases[k].ba) << k;
+  }
   EXPECT_GT(run.render_times.size(), 60u);  // >= 200 Hz minimum rate
 }
 
