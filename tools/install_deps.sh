@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs every build and test dependency of Voxel-ESVIO from Debian 12 packages.
-# Idempotent: when everything is present it only runs dpkg-query and exits (~0.1 s; the first
-# run also extracts the lounge scene's third-party models, about 1 s).
+# Idempotent: when everything is present it only runs dpkg-query and the lounge scene's
+# extraction check (under 1 s; the extraction itself, about 1 s more, only when it is stale).
 set -euo pipefail
 
 PACKAGES=(

@@ -83,14 +83,18 @@ ImuStream::ImuStream(const ImuSynthesizer& synth, const Se3Spline& traj, double 
   ba_ = o.initial_ba;
 }
 
+double ImuStream::nextTime() const {
+  return std::min(t_begin_ + static_cast<double>(k_) * dt_, t_end_);
+}
+
 bool ImuStream::next(core::ImuSample* sample, ImuBias* bias) {
-  if (k_ >= n_) return false;
+  if (done()) return false;
   auto normal3 = [](PortableRng& r) {
     const double x = r.normal(), y = r.normal(), z = r.normal();
     return Vec3(x, y, z);
   };
   const ImuSynthOptions& o = synth_.options();
-  const double t = std::min(t_begin_ + static_cast<double>(k_) * dt_, t_end_);
+  const double t = nextTime();
   core::ImuSample s = synth_.ideal(*traj_, t);
   s.w += bg_;
   s.a += ba_;

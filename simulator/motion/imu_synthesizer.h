@@ -81,6 +81,10 @@ class ImuStream {
 
   /// The next sample and the bias inside it; false when all have been given.
   bool next(core::ImuSample* sample, ImuBias* bias);
+  bool done() const { return k_ >= n_; }
+  /// Time of the sample next() gives next (valid while !done()).
+  double nextTime() const;
+  std::size_t given() const { return k_; }
   std::size_t size() const { return n_; }
 
  private:

@@ -417,18 +417,15 @@ bool Simulation::next(SimPacket* packet) {
 
   packet->imu.clear();
   packet->imu_bias.clear();
-  const bool first = imu_consumed_ == 0;
-  for (;;) {
-    if (!imu_have_pending_ && !imu_->next(&imu_pending_, &imu_pending_bias_)) break;
-    imu_have_pending_ = true;
-    const double ts = imu_pending_.t;
-    if (ts > t1) break;
-    if (ts > t_ || (first && ts >= t_)) {
-      packet->imu.push_back(imu_pending_);
-      packet->imu_bias.push_back(imu_pending_bias_);
+  const bool first = imu_->given() == 0;
+  core::ImuSample s;
+  ImuBias b;
+  while (!imu_->done() && imu_->nextTime() <= t1) {
+    imu_->next(&s, &b);
+    if (s.t > t_ || (first && s.t >= t_)) {
+      packet->imu.push_back(s);
+      packet->imu_bias.push_back(b);
     }
-    imu_have_pending_ = false;
-    ++imu_consumed_;
   }
   t_ = t1;
   return true;

@@ -160,12 +160,8 @@ class Simulation {
   std::array<std::unique_ptr<NoiseInjector>, 2> noise_;
   AdaptiveSampler sampler_;
   /// The IMU, synthesised as the simulation goes (a whole run's samples held ahead grew memory
-  /// by 0.11 MB per simulated second); the next sample not yet handed out.
+  /// by 0.11 MB per simulated second).
   std::unique_ptr<ImuStream> imu_;
-  core::ImuSample imu_pending_;
-  ImuBias imu_pending_bias_;
-  bool imu_have_pending_ = false;
-  size_t imu_consumed_ = 0;
   std::array<render::RenderResult, 2> last_;
   double t_ = 0.0, t_end_ = 0.0;
   double last_log_rate_ = 0.0;

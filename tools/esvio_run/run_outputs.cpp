@@ -9,6 +9,7 @@
 #include "estimator/core/order_statistics.h"
 #include "estimator/eval/evaluator.h"
 #include "estimator/io/text_parse.h"
+#include "estimator/pipeline/ground_truth_init.h"
 
 namespace esvio::tools::run {
 
@@ -210,32 +211,27 @@ Status runStatus(const pipeline::InputFaults& input, const msckf::MsckfStats& f,
 nlohmann::json initErrorJson(const core::Trajectory& gt, const msckf::ImuState& s) {
   // The initial state against the truth at its time, in quantities the gauge (yaw, position)
   // leaves alone: the tilt (angle between the estimated and the true gravity direction seen
-  // from the IMU) and the velocity in the IMU frame. The truth is interpolated at t (slerp +
-  // linear) and its velocity is a central difference of interpolated positions over +-5 ms,
-  // one-sided at the file's ends, as pipeline::GroundTruthInitializer does.
-  constexpr double h = 0.005;
-  if (gt.size() < 2 || s.t < gt.front().t || s.t > gt.back().t) return nullptr;
-  core::Pose T, T0, T1;
-  const double t0 = std::max(gt.front().t, s.t - h), t1 = std::min(gt.back().t, s.t + h);
-  if (!(t1 > t0) || !core::interpolateAt(gt, s.t, &T) || !core::interpolateAt(gt, t0, &T0) ||
-      !core::interpolateAt(gt, t1, &T1))
-    return nullptr;
-  const core::Vec3 v_true = (T1.p - T0.p) / (t1 - t0);
-  const core::Mat3 R_true = T.R();
-  const core::Mat3 R_est = s.R_ItoG();
+  // from the IMU) and the velocity in the IMU frame. The truth is what a ground-truth start
+  // would use (pipeline::GroundTruthInitializer: interpolated pose, central difference).
+  if (gt.size() < 2) return nullptr;
+  msckf::ImuState truth;
+  msckf::Mat15 P0;
+  if (!pipeline::GroundTruthInitializer(gt, {}, {}).stateAt(s.t, &truth, &P0)) return nullptr;
+  const core::Mat3 R_true = truth.R_ItoG(), R_est = s.R_ItoG();
   const core::Vec3 g_true = R_true.transpose() * core::Vec3::UnitZ();
   const core::Vec3 g_est = R_est.transpose() * core::Vec3::UnitZ();
   const double tilt = std::atan2(g_true.cross(g_est).norm(), g_true.dot(g_est));
-  const core::Vec3 vb_true = R_true.transpose() * v_true;
+  const core::Vec3 vb_true = R_true.transpose() * truth.v_IinG;
   const core::Vec3 vb_est = R_est.transpose() * s.v_IinG;
+  const double speed = truth.v_IinG.norm();
   nlohmann::json j = {{"t", s.t},
                       {"tilt_deg", tilt * 180.0 / M_PI},
                       {"velocity_error_m_s", (vb_est - vb_true).norm()},
-                      {"speed_true_m_s", v_true.norm()},
+                      {"speed_true_m_s", speed},
                       {"speed_ratio", nullptr},
                       {"bg_estimate_rad_s", {s.bg.x(), s.bg.y(), s.bg.z()}},
                       {"ba_estimate_m_s2", {s.ba.x(), s.ba.y(), s.ba.z()}}};
-  if (v_true.norm() > 1e-3) j["speed_ratio"] = s.v_IinG.norm() / v_true.norm();
+  if (speed > 1e-3) j["speed_ratio"] = s.v_IinG.norm() / speed;
   return j;
 }
 
