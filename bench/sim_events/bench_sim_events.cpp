@@ -108,7 +108,9 @@ const SimCase kSimCases[] = {{"office", "vector", 0.1},
 // motion-compensated path before half-pixel images (2026-12-23: at least 200 Hz, output images
 // warped, former resampling); 4: mode 2 with sRGB8 textures (RendererOptions::textures, the
 // storage before 2026-12-24 (evening)); 5: mode 2 evaluating every warped sample
-// (EventGeneratorOptions::warp_sample_bounds off, the path before 2026-12-24 (night)).
+// (EventGeneratorOptions::warp_sample_bounds off, the path before 2026-12-24 (night)); 6: mode 2
+// drawing the parts in the scene's order (RendererOptions::DrawOrder::kAsLoaded, the order before
+// 2026-12-25). Modes 2-5 draw front to back.
 void simulateCase(benchmark::State& state, int mode) {
   const SimCase& c = kSimCases[state.range(0)];
   const render::Scene scene =
@@ -128,9 +130,10 @@ void simulateCase(benchmark::State& state, int mode) {
     opt.mc_render_pixel_motion = current ? 0.0 : 4.0;  // 0: the default (8 px with half pixels)
     opt.mc_min_rate_hz = current ? 0.0 : 200.0;
   }
-  if (mode == 2 || mode == 5)
+  if (mode == 2 || mode == 5 || mode == 6)
     opt.render.textures = render::RendererOptions{}.textures;  // baselineOptions: sRGB8
   if (mode == 5) opt.events.warp_sample_bounds = false;
+  if (mode >= 2 && mode != 6) opt.render.draw_order = render::RendererOptions{}.draw_order;
   opt.duration = c.duration;
   const sim::Se3Spline traj = sim::makeTrajectory("handheld", sim::motionRegionOf(scene), opt.rig,
                                                   c.duration <= 0.5 ? 1.0 : 1.0 + c.duration, 3);
@@ -169,7 +172,8 @@ void simulateCase(benchmark::State& state, int mode) {
                          " warp, 2 threads",
                          " warp before half pixels, 2 threads",
                          " warp with sRGB8 textures, 2 threads",
-                         " warp sampling every sample, 2 threads"};
+                         " warp sampling every sample, 2 threads",
+                         " warp drawing in the scene's order, 2 threads"};
   state.SetLabel(std::string(c.scene) + " " + c.rig + names[mode]);
 }
 }  // namespace
@@ -180,6 +184,7 @@ static void BM_SimulateWarp(benchmark::State& state) { simulateCase(state, 2); }
 static void BM_SimulateWarpBeforeHalfPixels(benchmark::State& state) { simulateCase(state, 3); }
 static void BM_SimulateWarpSrgbTextures(benchmark::State& state) { simulateCase(state, 4); }
 static void BM_SimulateWarpEverySample(benchmark::State& state) { simulateCase(state, 5); }
+static void BM_SimulateWarpSceneOrder(benchmark::State& state) { simulateCase(state, 6); }
 BENCHMARK(BM_SimulateBaseline)
     ->DenseRange(0, 1)
     ->Unit(benchmark::kSecond)
@@ -206,6 +211,11 @@ BENCHMARK(BM_SimulateWarpSrgbTextures)
     ->Iterations(1)
     ->UseRealTime();
 BENCHMARK(BM_SimulateWarpEverySample)
+    ->DenseRange(0, 3)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime();
+BENCHMARK(BM_SimulateWarpSceneOrder)
     ->DenseRange(0, 3)
     ->Unit(benchmark::kSecond)
     ->Iterations(1)

@@ -179,6 +179,27 @@ BENCHMARK(BM_RenderTextureStorage)
     ->MinTime(0.5)
     ->UseRealTime();
 
+// Draw order (RendererOptions::draw_order), supersampling 2 with the half-pixel image, first
+// view: arg 0 the scene (office, street, desk), arg 1 the order: 0 the scene's (the baseline, the
+// only order before 2026-12-25), 1 front to back (default); arg 2 the camera: 0 VGA pinhole, 1
+// DAVIS240 radtan.
+void BM_RenderDrawOrder(benchmark::State& state) {
+  const int si = static_cast<int>(state.range(0));
+  RendererOptions opt;
+  opt.half_pixel_intensity = true;
+  opt.draw_order = state.range(1) == 0 ? RendererOptions::DrawOrder::kAsLoaded
+                                       : RendererOptions::DrawOrder::kFrontToBack;
+  Renderer r(context(), scene(si), opt);
+  timeRenders(state, r, scene(si).views.front().T_CtoW, state.range(2) == 0 ? kVga : kDavis);
+  state.SetLabel(std::string(kScenes[si]) + (state.range(2) == 0 ? " VGA" : " DAVIS240") + " ss2, " +
+                 (state.range(1) == 0 ? "scene order (baseline)" : "front to back"));
+}
+BENCHMARK(BM_RenderDrawOrder)
+    ->ArgsProduct({{0, 1, 2}, {0, 1}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(0.5)
+    ->UseRealTime();
+
 // A room cluttered with 300 spheres of 256 triangles (77 k triangles in 301 parts: the shape of a
 // furnished room built from many small meshes), one render at supersampling 2 from the room's
 // centre, VGA pinhole (arg 0 = 0) or the DAVIS240 radtan camera (arg 0 = 1), with frustum culling

@@ -47,6 +47,16 @@ struct RendererOptions {
   /// change (a part outside the pyramid has no fragment in it; tested bit for bit); scenes of
   /// many small meshes render faster (bench_render, BM_RenderManyMeshes).
   bool frustum_culling = true;
+  /// The order in which the visible mesh parts are drawn in each pass:
+  ///   kAsLoaded: the scene file's order (the only order before 2026-12-25);
+  ///   kFrontToBack (default): parts whose bounding sphere does not contain the camera first,
+  ///     nearest centre first, then the parts that enclose the camera (a room's shell: the
+  ///     background) in the scene's order. llvmpipe tests depth before shading, so a fragment hidden
+  ///     by a part drawn earlier is never shaded; scenes list their room first, i.e. back to
+  ///     front. Only exact depth ties between parts can resolve differently (the first drawn
+  ///     wins); the bundled scenes render bit-identical images (RenderOrder test).
+  enum class DrawOrder { kAsLoaded, kFrontToBack };
+  DrawOrder draw_order = DrawOrder::kFrontToBack;
   /// With supersampling k > 1: depth and plane come from a second pass at output resolution, at
   /// the pixel centre, and only intensity is rendered at k x k samples (bench_render: 1.3-1.5x
   /// faster per render). false: one pass writes all three at k x k samples and the sample
@@ -83,12 +93,15 @@ struct RendererOptions {
 
 /// "srgb8", "linear_float" or "luminance" (esvio_sim's meta.yaml: render.textures).
 const char* toString(RendererOptions::TextureStorage storage);
+/// "as_loaded" or "front_to_back" (meta.yaml: render.draw_order).
+const char* toString(RendererOptions::DrawOrder order);
 
 /// What the last render drew (per rendered view: a radtan camera is one pinhole view).
 struct RenderStats {
   int parts_drawn = 0;
   int parts_culled = 0;
   std::size_t triangles_drawn = 0;
+  int parts_moved = 0;  ///< visible parts drawn at another place than in the scene's order
 };
 
 struct RenderResult {

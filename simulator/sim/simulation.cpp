@@ -29,6 +29,7 @@ SimulationOptions baselineOptions(SimulationOptions o) {
   o.render.separate_depth_pass = false;
   o.render.fine_resampling = false;
   o.render.textures = render::RendererOptions::TextureStorage::kSrgb8;
+  o.render.draw_order = render::RendererOptions::DrawOrder::kAsLoaded;
   return o;
 }
 

@@ -254,6 +254,8 @@ int main(int argc, char** argv) {
     // (simulator/README.md), so datasets made before and after can be told apart.
     meta["render.textures"] = std::string(render::toString(opt.render.textures));
     meta["render.fine_resampling"] = opt.render.fine_resampling;
+    // The draw order decides exact depth ties between parts (a few pixels in some views).
+    meta["render.draw_order"] = std::string(render::toString(opt.render.draw_order));
     if (interpolation == "warp") meta["render.warp_render_px"] = warp_render_px;
     meta["stats.renders"] = static_cast<int64_t>(renders);
     meta["stats.imu_samples"] = static_cast<int64_t>(writer.imuCount());
