@@ -200,6 +200,30 @@ BENCHMARK(BM_RenderDrawOrder)
     ->MinTime(0.5)
     ->UseRealTime();
 
+// Renderer::finish alone (box averages, lens resampling, depth: the CPU half of a render, which
+// the simulator runs on the GL thread at VGA), supersampling 2 with the half-pixel image, office
+// first view: arg 0 the camera (0 the VECtor left camera, VGA radtan; 1 DAVIS240 radtan). The
+// view is drawn untimed before each finish.
+void BM_RenderFinish(benchmark::State& state) {
+  static const CameraModel kVector(640, 480, Vec4(327.32749, 327.46184, 304.97749, 235.37621),
+                                   DistortionModel::kRadTan,
+                                   Vec4(-0.031982, 0.041966, -0.000507, -0.001031));
+  RendererOptions opt;
+  opt.half_pixel_intensity = true;
+  Renderer r(context(), scene(0), opt);
+  const CameraModel& cam = state.range(0) == 0 ? kVector : kDavis;
+  const Pose T = scene(0).views.front().T_CtoW;
+  r.render(T, cam);
+  for (auto _ : state) {
+    state.PauseTiming();
+    Renderer::Drawn d = r.draw(T, cam);
+    state.ResumeTiming();
+    benchmark::DoNotOptimize(r.finish(std::move(d)));
+  }
+  state.SetLabel(state.range(0) == 0 ? "office VECtor VGA radtan ss2" : "office DAVIS240 ss2");
+}
+BENCHMARK(BM_RenderFinish)->DenseRange(0, 1)->Unit(benchmark::kMillisecond)->MinTime(1.0);
+
 // A room cluttered with 300 spheres of 256 triangles (77 k triangles in 301 parts: the shape of a
 // furnished room built from many small meshes), one render at supersampling 2 from the room's
 // centre, VGA pinhole (arg 0 = 0) or the DAVIS240 radtan camera (arg 0 = 1), with frustum culling

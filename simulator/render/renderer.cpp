@@ -11,6 +11,9 @@
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "simulator/render/gl.h"
 #include "simulator/render/shaders_internal.h"
@@ -226,6 +229,14 @@ struct Renderer::UndistortMap {
   /// The bilinear taps of map (into the virtual image) and of map_half (into its half-pixel
   /// grid, (2 height - 1) x (2 width - 1)), computed once: they depend on the camera only.
   std::vector<Tap> taps, taps_half;
+  /// Per output pixel, for its depth: the virtual pixel nearest to its map position (index,
+  /// -1 = no surface ray) and its normalised ray (xn, yn) = (map - c) / f in double, the values
+  /// finish() computed per pixel per render before 2026-12-25.
+  struct DepthTap {
+    int32_t nearest = -1;
+    double xn = 0.0, yn = 0.0;
+  };
+  std::vector<DepthTap> depth_taps;
 };
 
 Renderer::Renderer(std::shared_ptr<GlContext> context, const Scene& scene,
@@ -550,6 +561,44 @@ float bilinearSample(const cv::Mat& img, const T& t) {
   const double a = t.a, b = t.b;
   return static_cast<float>((1 - a) * (1 - b) * i0[0] + a * (1 - b) * i0[1] + (1 - a) * b * i1[0] +
                             a * b * i1[1]);
+}
+
+// bilinearSample() at n taps into out (taps with index < 0 left as they are). With SSE2 two taps
+// at a time in double lanes: the same IEEE operations in the same order per lane (the weights
+// (1 - a)(1 - b), a(1 - b), (1 - a) b, a b, then the sum left to right), so the same floats.
+template <class T>
+void bilinearSamples(const cv::Mat& img, const T* taps, size_t n, float* out) {
+  size_t i = 0;
+#if defined(__SSE2__)
+  const float* base = img.ptr<float>();
+  const size_t cols = static_cast<size_t>(img.cols);
+  const __m128d one = _mm_set1_pd(1.0);
+  for (; i + 1 < n; i += 2) {
+    const T& t0 = taps[i];
+    const T& t1 = taps[i + 1];
+    if (t0.index < 0 || t1.index < 0) {
+      for (size_t j = i; j < i + 2; ++j)
+        if (taps[j].index >= 0) out[j] = bilinearSample(img, taps[j]);
+      continue;
+    }
+    const float* p0 = base + t0.index;
+    const float* p1 = base + t1.index;
+    const __m128d a = _mm_set_pd(t1.a, t0.a), b = _mm_set_pd(t1.b, t0.b);
+    const __m128d oma = _mm_sub_pd(one, a), omb = _mm_sub_pd(one, b);
+    const __m128d v00 = _mm_set_pd(p1[0], p0[0]), v01 = _mm_set_pd(p1[1], p0[1]);
+    const __m128d v10 = _mm_set_pd(p1[cols], p0[cols]),
+                  v11 = _mm_set_pd(p1[cols + 1], p0[cols + 1]);
+    __m128d r = _mm_mul_pd(_mm_mul_pd(oma, omb), v00);
+    r = _mm_add_pd(r, _mm_mul_pd(_mm_mul_pd(a, omb), v01));
+    r = _mm_add_pd(r, _mm_mul_pd(_mm_mul_pd(oma, b), v10));
+    r = _mm_add_pd(r, _mm_mul_pd(_mm_mul_pd(a, b), v11));
+    const __m128 f = _mm_cvtpd_ps(r);
+    out[i] = _mm_cvtss_f32(f);
+    out[i + 1] = _mm_cvtss_f32(_mm_shuffle_ps(f, f, 1));
+  }
+#endif
+  for (; i < n; ++i)
+    if (taps[i].index >= 0) out[i] = bilinearSample(img, taps[i]);
 }
 
 // The output image at the even positions of the half-pixel image.
@@ -898,6 +947,20 @@ const Renderer::UndistortMap& Renderer::undistortMap(const core::CameraModel& ca
   if (m->width > 0) {
     taps(m->map, m->width, m->height, &m->taps);
     if (!m->map_half.empty()) taps(m->map_half, 2 * m->width - 1, 2 * m->height - 1, &m->taps_half);
+    m->depth_taps.assign(m->taps.size(), UndistortMap::DepthTap{});
+    for (int y = 0; y < h; ++y) {
+      const auto* mp = m->map.ptr<cv::Vec2f>(y);
+      for (int x = 0; x < w; ++x) {
+        const size_t i = static_cast<size_t>(y) * w + x;
+        const Tap& t = m->taps[i];
+        if (t.index < 0) continue;
+        const int x0 = t.index % m->width, y0 = t.index / m->width;
+        UndistortMap::DepthTap& d = m->depth_taps[i];
+        d.nearest = (y0 + (t.b >= 0.5f ? 1 : 0)) * m->width + x0 + (t.a >= 0.5f ? 1 : 0);
+        d.xn = (mp[x][0] - m->F[2]) / m->F[0];
+        d.yn = (mp[x][1] - m->F[3]) / m->F[1];
+      }
+    }
   }
   return *(maps_[key] = std::move(m));
 }
@@ -952,30 +1015,32 @@ RenderResult Renderer::finish(Drawn drawn) const {
     out.intensity_half = cv::Mat(2 * dd.height - 1, 2 * dd.width - 1, CV_32FC1, cv::Scalar(0.0f));
     const Tap* tp = m.taps_half.data();
     float* oi = out.intensity_half.ptr<float>();
-    for (size_t i = 0; i < out.intensity_half.total(); ++i)
-      if (tp[i].index >= 0) oi[i] = bilinearSample(v.half, tp[i]);
+    bilinearSamples(v.half, tp, out.intensity_half.total(), oi);
     evenPositions(out.intensity_half, &out.intensity);
   }
   // Depth: plane of the nearest virtual pixel evaluated on this pixel's own ray (xn, 1), which
   // the map encodes as xn = (p - c_v) / f_v.
+  const cv::Vec4f* plane = v.plane.ptr<cv::Vec4f>();
+  const float* depth = v.depth.ptr<float>();
+  const bool resample = !fine || out.intensity_half.empty();
   for (int y = 0; y < dd.height; ++y) {
-    const auto* mp = m.map.ptr<cv::Vec2f>(y);
     const Tap* tp = m.taps.data() + static_cast<size_t>(y) * dd.width;
     const Tap* tp_half =
         fine ? m.taps_half.data() + static_cast<size_t>(2 * y) * (2 * dd.width - 1) : nullptr;
+    const UndistortMap::DepthTap* dt = m.depth_taps.data() + static_cast<size_t>(y) * dd.width;
     float* oi = out.intensity.ptr<float>(y);
     float* oz = out.depth.ptr<float>(y);
+    if (resample)
+      for (int x = 0; x < dd.width; ++x) {
+        if (tp[x].index < 0) continue;
+        if (!fine)
+          oi[x] = bilinearSample(v.intensity, tp[x]);
+        else if (tp_half[2 * x].index >= 0)
+          oi[x] = bilinearSample(v.half, tp_half[2 * x]);
+      }
     for (int x = 0; x < dd.width; ++x) {
-      const Tap& t = tp[x];
-      if (t.index < 0) continue;
-      if (!fine)
-        oi[x] = bilinearSample(v.intensity, t);
-      else if (out.intensity_half.empty() && tp_half[2 * x].index >= 0)
-        oi[x] = bilinearSample(v.half, tp_half[2 * x]);
-      const int x0 = t.index % m.width, y0 = t.index / m.width;
-      const int nx = x0 + (t.a >= 0.5f ? 1 : 0), ny = y0 + (t.b >= 0.5f ? 1 : 0);
-      oz[x] = planeDepth(v.plane.at<cv::Vec4f>(ny, nx), v.depth.at<float>(ny, nx),
-                         (mp[x][0] - m.F[2]) / m.F[0], (mp[x][1] - m.F[3]) / m.F[1]);
+      const UndistortMap::DepthTap& d = dt[x];
+      if (d.nearest >= 0) oz[x] = planeDepth(plane[d.nearest], depth[d.nearest], d.xn, d.yn);
     }
   }
   return out;
