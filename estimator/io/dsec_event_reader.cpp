@@ -83,26 +83,46 @@ struct DsecEventReader::Impl {
   ConversionBuffer conversion;  ///< HDF5's type-conversion buffer, allocated once
   mutable Scratch<int64_t> t_buf;
   mutable Scratch<int32_t> x_buf, y_buf, p_buf;
+  /// The columns are stored as DSEC stores them (t uint32, x and y uint16, p uint8, this
+  /// machine's byte order): then they are read as stored, with no HDF5 type conversion (its
+  /// conversion pass and buffer copies were a fifth of esvio_run's reading time on VGA
+  /// datasets), and widened here. Any other integer types go through the wide path.
+  bool narrow = false;
+  mutable Scratch<uint32_t> t_narrow;
+  mutable Scratch<uint16_t> x_narrow, y_narrow;
+  mutable Scratch<uint8_t> p_narrow;
 
   /// Reads and validates events [begin, end) into out (appending). On an error out is as it
   /// was: every check runs before the first event is appended.
   void readBlock(std::size_t begin, std::size_t end, core::EventArray& out) const {
+    if (narrow)
+      readBlockAs(begin, end, out, t_narrow, x_narrow, y_narrow, p_narrow, H5T_NATIVE_UINT32,
+                  H5T_NATIVE_UINT16, H5T_NATIVE_UINT8);
+    else
+      // Wide memory types on purpose: HDF5 converts any integer dtype to them exactly (a
+      // narrower type would clamp, and x = -1 would read as a valid 0).
+      readBlockAs(begin, end, out, t_buf, x_buf, y_buf, p_buf, H5T_NATIVE_INT64,
+                  H5T_NATIVE_INT32, H5T_NATIVE_INT32);
+  }
+
+  template <class TT, class XT, class PT>
+  void readBlockAs(std::size_t begin, std::size_t end, core::EventArray& out, Scratch<TT>& t_s,
+                   Scratch<XT>& x_s, Scratch<XT>& y_s, Scratch<PT>& p_s, hid_t t_type,
+                   hid_t xy_type, hid_t p_type) const {
     const std::size_t cnt = end - begin;
     if (cnt == 0) return;
     const std::size_t extra = begin > 0 ? 1 : 0;  // t[begin - 1] for the ordering check
-    int64_t* const tb = t_buf.get(cnt + extra);
-    int32_t* const xb = x_buf.get(cnt);
-    int32_t* const yb = y_buf.get(cnt);
-    int32_t* const pb = p_buf.get(cnt);
-    // Wide memory types on purpose: HDF5 converts any integer dtype to them exactly (a narrower
-    // type would clamp, and x = -1 would read as a valid 0).
+    TT* const tb = t_s.get(cnt + extra);
+    XT* const xb = x_s.get(cnt);
+    XT* const yb = y_s.get(cnt);
+    PT* const pb = p_s.get(cnt);
     const hid_t dxpl = conversion.list();
-    t.read(begin - extra, cnt + extra, H5T_NATIVE_INT64, tb, dxpl);
-    x.read(begin, cnt, H5T_NATIVE_INT32, xb, dxpl);
-    y.read(begin, cnt, H5T_NATIVE_INT32, yb, dxpl);
-    p.read(begin, cnt, H5T_NATIVE_INT32, pb, dxpl);
-    const int64_t* tt = tb + extra;
-    validate(begin, cnt, extra ? tb[0] : 0, extra != 0, tt, xb, yb, pb);
+    t.read(begin - extra, cnt + extra, t_type, tb, dxpl);
+    x.read(begin, cnt, xy_type, xb, dxpl);
+    y.read(begin, cnt, xy_type, yb, dxpl);
+    p.read(begin, cnt, p_type, pb, dxpl);
+    const TT* tt = tb + extra;
+    validate(begin, cnt, extra ? static_cast<int64_t>(tb[0]) : 0, extra != 0, tt, xb, yb, pb);
 
     const std::size_t o = out.size();
     out.t.resize(o + cnt);
@@ -119,26 +139,28 @@ struct DsecEventReader::Impl {
     // computed two at a time (microsecondsToSecondsInPlace, SSE2). Otherwise the formula itself.
     constexpr int64_t kTwo52 = int64_t{1} << 52;
     const int64_t off = t_offset;
-    if (off >= 0 && off < kTwo52 && tt[0] >= 0 && tt[cnt - 1] < kTwo52 - off) {
+    const int64_t t0 = static_cast<int64_t>(tt[0]), t1 = static_cast<int64_t>(tt[cnt - 1]);
+    if (off >= 0 && off < kTwo52 && t0 >= 0 && t1 < kTwo52 - off) {
       for (std::size_t i = 0; i < cnt; ++i) {
-        const int64_t us = off + tt[i];
+        const int64_t us = off + static_cast<int64_t>(tt[i]);
         std::memcpy(ot + i, &us, sizeof us);
       }
       microsecondsToSecondsInPlace(ot, cnt);
     } else {
-      for (std::size_t i = 0; i < cnt; ++i) ot[i] = toSeconds(tt[i]);
+      for (std::size_t i = 0; i < cnt; ++i) ot[i] = toSeconds(static_cast<int64_t>(tt[i]));
     }
     for (std::size_t i = 0; i < cnt; ++i) {
       ox[i] = static_cast<uint16_t>(xb[i]);
       oy[i] = static_cast<uint16_t>(yb[i]);
-      op[i] = static_cast<int8_t>(2 * pb[i] - 1);  // validated 0 or 1
+      op[i] = static_cast<int8_t>(2 * static_cast<int>(pb[i]) - 1);  // validated 0 or 1
     }
   }
 
   /// The checks of readBlock: order of t (from prev, t[begin - 1], when has_prev), pixels inside
   /// the sensor, polarity 0 / 1, and every /ms_to_idx entry that points into the block.
-  void validate(std::size_t begin, std::size_t cnt, int64_t prev, bool has_prev, const int64_t* tt,
-                const int32_t* xb, const int32_t* yb, const int32_t* pb) const {
+  template <class TT, class XT, class PT>
+  void validate(std::size_t begin, std::size_t cnt, int64_t prev, bool has_prev, const TT* tt,
+                const XT* xb, const XT* yb, const PT* pb) const {
     // First millisecond whose ms_to_idx entry must point into this block, and its bound.
     std::size_t ms = has_prev ? static_cast<std::size_t>(prev / 1000 + 1) : 0;
     const std::size_t n_ms = ms_to_idx.size();
@@ -146,11 +168,12 @@ struct DsecEventReader::Impl {
     const int w = width, h = height;
     for (std::size_t i = 0; i < cnt; ++i) {
       const std::size_t k = begin + i;
-      if (tt[i] < prev)
+      const int64_t ti = static_cast<int64_t>(tt[i]);
+      if (ti < prev)
         throw InputError(path, "/events/t",
-                         "event " + std::to_string(k) + ": t = " + num(tt[i]) +
+                         "event " + std::to_string(k) + ": t = " + num(ti) +
                              " us is before the previous event's " + num(prev) + " us");
-      prev = tt[i];
+      prev = ti;
       if (static_cast<uint32_t>(xb[i]) >= static_cast<uint32_t>(w))
         throw InputError(path, "/events/x",
                          "event " + std::to_string(k) + ": x = " + std::to_string(xb[i]) +
@@ -161,9 +184,9 @@ struct DsecEventReader::Impl {
                              " is outside the sensor height " + std::to_string(h));
       if (static_cast<uint32_t>(pb[i]) > 1u)
         throw InputError(path, "/events/p",
-                         "event " + std::to_string(k) + ": polarity " + std::to_string(pb[i]) +
-                             " is not 0 or 1");
-      while (ms_bound <= tt[i]) {
+                         "event " + std::to_string(k) + ": polarity " +
+                             std::to_string(static_cast<int>(pb[i])) + " is not 0 or 1");
+      while (ms_bound <= ti) {
         if (ms_to_idx[ms] != k)
           throw InputError(path, "/ms_to_idx",
                            "entry " + std::to_string(ms) + " = " + std::to_string(ms_to_idx[ms]) +
@@ -252,6 +275,8 @@ DsecEventReader::DsecEventReader(const std::string& path, const void* image, std
   m.t = openIntDataset(f, path, "/events/t");
   m.x = openIntDataset(f, path, "/events/x");
   m.y = openIntDataset(f, path, "/events/y");
+  m.narrow = m.t.storedAs(H5T_NATIVE_UINT32) && m.x.storedAs(H5T_NATIVE_UINT16) &&
+             m.y.storedAs(H5T_NATIVE_UINT16) && m.p.storedAs(H5T_NATIVE_UINT8);
   m.n = m.t.length;
   for (const InDataset* d : {&m.p, &m.x, &m.y})
     if (d->length != m.n)

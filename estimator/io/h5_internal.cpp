@@ -184,6 +184,11 @@ bool linkExists(hid_t file, const std::string& name) {
   return H5Lexists(file, name.c_str(), H5P_DEFAULT) > 0;
 }
 
+bool InDataset::storedAs(hid_t mem_type) const {
+  Hid type(H5Dget_type(dset.get()), H5Tclose);
+  return type.valid() && H5Tequal(type.get(), mem_type) > 0;
+}
+
 InDataset openIntDataset(hid_t file, const std::string& path, const std::string& name,
                          bool scalar_ok) {
   InDataset d;

@@ -214,6 +214,9 @@ struct InDataset {
             hid_t dxpl = H5P_DEFAULT) const;
   /// Element i as an int64.
   int64_t readOne(hsize_t i) const;
+  /// True if the stored dtype is the memory type mem_type (same size, sign and byte order), so
+  /// that reading into it converts nothing.
+  bool storedAs(hid_t mem_type) const;
 };
 
 /// A dataset-transfer property list that owns HDF5's type-conversion buffer. With the default

@@ -777,6 +777,30 @@ TEST(DsecH5BadInput, UnequalLengths) {
   EXPECT_ERROR_NAMES(errorOf(path), path, "/events/x: has 999 events but /events/t has 1000");
 }
 
+// DSEC's own dtypes (t uint32, x / y uint16, p uint8) are read as stored, without HDF5's type
+// conversion; any other integer dtypes through wide memory types. Both give the same events,
+// bit for bit, streamed in blocks and read by time.
+TEST(DsecH5, StoredDsecDtypesAndWideDtypesReadTheSameEvents) {
+  const auto dir = test::scratchDir();
+  RawFile f = validRaw(150'000);  // more than one 65 536-event block of the reader
+  const std::string narrow = writeRaw(dir, f, "narrow.h5");
+  f.t_type = H5T_STD_I64LE;
+  const std::string wide = writeRaw(dir, f, "wide.h5");
+  DsecEventReader a(narrow, kW, kH), b(wide, kW, kH);
+  const EventArray ea = readAll(a, 70'000), eb = readAll(b, 70'000);
+  ASSERT_EQ(ea.size(), 150'000u);
+  ASSERT_EQ(eb.size(), ea.size());
+  EXPECT_EQ(ea.t, eb.t);
+  EXPECT_EQ(ea.x, eb.x);
+  EXPECT_EQ(ea.y, eb.y);
+  EXPECT_EQ(ea.p, eb.p);
+  const double t_mid = ea.t[ea.size() / 2];
+  const EventArray wa = a.read(t_mid - 0.01, t_mid + 0.01), wb = b.read(t_mid - 0.01, t_mid + 0.01);
+  EXPECT_GT(wa.size(), 100u);
+  EXPECT_EQ(wa.t, wb.t);
+  EXPECT_EQ(wa.x, wb.x);
+}
+
 TEST(DsecH5BadInput, NonIntegerDtype) {
   const auto dir = test::scratchDir();
   RawFile f = validRaw(1000);
