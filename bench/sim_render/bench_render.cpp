@@ -191,8 +191,8 @@ void BM_RenderDrawOrder(benchmark::State& state) {
                                        : RendererOptions::DrawOrder::kFrontToBack;
   Renderer r(context(), scene(si), opt);
   timeRenders(state, r, scene(si).views.front().T_CtoW, state.range(2) == 0 ? kVga : kDavis);
-  state.SetLabel(std::string(kScenes[si]) + (state.range(2) == 0 ? " VGA" : " DAVIS240") + " ss2, " +
-                 (state.range(1) == 0 ? "scene order (baseline)" : "front to back"));
+  state.SetLabel(std::string(kScenes[si]) + (state.range(2) == 0 ? " VGA" : " DAVIS240") +
+                 " ss2, " + (state.range(1) == 0 ? "scene order (baseline)" : "front to back"));
 }
 BENCHMARK(BM_RenderDrawOrder)
     ->ArgsProduct({{0, 1, 2}, {0, 1}, {0, 1}})

@@ -101,8 +101,8 @@ struct DsecEventReader::Impl {
     else
       // Wide memory types on purpose: HDF5 converts any integer dtype to them exactly (a
       // narrower type would clamp, and x = -1 would read as a valid 0).
-      readBlockAs(begin, end, out, t_buf, x_buf, y_buf, p_buf, H5T_NATIVE_INT64,
-                  H5T_NATIVE_INT32, H5T_NATIVE_INT32);
+      readBlockAs(begin, end, out, t_buf, x_buf, y_buf, p_buf, H5T_NATIVE_INT64, H5T_NATIVE_INT32,
+                  H5T_NATIVE_INT32);
   }
 
   template <class TT, class XT, class PT>

@@ -51,10 +51,10 @@ struct RendererOptions {
   ///   kAsLoaded: the scene file's order (the only order before 2026-12-25);
   ///   kFrontToBack (default): parts whose bounding sphere does not contain the camera first,
   ///     nearest centre first, then the parts that enclose the camera (a room's shell: the
-  ///     background) in the scene's order. llvmpipe tests depth before shading, so a fragment hidden
-  ///     by a part drawn earlier is never shaded; scenes list their room first, i.e. back to
+  ///     background) in the scene's order. llvmpipe tests depth before shading, so a fragment
+  ///     hidden by a part drawn earlier is never shaded; scenes list their room first, i.e. back to
   ///     front. Only exact depth ties between parts can resolve differently (the first drawn
-  ///     wins); the bundled scenes render bit-identical images (RenderOrder test).
+  ///     wins): on the bundled scenes' views, 3 pixels of one view differ (RenderOrder test).
   enum class DrawOrder { kAsLoaded, kFrontToBack };
   DrawOrder draw_order = DrawOrder::kFrontToBack;
   /// With supersampling k > 1: depth and plane come from a second pass at output resolution, at
