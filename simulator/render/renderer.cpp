@@ -200,7 +200,9 @@ struct Renderer::Gpu {
   Target plane_target{{GL_R32F, GL_RGBA32F}, false};        ///< plane pass: depth, plane
   cv::Mat fine_intensity;  ///< read-back buffer of the supersampled pass, reused
   std::vector<const Part*> visible;
-  std::vector<std::tuple<bool, double, size_t>> draw_keys;  ///< DrawOrder::kFrontToBack
+  /// DrawOrder::kFrontToBack: (encloses the camera, distance, scene-order index, part); the
+  /// index makes the order total, so the part pointer is never compared.
+  std::vector<std::tuple<bool, double, size_t, const Part*>> draw_keys;
   std::vector<Part> parts;
   std::vector<Eigen::Matrix4d> M_to_W;  ///< per object, scale included
   std::vector<GLuint> textures;
@@ -654,12 +656,10 @@ Renderer::Samples Renderer::renderSamples(const core::Pose& T_CtoW, int width, i
     const bool sort = options_.draw_order == RendererOptions::DrawOrder::kFrontToBack;
     g.draw_keys.clear();
     for (const Gpu::Part& p : g.parts) {
-      if (options_.frustum_culling || sort) {
-        if (p.object != last_tested) {
-          M_to_C = T_WtoC_m * g.M_to_W[p.object];
-          scale_C = M_to_C.topLeftCorner<3, 3>().colwise().norm().maxCoeff();  // R diag(s): max s
-          last_tested = p.object;
-        }
+      if (p.object != last_tested) {
+        M_to_C = T_WtoC_m * g.M_to_W[p.object];
+        scale_C = M_to_C.topLeftCorner<3, 3>().colwise().norm().maxCoeff();  // R diag(s): max s
+        last_tested = p.object;
       }
       const Eigen::Vector4d c_C = M_to_C * p.centre_M.homogeneous();
       const double r = p.radius_M * scale_C;
@@ -670,25 +670,22 @@ Renderer::Samples Renderer::renderSamples(const core::Pose& T_CtoW, int width, i
       ++stats_.parts_drawn;
       stats_.triangles_drawn += static_cast<std::size_t>(p.count / 3);
       if (sort) {
-        // (encloses the camera, distance, scene order): a total order, so the result does not
-        // depend on the sort algorithm. The enclosing parts keep the scene's order among
+        // (encloses the camera, distance, scene order, part): a total order, so the result
+        // does not depend on the sort algorithm. The enclosing parts keep the scene's order among
         // themselves, so that where a room's own surfaces meet (an exact depth tie) the same one
         // wins as before.
         const double dist = c_C.head<3>().norm();
         const bool encloses = dist <= r;
-        g.draw_keys.push_back({encloses, encloses ? 0.0 : dist, g.visible.size()});
+        g.draw_keys.push_back({encloses, encloses ? 0.0 : dist, g.visible.size(), &p});
       }
       g.visible.push_back(&p);
     }
     if (sort) {
       std::sort(g.draw_keys.begin(), g.draw_keys.end());
-      std::vector<const Gpu::Part*> ordered;
-      ordered.reserve(g.visible.size());
-      for (const auto& key : g.draw_keys) {
-        stats_.parts_moved += std::get<2>(key) != ordered.size() ? 1 : 0;
-        ordered.push_back(g.visible[std::get<2>(key)]);
+      for (size_t j = 0; j < g.draw_keys.size(); ++j) {
+        stats_.parts_moved += std::get<2>(g.draw_keys[j]) != j ? 1 : 0;
+        g.visible[j] = std::get<3>(g.draw_keys[j]);
       }
-      g.visible.swap(ordered);
     }
   }
 
