@@ -40,6 +40,8 @@ std::string SimulationOptions::validate() const {
     return "mc_render_pixel_motion: must be > 0 (or 0: automatic)";
   if (!(mc_min_rate_hz >= 0.0) || !std::isfinite(mc_min_rate_hz))
     return "mc_min_rate_hz: must be > 0 (or 0: automatic)";
+  if (!(mc_sample_pixel_motion >= 0.0) || !std::isfinite(mc_sample_pixel_motion))
+    return "mc_sample_pixel_motion: must be > 0 (or 0: automatic)";
   if (!std::isfinite(t_start)) return "t_start: not finite";
   if (!std::isfinite(duration) || duration <= 0.0) return "duration: must be > 0";
   if (std::string e = events.validate(); !e.empty()) return "events." + e;
@@ -310,7 +312,7 @@ bool Simulation::next(SimPacket* packet) {
       cv::Mat H1;
       const bool half = !r[i].intensity_half.empty() && !log_half_last_[i].empty();
       if (half) EventGenerator::logImage(r[i].intensity_half, opt_.events.log_eps, &H1);
-      gen_[i]->stepWarped(log_last_[i], d0, L1, d1, r[i].intensity, opt_.sampling.max_pixel_motion,
+      gen_[i]->stepWarped(log_last_[i], d0, L1, d1, r[i].intensity, opt_.warpSamplePixelMotion(),
                           kMaxWarpSamples, t1 - td, &packet->events[i],
                           half ? &log_half_last_[i] : nullptr, half ? &H1 : nullptr);
       log_last_[i] = L1;

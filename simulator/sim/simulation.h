@@ -17,7 +17,7 @@
 //                      else 4 px) apart; in between, each
 //                      pixel's log intensity is predicted by warping both renders along the motion
 //                      field (depth of each render + the known trajectory), sampled every
-//                      sampling.max_pixel_motion of that pixel's own image motion and linear in
+//                      mc_sample_pixel_motion of that pixel's own image motion and linear in
 //                      time between those samples (EventGenerator::stepWarped). Static scenes under
 //                      static lighting change intensity only through motion, so the log-change
 //                      bound of the sampler is not applied to renders in this mode.
@@ -49,7 +49,7 @@ struct SimulationOptions {
   /// less exact (simulator/README.md, fidelity table); opt in with esvio_sim --interpolation warp.
   Interpolation interpolation = Interpolation::kLinear;
   /// kMotionCompensated: largest image motion [px] between two renders (the adaptive sampler's
-  /// pixel-motion bound for renders; sampling.max_pixel_motion is then the warped-sample spacing).
+  /// pixel-motion bound for renders).
   /// 0 = automatic: 8 px when the half-pixel images are warped (usesHalfPixels()), else 4 px
   /// (simulator/README.md: with them the events of renders 8 px apart are closer to the dense
   /// reference than those of renders 4 px apart without).
@@ -57,6 +57,11 @@ struct SimulationOptions {
   /// kMotionCompensated: renders per second at least (sampling.min_rate_hz is the linear mode's).
   /// 0 = automatic: 100 Hz with half-pixel images, else 200 Hz.
   double mc_min_rate_hz = 0.0;
+  /// kMotionCompensated: image motion [px] of a pixel between two of its warped samples
+  /// (EventGenerator::stepWarped's sample_px). 0 = automatic: sampling.max_pixel_motion (0.5 px,
+  /// the only spacing before 2026-12-25). 0.25 px gives closer timestamps at the same renders
+  /// and costs event-synthesis time (simulator/README.md, "Denser warped samples").
+  double mc_sample_pixel_motion = 0.0;
   /// kMotionCompensated: warp the renders' half-pixel images (RendererOptions::
   /// half_pixel_intensity; needs an even supersampling, else the output images are warped).
   bool warp_half_pixel = true;
@@ -80,12 +85,15 @@ struct SimulationOptions {
     return interpolation == Interpolation::kMotionCompensated && warp_half_pixel &&
            render.supersampling % 2 == 0;
   }
-  /// mc_render_pixel_motion and mc_min_rate_hz with 0 resolved.
+  /// mc_render_pixel_motion, mc_min_rate_hz and mc_sample_pixel_motion with 0 resolved.
   double warpRenderPixelMotion() const {
     return mc_render_pixel_motion > 0.0 ? mc_render_pixel_motion : usesHalfPixels() ? 8.0 : 4.0;
   }
   double warpMinRateHz() const {
     return mc_min_rate_hz > 0.0 ? mc_min_rate_hz : usesHalfPixels() ? 100.0 : 200.0;
+  }
+  double warpSamplePixelMotion() const {
+    return mc_sample_pixel_motion > 0.0 ? mc_sample_pixel_motion : sampling.max_pixel_motion;
   }
 };
 

@@ -153,6 +153,31 @@ TEST(Simulation, ThreadCountDoesNotChangeTheStream) {
   }
 }
 
+// The warped samples' spacing (SimulationOptions::mc_sample_pixel_motion): 0 means
+// sampling.max_pixel_motion, bit for bit; a denser spacing samples each moving pixel's path more
+// often, so it changes the stream (and is validated).
+TEST(Simulation, WarpSampleSpacingDefaultsToTheSamplersAndChangesTheStream) {
+  const auto dir = test::scratchDir();
+  const fs::path scene = fixture::writeRoomScene(dir);
+  SimulationOptions opt = fixture::shortRunOptions(0.05, 3);
+  eventGeneratorPreset("default", &opt.events);
+  opt.interpolation = Interpolation::kMotionCompensated;
+  EXPECT_EQ(opt.warpSamplePixelMotion(), opt.sampling.max_pixel_motion);
+  const SimRun automatic = simulate(scene, opt, 2);
+  opt.mc_sample_pixel_motion = opt.sampling.max_pixel_motion;
+  const SimRun same = simulate(scene, opt, 2);
+  opt.mc_sample_pixel_motion = 0.1;
+  const SimRun dense = simulate(scene, opt, 2);
+  for (int i = 0; i < 2; ++i) {
+    ASSERT_GT(automatic.events[i].size(), 500u);
+    EXPECT_EQ(automatic.events[i].t, same.events[i].t);
+    EXPECT_EQ(automatic.events[i].x, same.events[i].x);
+    EXPECT_NE(automatic.events[i].t, dense.events[i].t);
+  }
+  opt.mc_sample_pixel_motion = -0.25;
+  EXPECT_NE(opt.validate().find("mc_sample_pixel_motion"), std::string::npos);
+}
+
 TEST(Simulation, DatasetWriterOutputReadsBackExactly) {
   const auto dir = test::scratchDir();
   const fs::path scene_yaml = fixture::writeRoomScene(dir);

@@ -63,8 +63,7 @@ int main(int argc, char** argv) {
   int supersampling = 2;
   std::string interpolation = "warp";  // what is evaluated
   sim::SimulationOptions defaults;
-  double render_px = defaults.mc_render_pixel_motion,
-         sample_px = defaults.sampling.max_pixel_motion;
+  double render_px = defaults.mc_render_pixel_motion, sample_px = 0.0;  // 0: the mode's default
   app.add_option("--scene", scene_file, "scene YAML")->required();
   app.add_option("--rig", rig_spec, "rig preset or calibration file")->capture_default_str();
   app.add_option("--trajectory", traj_spec, "handheld, driving, or a file")->capture_default_str();
@@ -82,8 +81,10 @@ int main(int argc, char** argv) {
                  "fast run, warp: image motion between renders [px] (default 8 with half-pixel "
                  "images, else 4)");
   app.add_option("--sample-px", sample_px,
-                 "fast run: image motion between log-intensity samples [px] (linear: renders)")
-      ->capture_default_str();
+                 "fast run: image motion between log-intensity samples [px] (linear: renders; "
+                 "default linear " +
+                     io::formatDouble(defaults.sampling.max_pixel_motion) +
+                     ", warp the same)");
   double min_rate = 0.0;  // 0: the mode's default
   app.add_option("--min-rate", min_rate,
                  "fast run: renders per second at least (default: linear " +
@@ -124,7 +125,12 @@ int main(int argc, char** argv) {
         opt.mc_min_rate_hz = min_rate;
     }
     opt.warp_half_pixel = !no_half_pixel;
-    opt.sampling.max_pixel_motion = sample_px;
+    if (sample_px != 0.0) {
+      if (opt.interpolation == sim::Interpolation::kLinear)
+        opt.sampling.max_pixel_motion = sample_px;
+      else
+        opt.mc_sample_pixel_motion = sample_px;
+    }
     const render::Scene scene = render::Scene::load(scene_file);
     const sim::Se3Spline traj =
         sim::makeTrajectory(traj_spec, sim::motionRegionOf(scene), opt.rig, skip + duration, seed);

@@ -88,6 +88,7 @@ int main(int argc, char** argv) {
   bool overwrite = false, quiet = false, no_events = false;
   std::string interpolation = "linear";
   double warp_render_px = sim::SimulationOptions{}.mc_render_pixel_motion;
+  double warp_sample_px = sim::SimulationOptions{}.mc_sample_pixel_motion;
   app.add_option("--scene", scene_file, "scene YAML (scenes/<name>.yaml)")->required();
   app.add_option("--rig", rig_spec, "rig preset (vector, dsec, rpg) or calibration file")
       ->capture_default_str();
@@ -129,6 +130,10 @@ int main(int argc, char** argv) {
   app.add_option("--warp-render-px", warp_render_px,
                  "with --interpolation warp: px between renders (default 8, or 4 at an odd "
                  "--supersampling, where there are no half-pixel images to warp)");
+  app.add_option("--warp-sample-px", warp_sample_px,
+                 "with --interpolation warp: a pixel's own image motion between two of its "
+                 "warped samples [px] (default 0.5; 0.25 gives closer timestamps and costs time, "
+                 "simulator/README.md)");
   app.add_option("--gt-features", gt_feature_rate,
                  "also write ground-truth feature tracks at this rate [Hz] (gt_features.csv)");
   app.add_option("--gt-pixel-noise", gt_pixel_noise, "pixel noise of those tracks [px]");
@@ -178,9 +183,11 @@ int main(int argc, char** argv) {
     if (min_render_rate != 0.0)
       (warp ? opt.mc_min_rate_hz : opt.sampling.min_rate_hz) = min_render_rate;
     opt.mc_render_pixel_motion = warp_render_px;
+    opt.mc_sample_pixel_motion = warp_sample_px;
     // What was used, for meta.yaml (0 = automatic resolved).
     min_render_rate = warp ? opt.warpMinRateHz() : opt.sampling.min_rate_hz;
     warp_render_px = opt.warpRenderPixelMotion();
+    warp_sample_px = opt.warpSamplePixelMotion();
     sim::DatasetWriterOptions wo;
     wo.overwrite = overwrite;
     wo.preview_interval = preview;
@@ -256,7 +263,10 @@ int main(int argc, char** argv) {
     meta["render.fine_resampling"] = opt.render.fine_resampling;
     // The draw order decides exact depth ties between parts (a few pixels in some views).
     meta["render.draw_order"] = std::string(render::toString(opt.render.draw_order));
-    if (interpolation == "warp") meta["render.warp_render_px"] = warp_render_px;
+    if (interpolation == "warp") {
+      meta["render.warp_render_px"] = warp_render_px;
+      meta["render.warp_sample_px"] = warp_sample_px;
+    }
     meta["stats.renders"] = static_cast<int64_t>(renders);
     meta["stats.imu_samples"] = static_cast<int64_t>(writer.imuCount());
     if (no_events) meta["no_events"] = true;
