@@ -83,8 +83,7 @@ int main(int argc, char** argv) {
   app.add_option("--sample-px", sample_px,
                  "fast run: image motion between log-intensity samples [px] (linear: renders; "
                  "default linear " +
-                     io::formatDouble(defaults.sampling.max_pixel_motion) +
-                     ", warp the same)");
+                     io::formatDouble(defaults.sampling.max_pixel_motion) + ", warp the same)");
   double min_rate = 0.0;  // 0: the mode's default
   app.add_option("--min-rate", min_rate,
                  "fast run: renders per second at least (default: linear " +
