@@ -4,7 +4,8 @@
 //  BM_NoiseInjector      : noise of the "default"/"noisy" presets for a 1 ms interval at VGA.
 //  BM_SimulateBaseline / BM_SimulateLinear2Threads / BM_SimulateWarp /
 //  BM_SimulateWarpBeforeHalfPixels / BM_SimulateWarpSrgbTextures /
-//  BM_SimulateWarpEverySample / BM_SimulateWarpSceneOrder / BM_SimulateWarpDenseSamples50Hz :
+//  BM_SimulateWarpEverySample / BM_SimulateWarpSceneOrder / BM_SimulateWarpSparseSamples /
+//  BM_SimulateWarpFloor50Hz :
 //                          the whole stream (stereo
 //                          render + events + noise + IMU), office / vector (VGA) and desk / rpg
 //                          (240 x 180), today's path, its two-thread form, the motion-compensated
@@ -111,9 +112,10 @@ const SimCase kSimCases[] = {{"office", "vector", 0.1},
 // storage before 2026-12-24 (evening)); 5: mode 2 evaluating every warped sample
 // (EventGeneratorOptions::warp_sample_bounds off, the path before 2026-12-24 (night)); 6: mode 2
 // drawing the parts in the scene's order (RendererOptions::DrawOrder::kAsLoaded, the order before
-// 2026-12-25); 7: mode 2 with a pixel's warped samples 0.25 px apart (0.5 px by default) and at
-// least 50 renders per second (100 by default), the trade studied in simulator/README.md ("Denser
-// warped samples"). Modes 2-5 and 7 draw front to back.
+// 2026-12-25); 7: mode 2 with a pixel's warped samples 0.5 px apart (the spacing before
+// 2026-12-25; 0.25 px now) and textures filtered per supersample (the rule before 2026-12-25;
+// the same images at supersampling 2); 8: mode 2 with at least 50 renders per second instead of
+// 100 (simulator/README.md: a cost / accuracy choice). Modes 2-5, 7 and 8 draw front to back.
 void simulateCase(benchmark::State& state, int mode) {
   const SimCase& c = kSimCases[state.range(0)];
   const render::Scene scene =
@@ -134,13 +136,17 @@ void simulateCase(benchmark::State& state, int mode) {
     opt.mc_min_rate_hz = current ? 0.0 : 200.0;
   }
   if (mode == 7) {
-    opt.mc_sample_pixel_motion = 0.25;
-    opt.mc_min_rate_hz = 50.0;
+    opt.mc_sample_pixel_motion = 0.5;
+    opt.render.texture_footprint_px = 0.0;
   }
-  if (mode == 2 || mode == 5 || mode == 6 || mode == 7)
+  if (mode == 8) opt.mc_min_rate_hz = 50.0;
+  if (mode == 2 || mode >= 5)
     opt.render.textures = render::RendererOptions{}.textures;  // baselineOptions: sRGB8
   if (mode == 5) opt.events.warp_sample_bounds = false;
   if (mode >= 2 && mode != 6) opt.render.draw_order = render::RendererOptions{}.draw_order;
+  // baselineOptions filters textures per supersample; at supersampling 2 that is the same.
+  if (mode >= 2 && mode != 7)
+    opt.render.texture_footprint_px = render::RendererOptions{}.texture_footprint_px;
   opt.duration = c.duration;
   const sim::Se3Spline traj = sim::makeTrajectory("handheld", sim::motionRegionOf(scene), opt.rig,
                                                   c.duration <= 0.5 ? 1.0 : 1.0 + c.duration, 3);
@@ -181,7 +187,8 @@ void simulateCase(benchmark::State& state, int mode) {
                          " warp with sRGB8 textures, 2 threads",
                          " warp sampling every sample, 2 threads",
                          " warp drawing in the scene's order, 2 threads",
-                         " warp with 0.25 px samples and a 50 Hz floor, 2 threads"};
+                         " warp with 0.5 px samples (before 2026-12-25), 2 threads",
+                         " warp with a 50 Hz render floor, 2 threads"};
   state.SetLabel(std::string(c.scene) + " " + c.rig + names[mode]);
 }
 }  // namespace
@@ -193,7 +200,8 @@ static void BM_SimulateWarpBeforeHalfPixels(benchmark::State& state) { simulateC
 static void BM_SimulateWarpSrgbTextures(benchmark::State& state) { simulateCase(state, 4); }
 static void BM_SimulateWarpEverySample(benchmark::State& state) { simulateCase(state, 5); }
 static void BM_SimulateWarpSceneOrder(benchmark::State& state) { simulateCase(state, 6); }
-static void BM_SimulateWarpDenseSamples50Hz(benchmark::State& state) { simulateCase(state, 7); }
+static void BM_SimulateWarpSparseSamples(benchmark::State& state) { simulateCase(state, 7); }
+static void BM_SimulateWarpFloor50Hz(benchmark::State& state) { simulateCase(state, 8); }
 BENCHMARK(BM_SimulateBaseline)
     ->DenseRange(0, 1)
     ->Unit(benchmark::kSecond)
@@ -229,7 +237,12 @@ BENCHMARK(BM_SimulateWarpSceneOrder)
     ->Unit(benchmark::kSecond)
     ->Iterations(1)
     ->UseRealTime();
-BENCHMARK(BM_SimulateWarpDenseSamples50Hz)
+BENCHMARK(BM_SimulateWarpSparseSamples)
+    ->DenseRange(0, 3)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime();
+BENCHMARK(BM_SimulateWarpFloor50Hz)
     ->DenseRange(0, 3)
     ->Unit(benchmark::kSecond)
     ->Iterations(1)

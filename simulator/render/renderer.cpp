@@ -169,6 +169,8 @@ std::string RendererOptions::validate() const {
   if (!(near_m > 0.0)) return "near_m: must be > 0";
   if (max_virtual_size < 64) return "max_virtual_size: must be >= 64";
   if (!(max_anisotropy >= 1.0)) return "max_anisotropy: must be >= 1";
+  if (!(texture_footprint_px >= 0.0) || !std::isfinite(texture_footprint_px))
+    return "texture_footprint_px: must be >= 0 (0: one supersample)";
   return {};
 }
 
@@ -294,6 +296,12 @@ Renderer::Renderer(std::shared_ptr<GlContext> context, const Scene& scene,
       (ok ? grey_only : coloured).at(static_cast<size_t>(mat.texture)) = 1;
     }
   for (size_t i = 0; i < grey_only.size(); ++i) grey_only[i] = grey_only[i] && !coloured[i];
+  // RendererOptions::texture_footprint_px: one mip level per doubling of the footprint over the
+  // supersample spacing 1 / k (only the supersampled passes draw at k; at k = 1 the bias is 0).
+  const float lod_bias = static_cast<float>(std::max(
+      0.0, options_.texture_footprint_px > 0.0
+               ? std::log2(options_.supersampling * options_.texture_footprint_px)
+               : 0.0));
   for (size_t i = 0; i < scene.textures.size(); ++i) {
     cv::Mat img = scene.textures.image(static_cast<int>(i));
     if (!img.isContinuous()) img = img.clone();
@@ -356,6 +364,7 @@ Renderer::Renderer(std::shared_ptr<GlContext> context, const Scene& scene,
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_REPEAT);
+    if (lod_bias > 0.0f) glTexParameterf(GL_TEXTURE_2D, GL_TEXTURE_LOD_BIAS, lod_bias);
     if (aniso)
       glTexParameterf(GL_TEXTURE_2D, GL_TEXTURE_MAX_ANISOTROPY_EXT,
                       std::min(max_aniso, static_cast<float>(options_.max_anisotropy)));

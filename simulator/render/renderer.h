@@ -43,6 +43,16 @@ struct RendererOptions {
   /// it costs ~10x per frame in grazing views (the street's road), and supersampling already
   /// anti-aliases; trilinear mipmapping is always on.
   double max_anisotropy = 1.0;
+  /// Image-space footprint [output px] that texture filtering is chosen for: the mip level is
+  /// raised (GL_TEXTURE_LOD_BIAS = max(0, log2(k texture_footprint_px)) at supersampling k) so
+  /// that a texture is filtered for this footprint or for one supersample, whichever is larger.
+  /// Then supersampling refines geometric edges and no longer changes how much texture detail an
+  /// output pixel sees: the images converge in k (ss4 against ss8 on the desk: events +1.0 %
+  /// instead of -2.6 %, median timestamp difference 0.11 instead of 0.22 ms; simulator/README.md,
+  /// "Images that converge in the supersampling"). At k = 1 and 2 the bias is 0 (the images are
+  /// those of the rule before, bit for bit). 0 = each supersample's own spacing (the only rule
+  /// before 2026-12-25; with it a reference at k = 4 saw finer texture than a run at k = 2).
+  double texture_footprint_px = 0.5;
   /// Skip the mesh parts whose bounding sphere lies outside the view pyramid. The image does not
   /// change (a part outside the pyramid has no fragment in it; tested bit for bit); scenes of
   /// many small meshes render faster (bench_render, BM_RenderManyMeshes).

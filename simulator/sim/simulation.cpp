@@ -30,6 +30,7 @@ SimulationOptions baselineOptions(SimulationOptions o) {
   o.render.fine_resampling = false;
   o.render.textures = render::RendererOptions::TextureStorage::kSrgb8;
   o.render.draw_order = render::RendererOptions::DrawOrder::kAsLoaded;
+  o.render.texture_footprint_px = 0.0;
   return o;
 }
 

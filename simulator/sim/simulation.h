@@ -58,9 +58,10 @@ struct SimulationOptions {
   /// 0 = automatic: 100 Hz with half-pixel images, else 200 Hz.
   double mc_min_rate_hz = 0.0;
   /// kMotionCompensated: image motion [px] of a pixel between two of its warped samples
-  /// (EventGenerator::stepWarped's sample_px). 0 = automatic: sampling.max_pixel_motion (0.5 px,
-  /// the only spacing before 2026-12-25). 0.25 px gives closer timestamps at the same renders
-  /// and costs event-synthesis time (simulator/README.md, "Denser warped samples").
+  /// (EventGenerator::stepWarped's sample_px). 0 = automatic: 0.25 px with half-pixel images
+  /// (chosen on the desk / rpg seed 1: its median timestamp error 0.205 -> 0.169 ms; simulator/
+  /// README.md, "Images that converge in the supersampling"), else sampling.max_pixel_motion
+  /// (0.5 px, the only spacing before 2026-12-25).
   double mc_sample_pixel_motion = 0.0;
   /// kMotionCompensated: warp the renders' half-pixel images (RendererOptions::
   /// half_pixel_intensity; needs an even supersampling, else the output images are warped).
@@ -93,7 +94,9 @@ struct SimulationOptions {
     return mc_min_rate_hz > 0.0 ? mc_min_rate_hz : usesHalfPixels() ? 100.0 : 200.0;
   }
   double warpSamplePixelMotion() const {
-    return mc_sample_pixel_motion > 0.0 ? mc_sample_pixel_motion : sampling.max_pixel_motion;
+    return mc_sample_pixel_motion > 0.0 ? mc_sample_pixel_motion
+           : usesHalfPixels()           ? 0.25
+                                        : sampling.max_pixel_motion;
   }
 };
 

@@ -27,9 +27,11 @@ TEST(SimFidelity, MotionCompensatedEventsMatchDenseReference) {
   struct Case {
     double render_px, min_rate_hz, median, p90;
   };
-  // Measured (2026-12-24, camera 0): 4 px / 200 Hz: -0.7 %, 0.997, 0.13 ms, 0.55 ms, 12 renders
-  // (before half-pixel images: -1.0 %, 0.996, 0.12 ms, 0.55 ms); defaults: -2.2 %, 0.990,
-  // 0.32 ms, 1.41 ms, 6 renders; the reference 71.
+  // Measured (2026-12-25, camera 0, both runs with the half-pixel texture footprint and warped
+  // samples 0.25 px apart): 4 px / 200 Hz: -0.5 %, 0.998, 0.11 ms, 0.38 ms, 12 renders; defaults:
+  // -1.2 %, 0.995, 0.25 ms, 0.96 ms, 6 renders; the reference 71. (2026-12-24, textures filtered
+  // per supersample, samples 0.5 px apart: -0.7 %, 0.997, 0.13 ms, 0.55 ms and -2.2 %, 0.990,
+  // 0.32 ms, 1.41 ms.)
   for (const Case c : {Case{4.0, 200.0, 0.25e-3, 1.0e-3},
                        Case{0.0, 0.0, 0.5e-3, 2.0e-3}}) {
     SCOPED_TRACE("render px " + std::to_string(c.render_px) + ", min rate " +

@@ -132,8 +132,7 @@ int main(int argc, char** argv) {
                  "--supersampling, where there are no half-pixel images to warp)");
   app.add_option("--warp-sample-px", warp_sample_px,
                  "with --interpolation warp: a pixel's own image motion between two of its "
-                 "warped samples [px] (default 0.5; 0.25 gives closer timestamps and costs time, "
-                 "simulator/README.md)");
+                 "warped samples [px] (default 0.25, or 0.5 at an odd --supersampling)");
   app.add_option("--gt-features", gt_feature_rate,
                  "also write ground-truth feature tracks at this rate [Hz] (gt_features.csv)");
   app.add_option("--gt-pixel-noise", gt_pixel_noise, "pixel noise of those tracks [px]");
@@ -263,6 +262,7 @@ int main(int argc, char** argv) {
     meta["render.fine_resampling"] = opt.render.fine_resampling;
     // The draw order decides exact depth ties between parts (a few pixels in some views).
     meta["render.draw_order"] = std::string(render::toString(opt.render.draw_order));
+    meta["render.texture_footprint_px"] = opt.render.texture_footprint_px;
     if (interpolation == "warp") {
       meta["render.warp_render_px"] = warp_render_px;
       meta["render.warp_sample_px"] = warp_sample_px;
