@@ -298,10 +298,10 @@ Renderer::Renderer(std::shared_ptr<GlContext> context, const Scene& scene,
   for (size_t i = 0; i < grey_only.size(); ++i) grey_only[i] = grey_only[i] && !coloured[i];
   // RendererOptions::texture_footprint_px: one mip level per doubling of the footprint over the
   // supersample spacing 1 / k (only the supersampled passes draw at k; at k = 1 the bias is 0).
-  const float lod_bias = static_cast<float>(std::max(
-      0.0, options_.texture_footprint_px > 0.0
-               ? std::log2(options_.supersampling * options_.texture_footprint_px)
-               : 0.0));
+  const float lod_bias = static_cast<float>(
+      std::max(0.0, options_.texture_footprint_px > 0.0
+                        ? std::log2(options_.supersampling * options_.texture_footprint_px)
+                        : 0.0));
   for (size_t i = 0; i < scene.textures.size(); ++i) {
     cv::Mat img = scene.textures.image(static_cast<int>(i));
     if (!img.isContinuous()) img = img.clone();

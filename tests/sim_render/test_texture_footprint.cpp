@@ -38,7 +38,8 @@ TEST(TextureFootprint, ImagesConvergeInTheSupersamplingAndStayAtTwo) {
   Renderer a2(test::context(), scene, options(2, 0.0)), b2(test::context(), scene, options(2, 0.5));
   Renderer former4(test::context(), scene, options(4, 0.0)),
       former8(test::context(), scene, options(8, 0.0));
-  Renderer new4(test::context(), scene, options(4, 0.5)), new8(test::context(), scene, options(8, 0.5));
+  Renderer new4(test::context(), scene, options(4, 0.5)),
+      new8(test::context(), scene, options(8, 0.5));
   for (const SceneView& v : scene.views) {
     const RenderResult ra = a2.render(v.T_CtoW, cam), rb = b2.render(v.T_CtoW, cam);
     cv::Mat ne;
@@ -47,9 +48,11 @@ TEST(TextureFootprint, ImagesConvergeInTheSupersamplingAndStayAtTwo) {
     // k = 4 against k = 8, the former rule and the footprint rule.
     const double n = static_cast<double>(scene.views.size());
     before += meanLogDifference(former4.render(v.T_CtoW, cam).intensity,
-                                former8.render(v.T_CtoW, cam).intensity) / n;
+                                former8.render(v.T_CtoW, cam).intensity) /
+              n;
     after += meanLogDifference(new4.render(v.T_CtoW, cam).intensity,
-                               new8.render(v.T_CtoW, cam).intensity) / n;
+                               new8.render(v.T_CtoW, cam).intensity) /
+             n;
   }
   std::printf("mean |log I(k=4) - log I(k=8)|: former rule %.5f, half-pixel footprint %.5f\n",
               before, after);
