@@ -61,6 +61,19 @@ SimRun simulate(const fs::path& scene_yaml, const SimulationOptions& opt, uint64
 }
 }  // namespace
 
+namespace {
+// Both cameras' events and labels equal, bit for bit.
+void expectSameEvents(const SimRun& a, const SimRun& b) {
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_EQ(a.events[i].t, b.events[i].t);
+    EXPECT_EQ(a.events[i].x, b.events[i].x);
+    EXPECT_EQ(a.events[i].y, b.events[i].y);
+    EXPECT_EQ(a.events[i].p, b.events[i].p);
+    EXPECT_EQ(a.labels[i], b.labels[i]);
+  }
+}
+}  // namespace
+
 TEST(Simulation, StreamIsOrderedLabelledAndComplete) {
   const auto dir = test::scratchDir();
   SimulationOptions opt = fixture::shortRunOptions(0.3, 5);
@@ -113,14 +126,8 @@ TEST(Simulation, SameSeedIsBitIdenticalOtherSeedDiffers) {
   const SimRun a = simulate(scene, opt, 4), b = simulate(scene, opt, 4);
   opt.seed = 10;
   const SimRun c = simulate(scene, opt, 4);
-  for (int i = 0; i < 2; ++i) {
-    EXPECT_EQ(a.events[i].t, b.events[i].t);
-    EXPECT_EQ(a.events[i].x, b.events[i].x);
-    EXPECT_EQ(a.events[i].y, b.events[i].y);
-    EXPECT_EQ(a.events[i].p, b.events[i].p);
-    EXPECT_EQ(a.labels[i], b.labels[i]);
-    EXPECT_NE(a.events[i].t, c.events[i].t);
-  }
+  expectSameEvents(a, b);
+  for (int i = 0; i < 2; ++i) EXPECT_NE(a.events[i].t, c.events[i].t);
   ASSERT_EQ(a.imu.size(), b.imu.size());
   for (size_t k = 0; k < a.imu.size(); ++k) {
     EXPECT_EQ(a.imu[k].a, b.imu[k].a);
@@ -142,38 +149,34 @@ TEST(Simulation, ThreadCountDoesNotChangeTheStream) {
     const SimRun a = simulate(scene, opt, 2);
     opt.threads = 2;
     const SimRun b = simulate(scene, opt, 2);
-    for (int i = 0; i < 2; ++i) {
-      ASSERT_GT(a.events[i].size(), 500u);
-      EXPECT_EQ(a.events[i].t, b.events[i].t);
-      EXPECT_EQ(a.events[i].x, b.events[i].x);
-      EXPECT_EQ(a.events[i].y, b.events[i].y);
-      EXPECT_EQ(a.events[i].p, b.events[i].p);
-      EXPECT_EQ(a.labels[i], b.labels[i]);
-    }
+    for (int i = 0; i < 2; ++i) ASSERT_GT(a.events[i].size(), 500u);
+    expectSameEvents(a, b);
   }
 }
 
-// The warped samples' spacing (SimulationOptions::mc_sample_pixel_motion): 0 means
-// sampling.max_pixel_motion, bit for bit; a denser spacing samples each moving pixel's path more
-// often, so it changes the stream (and is validated).
-TEST(Simulation, WarpSampleSpacingDefaultsToTheSamplersAndChangesTheStream) {
+// The warped samples' spacing (SimulationOptions::mc_sample_pixel_motion): 0 means 0.25 px with
+// half-pixel images (an even supersampling) and sampling.max_pixel_motion without, bit for bit
+// the same as that value given explicitly; another spacing changes the stream; a negative one is
+// refused.
+TEST(Simulation, WarpSampleSpacingDefaultsAndChangesTheStream) {
   const auto dir = test::scratchDir();
   const fs::path scene = fixture::writeRoomScene(dir);
   SimulationOptions opt = fixture::shortRunOptions(0.05, 3);
   eventGeneratorPreset("default", &opt.events);
   opt.interpolation = Interpolation::kMotionCompensated;
+  opt.render.supersampling = 1;
   EXPECT_EQ(opt.warpSamplePixelMotion(), opt.sampling.max_pixel_motion);
+  opt.render.supersampling = 2;
+  ASSERT_TRUE(opt.usesHalfPixels());
+  EXPECT_EQ(opt.warpSamplePixelMotion(), 0.25);
   const SimRun automatic = simulate(scene, opt, 2);
-  opt.mc_sample_pixel_motion = opt.sampling.max_pixel_motion;
+  opt.mc_sample_pixel_motion = 0.25;
   const SimRun same = simulate(scene, opt, 2);
   opt.mc_sample_pixel_motion = 0.1;
   const SimRun dense = simulate(scene, opt, 2);
-  for (int i = 0; i < 2; ++i) {
-    ASSERT_GT(automatic.events[i].size(), 500u);
-    EXPECT_EQ(automatic.events[i].t, same.events[i].t);
-    EXPECT_EQ(automatic.events[i].x, same.events[i].x);
-    EXPECT_NE(automatic.events[i].t, dense.events[i].t);
-  }
+  for (int i = 0; i < 2; ++i) ASSERT_GT(automatic.events[i].size(), 500u);
+  expectSameEvents(automatic, same);
+  for (int i = 0; i < 2; ++i) EXPECT_NE(automatic.events[i].t, dense.events[i].t);
   opt.mc_sample_pixel_motion = -0.25;
   EXPECT_NE(opt.validate().find("mc_sample_pixel_motion"), std::string::npos);
 }
