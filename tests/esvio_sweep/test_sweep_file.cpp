@@ -2,6 +2,8 @@
 // variants and noise levels it resolves to, and the job graph it expands to.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <filesystem>
 #include <set>
 
@@ -217,4 +219,16 @@ TEST(SweepJobs, OneJobPerCombinationAndOneDatasetPerVariantGroup) {
             "sequence=room-handheld-t3-2s-rpg noise=noisy seed=1 variant=full");
   EXPECT_THROW(expandSweep(f.parse(sweepText("report: {trajectory: {sequence: nope}}\n"))),
                esvio::io::InputError);
+  // The warp's spacings reach esvio_sim's command line; a zero one is refused.
+  const SweepPlan w = expandSweep(f.parse(
+      sweepText("simulation: {interpolation: warp, warp_render_px: 6, warp_sample_px: 0.25}\n")));
+  const std::vector<std::string>& wa = w.datasets.at(0).args;
+  auto after = [&](const std::string& flag) {
+    const auto it = std::find(wa.begin(), wa.end(), flag);
+    return it == wa.end() || it + 1 == wa.end() ? std::string("(none)") : *(it + 1);
+  };
+  EXPECT_EQ(after("--warp-render-px"), "6");
+  EXPECT_EQ(after("--warp-sample-px"), "0.25");
+  EXPECT_NE(f.error(sweepText("simulation: {warp_sample_px: 0}\n")).find("simulation.warp_sample_px"),
+            std::string::npos);
 }

@@ -453,7 +453,7 @@ SweepSpec parseSweepText(const std::string& text, const std::string& file,
       const auto m = rd.map(
           top.at("simulation"), "simulation",
           {"interpolation", "supersampling", "max_render_rate", "min_render_rate",
-           "warp_render_px", "gt_rate"});
+           "warp_render_px", "warp_sample_px", "gt_rate"});
       SimulationSettings& sim = s.simulation;
       if (m.count("interpolation")) {
         sim.interpolation = rd.scalar(m.at("interpolation"), "simulation.interpolation");
@@ -470,6 +470,7 @@ SweepSpec parseSweepText(const std::string& text, const std::string& file,
            std::vector<std::pair<std::string, double*>>{{"max_render_rate", &sim.max_render_rate},
                                                         {"min_render_rate", &sim.min_render_rate},
                                                         {"warp_render_px", &sim.warp_render_px},
+                                                        {"warp_sample_px", &sim.warp_sample_px},
                                                         {"gt_rate", &sim.gt_rate}})
         if (m.count(key)) {
           *field = rd.number(m.at(key), "simulation." + key);

@@ -34,6 +34,7 @@
 //     max_render_rate: 5000          # Hz (default esvio_sim's)
 //     min_render_rate: 200           # Hz (default esvio_sim's for the interpolation)
 //     warp_render_px: 8              # px between renders with warp (default esvio_sim's)
+//     warp_sample_px: 0.25           # px between a pixel's warped samples (default esvio_sim's)
 //   run:                             # esvio_run options of every job
 //     features: events               # events | gt (gt needs gt_rate > 0 in simulation)
 //     init: auto                     # auto | groundtruth
@@ -111,6 +112,7 @@ struct SimulationSettings {
   double max_render_rate = 0.0;  ///< 0: esvio_sim's default
   double min_render_rate = 0.0;
   double warp_render_px = 0.0;  ///< 0: esvio_sim's default (--warp-render-px)
+  double warp_sample_px = 0.0;  ///< 0: esvio_sim's default (--warp-sample-px)
   double gt_rate = 0.0;  ///< > 0: --gt-features at this rate (for run.features gt)
 };
 
