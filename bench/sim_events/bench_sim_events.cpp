@@ -105,7 +105,8 @@ const SimCase kSimCases[] = {{"office", "vector", 0.1},
 
 // mode 0: today's path (linear, 0.5 px, supersampling 2, one thread); 1: the same with the
 // second thread (identical events); 2: motion-compensated interpolation with its defaults (renders
-// 4 px apart, at least 50 Hz, half-pixel images, fine resampling of distorted cameras),
+// 8 px apart, at least 100 Hz, warped samples 0.25 px apart, half-pixel images, fine resampling
+// of distorted cameras),
 // supersampling 2 with the renderer's separate depth pass (its default), two threads; 3: the
 // motion-compensated path before half-pixel images (2026-12-23: at least 200 Hz, output images
 // warped, former resampling); 4: mode 2 with sRGB8 textures (RendererOptions::textures, the

@@ -47,9 +47,10 @@ struct RendererOptions {
   /// raised (GL_TEXTURE_LOD_BIAS = max(0, log2(k texture_footprint_px)) at supersampling k) so
   /// that a texture is filtered for this footprint or for one supersample, whichever is larger.
   /// Then supersampling refines geometric edges and no longer changes how much texture detail an
-  /// output pixel sees: the images converge in k (ss4 against ss8 on the desk: events +1.0 %
-  /// instead of -2.6 %, median timestamp difference 0.11 instead of 0.22 ms; simulator/README.md,
-  /// "Images that converge in the supersampling"). At k = 1 and 2 the bias is 0 (the images are
+  /// output pixel sees: the images converge in k (the dense reference, k = 4, against k = 8 on a
+  /// 120 x 90 rpg rig in the desk, seed 4: events +1.2 % instead of -2.6 %, median timestamp
+  /// difference 0.11 instead of 0.22 ms; simulator/README.md, "Images that converge in the
+  /// supersampling"). At k = 1 and 2 the bias is 0 (the images are
   /// those of the rule before, bit for bit). 0 = each supersample's own spacing (the only rule
   /// before 2026-12-25; with it a reference at k = 4 saw finer texture than a run at k = 2).
   double texture_footprint_px = 0.5;

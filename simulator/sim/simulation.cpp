@@ -264,6 +264,11 @@ float Simulation::displacementField(int i, double tau_from, double tau_to, const
   return std::sqrt(best);
 }
 
+int Simulation::maxWarpSamples() const {
+  const double n = 2.0 * std::ceil(opt_.warpRenderPixelMotion() / opt_.warpSamplePixelMotion());
+  return static_cast<int>(std::clamp(n, static_cast<double>(kMinMaxWarpSamples), 4096.0));
+}
+
 double Simulation::intervalEnd(double t_from, const std::array<render::RenderResult, 2>& last,
                                double log_rate) const {
   const double dt = sampler_.nextInterval(log_rate, maxPixelSpeed(t_from, last));
@@ -314,7 +319,7 @@ bool Simulation::next(SimPacket* packet) {
       const bool half = !r[i].intensity_half.empty() && !log_half_last_[i].empty();
       if (half) EventGenerator::logImage(r[i].intensity_half, opt_.events.log_eps, &H1);
       gen_[i]->stepWarped(log_last_[i], d0, L1, d1, r[i].intensity, opt_.warpSamplePixelMotion(),
-                          kMaxWarpSamples, t1 - td, &packet->events[i],
+                          maxWarpSamples(), t1 - td, &packet->events[i],
                           half ? &log_half_last_[i] : nullptr, half ? &H1 : nullptr);
       log_last_[i] = L1;
       log_half_last_[i] = H1;

@@ -83,8 +83,9 @@ struct SimulationOptions {
   std::string validate() const;
   /// kMotionCompensated with warp_half_pixel and an even supersampling.
   bool usesHalfPixels() const {
+    // The renderer makes half-pixel images of a distorted camera only with fine resampling.
     return interpolation == Interpolation::kMotionCompensated && warp_half_pixel &&
-           render.supersampling % 2 == 0;
+           render.supersampling % 2 == 0 && render.fine_resampling;
   }
   /// mc_render_pixel_motion, mc_min_rate_hz and mc_sample_pixel_motion with 0 resolved.
   double warpRenderPixelMotion() const {
@@ -153,9 +154,11 @@ class Simulation {
   /// Normalised undistorted coordinates (x, y) of every kFlowStride-th pixel of each camera, for
   /// the motion-field bound; NaN where undistortion fails.
   static constexpr int kFlowStride = 4;
-  /// Cap on warped samples per pixel and render interval (a pixel moving 32 px at 0.5 px spacing
-  /// when the sampler's prediction undershoots).
-  static constexpr int kMaxWarpSamples = 64;
+  /// Cap on warped samples per pixel and render interval: at least 64, and twice the samples of
+  /// a pixel moving the renders' full spacing (8 px at 0.25 px: 64), so that a pixel may move
+  /// twice as far as the sampler predicted before its samples thin out.
+  static constexpr int kMinMaxWarpSamples = 64;
+  int maxWarpSamples() const;
   std::array<cv::Mat, 2> grid_xy_;
   /// Full resolution (kMotionCompensated): normalised coordinates (CV_32FC2) and the Jacobian
   /// d(pixel)/d(normalised) (CV_32FC4, row-major 2x2) of every pixel; NaN where undistortion fails.

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include "simulator/render/renderer.h"
@@ -34,17 +35,22 @@ TEST(TextureFootprint, ImagesConvergeInTheSupersamplingAndStayAtTwo) {
   };
   EXPECT_NE(options(2, -1.0).validate().find("texture_footprint_px"), std::string::npos);
   double before = 0.0, after = 0.0;
-  // k = 2: no bias, the same images (k = 1 has none either: log2(0.5) < 0).
+  // k = 2: no bias, the same images (k = 1 has none either: log2(0.5) < 0, clamped to 0).
   Renderer a2(test::context(), scene, options(2, 0.0)), b2(test::context(), scene, options(2, 0.5));
   Renderer former4(test::context(), scene, options(4, 0.0)),
       former8(test::context(), scene, options(8, 0.0));
   Renderer new4(test::context(), scene, options(4, 0.5)),
       new8(test::context(), scene, options(8, 0.5));
+  // k = 3: the bias is log2(1.5) > 0, so the images must change (the option is applied).
+  Renderer a3(test::context(), scene, options(3, 0.0)), b3(test::context(), scene, options(3, 0.5));
   for (const SceneView& v : scene.views) {
     const RenderResult ra = a2.render(v.T_CtoW, cam), rb = b2.render(v.T_CtoW, cam);
     cv::Mat ne;
     cv::compare(ra.intensity, rb.intensity, ne, cv::CMP_NE);
     EXPECT_EQ(cv::countNonZero(ne), 0) << v.name;
+    cv::compare(a3.render(v.T_CtoW, cam).intensity, b3.render(v.T_CtoW, cam).intensity, ne,
+                cv::CMP_NE);
+    EXPECT_GT(cv::countNonZero(ne), static_cast<int>(ra.intensity.total() / 10)) << v.name;
     // k = 4 against k = 8, the former rule and the footprint rule.
     const double n = static_cast<double>(scene.views.size());
     before += meanLogDifference(former4.render(v.T_CtoW, cam).intensity,

@@ -32,7 +32,7 @@ TEST(SimFidelity, MotionCompensatedEventsMatchDenseReference) {
   // -1.2 %, 0.995, 0.25 ms, 0.96 ms, 6 renders; the reference 71. (2026-12-24, textures filtered
   // per supersample, samples 0.5 px apart: -0.7 %, 0.997, 0.13 ms, 0.55 ms and -2.2 %, 0.990,
   // 0.32 ms, 1.41 ms.)
-  for (const Case c : {Case{4.0, 200.0, 0.25e-3, 1.0e-3},
+  for (const Case c : {Case{4.0, 200.0, 0.2e-3, 1.0e-3},
                        Case{0.0, 0.0, 0.5e-3, 2.0e-3}}) {
     SCOPED_TRACE("render px " + std::to_string(c.render_px) + ", min rate " +
                  std::to_string(c.min_rate_hz));

@@ -83,7 +83,8 @@ int main(int argc, char** argv) {
   app.add_option("--sample-px", sample_px,
                  "fast run: image motion between log-intensity samples [px] (linear: renders; "
                  "default linear " +
-                     io::formatDouble(defaults.sampling.max_pixel_motion) + ", warp the same)");
+                     io::formatDouble(defaults.sampling.max_pixel_motion) +
+                     "; warp 0.25 with half-pixel images, else the linear value)");
   double min_rate = 0.0;  // 0: the mode's default
   app.add_option("--min-rate", min_rate,
                  "fast run: renders per second at least (default: linear " +
