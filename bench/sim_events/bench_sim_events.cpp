@@ -136,16 +136,14 @@ void simulateCase(benchmark::State& state, int mode) {
     opt.mc_render_pixel_motion = current ? 0.0 : 4.0;  // 0: the default (8 px with half pixels)
     opt.mc_min_rate_hz = current ? 0.0 : 200.0;
   }
-  if (mode == 7) {
-    opt.mc_sample_pixel_motion = 0.5;
-    opt.render.texture_footprint_px = 0.0;
-  }
+  if (mode == 7) opt.mc_sample_pixel_motion = 0.5;  // and baselineOptions' texture rule
   if (mode == 8) opt.mc_min_rate_hz = 50.0;
   if (mode == 2 || mode >= 5)
     opt.render.textures = render::RendererOptions{}.textures;  // baselineOptions: sRGB8
   if (mode == 5) opt.events.warp_sample_bounds = false;
   if (mode >= 2 && mode != 6) opt.render.draw_order = render::RendererOptions{}.draw_order;
-  // baselineOptions filters textures per supersample; at supersampling 2 that is the same.
+  // baselineOptions filters textures per supersample (mode 7 keeps that); at supersampling 2 the
+  // images are the same.
   if (mode >= 2 && mode != 7)
     opt.render.texture_footprint_px = render::RendererOptions{}.texture_footprint_px;
   opt.duration = c.duration;

@@ -50,9 +50,9 @@ struct RendererOptions {
   /// output pixel sees: the images converge in k (the dense reference, k = 4, against k = 8 on a
   /// 120 x 90 rpg rig in the desk, seed 4: events +1.2 % instead of -2.6 %, median timestamp
   /// difference 0.11 instead of 0.22 ms; simulator/README.md, "Images that converge in the
-  /// supersampling"). At k = 1 and 2 the bias is 0 (the images are
-  /// those of the rule before, bit for bit). 0 = each supersample's own spacing (the only rule
-  /// before 2026-12-25; with it a reference at k = 4 saw finer texture than a run at k = 2).
+  /// supersampling"). At k = 1 and 2 the bias is 0 (the images are those of the rule before, bit
+  /// for bit). 0 = each supersample's own spacing (the only rule before 2026-12-25; with it a
+  /// reference at k = 4 saw finer texture than a run at k = 2).
   double texture_footprint_px = 0.5;
   /// Skip the mesh parts whose bounding sphere lies outside the view pyramid. The image does not
   /// change (a part outside the pyramid has no fragment in it; tested bit for bit); scenes of

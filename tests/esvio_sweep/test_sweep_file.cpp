@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-
 #include <filesystem>
 #include <set>
 
@@ -50,6 +49,12 @@ struct Fixture {
     return "(no error)";
   }
 };
+
+// The argument after `flag` on a dataset's esvio_sim command line, "(none)" without one.
+std::string argAfter(const DatasetNode& d, const std::string& flag) {
+  const auto it = std::find(d.args.begin(), d.args.end(), flag);
+  return it == d.args.end() || it + 1 == d.args.end() ? std::string("(none)") : *(it + 1);
+}
 
 }  // namespace
 
@@ -204,11 +209,7 @@ TEST(SweepJobs, OneJobPerCombinationAndOneDatasetPerVariantGroup) {
   // The dataset recipe: the motion is the trajectory seed's, the noise the level's and the seed
   // the job's.
   const DatasetNode& d = p.datasets[3];
-  const auto arg = [&](const std::string& flag) {
-    for (std::size_t i = 0; i + 1 < d.args.size(); ++i)
-      if (d.args[i] == flag) return d.args[i + 1];
-    return std::string("(none)");
-  };
+  const auto arg = [&](const std::string& flag) { return argAfter(d, flag); };
   EXPECT_EQ(arg("--trajectory-seed"), "3");
   EXPECT_EQ(arg("--seed"), "2");
   EXPECT_EQ(arg("--noise"), "default");
@@ -222,13 +223,8 @@ TEST(SweepJobs, OneJobPerCombinationAndOneDatasetPerVariantGroup) {
   // The warp's spacings reach esvio_sim's command line; a zero one is refused.
   const SweepPlan w = expandSweep(f.parse(
       sweepText("simulation: {interpolation: warp, warp_render_px: 6, warp_sample_px: 0.25}\n")));
-  const std::vector<std::string>& wa = w.datasets.at(0).args;
-  auto after = [&](const std::string& flag) {
-    const auto it = std::find(wa.begin(), wa.end(), flag);
-    return it == wa.end() || it + 1 == wa.end() ? std::string("(none)") : *(it + 1);
-  };
-  EXPECT_EQ(after("--warp-render-px"), "6");
-  EXPECT_EQ(after("--warp-sample-px"), "0.25");
+  EXPECT_EQ(argAfter(w.datasets.at(0), "--warp-render-px"), "6");
+  EXPECT_EQ(argAfter(w.datasets.at(0), "--warp-sample-px"), "0.25");
   EXPECT_NE(f.error(sweepText("simulation: {warp_sample_px: 0}\n")).find("simulation.warp_sample_px"),
             std::string::npos);
 }

@@ -125,12 +125,9 @@ int main(int argc, char** argv) {
         opt.mc_min_rate_hz = min_rate;
     }
     opt.warp_half_pixel = !no_half_pixel;
-    if (sample_px != 0.0) {
-      if (opt.interpolation == sim::Interpolation::kLinear)
-        opt.sampling.max_pixel_motion = sample_px;
-      else
-        opt.mc_sample_pixel_motion = sample_px;
-    }
+    if (sample_px != 0.0)
+      (opt.interpolation == sim::Interpolation::kLinear ? opt.sampling.max_pixel_motion
+                                                        : opt.mc_sample_pixel_motion) = sample_px;
     const render::Scene scene = render::Scene::load(scene_file);
     const sim::Se3Spline traj =
         sim::makeTrajectory(traj_spec, sim::motionRegionOf(scene), opt.rig, skip + duration, seed);
