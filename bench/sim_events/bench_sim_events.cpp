@@ -5,7 +5,7 @@
 //  BM_SimulateBaseline / BM_SimulateLinear2Threads / BM_SimulateWarp /
 //  BM_SimulateWarpBeforeHalfPixels / BM_SimulateWarpSrgbTextures /
 //  BM_SimulateWarpEverySample / BM_SimulateWarpSceneOrder / BM_SimulateWarpSparseSamples /
-//  BM_SimulateWarpFloor50Hz :
+//  BM_SimulateWarpFloor100Hz :
 //                          the whole stream (stereo
 //                          render + events + noise + IMU), office / vector (VGA) and desk / rpg
 //                          (240 x 180), today's path, its two-thread form, the motion-compensated
@@ -105,7 +105,7 @@ const SimCase kSimCases[] = {{"office", "vector", 0.1},
 
 // mode 0: today's path (linear, 0.5 px, supersampling 2, one thread); 1: the same with the
 // second thread (identical events); 2: motion-compensated interpolation with its defaults (renders
-// 8 px apart, at least 100 Hz, warped samples 0.25 px apart, half-pixel images, fine resampling
+// 8 px apart, at least 50 Hz, warped samples 0.25 px apart, half-pixel images, fine resampling
 // of distorted cameras),
 // supersampling 2 with the renderer's separate depth pass (its default), two threads; 3: the
 // motion-compensated path before half-pixel images (2026-12-23: at least 200 Hz, output images
@@ -114,9 +114,11 @@ const SimCase kSimCases[] = {{"office", "vector", 0.1},
 // (EventGeneratorOptions::warp_sample_bounds off, the path before 2026-12-24 (night)); 6: mode 2
 // drawing the parts in the scene's order (RendererOptions::DrawOrder::kAsLoaded, the order before
 // 2026-12-25); 7: mode 2 with a pixel's warped samples 0.5 px apart (the spacing before
-// 2026-12-25; 0.25 px now) and textures filtered per supersample (the rule before 2026-12-25;
-// the same images at supersampling 2); 8: mode 2 with at least 50 renders per second instead of
-// 100 (simulator/README.md: a cost / accuracy choice). Modes 2-5, 7 and 8 draw front to back.
+// 2026-12-25; 0.25 px now), textures filtered per supersample (the rule before 2026-12-25)
+// and at least 100 renders per second: the defaults at the start of 2026-12-25; 8: mode 2 with
+// at least 100 renders per second and textures filtered for half an output pixel (the defaults
+// until later on 2026-12-25; now 50 Hz and 0.75 px: simulator/README.md, "A render floor of
+// 50 Hz"). Modes 2-5, 7 and 8 draw front to back.
 void simulateCase(benchmark::State& state, int mode) {
   const SimCase& c = kSimCases[state.range(0)];
   const render::Scene scene =
@@ -137,15 +139,16 @@ void simulateCase(benchmark::State& state, int mode) {
     opt.mc_min_rate_hz = current ? 0.0 : 200.0;
   }
   if (mode == 7) opt.mc_sample_pixel_motion = 0.5;  // and baselineOptions' texture rule
-  if (mode == 8) opt.mc_min_rate_hz = 50.0;
+  if (mode == 7 || mode == 8) opt.mc_min_rate_hz = 100.0;
   if (mode == 2 || mode >= 5)
     opt.render.textures = render::RendererOptions{}.textures;  // baselineOptions: sRGB8
   if (mode == 5) opt.events.warp_sample_bounds = false;
   if (mode >= 2 && mode != 6) opt.render.draw_order = render::RendererOptions{}.draw_order;
-  // baselineOptions filters textures per supersample (mode 7 keeps that); at supersampling 2 the
-  // images are the same.
-  if (mode >= 2 && mode != 7)
-    opt.render.texture_footprint_px = render::RendererOptions{}.texture_footprint_px;
+  // baselineOptions filters textures per supersample, the rule of the paths before 2026-12-25
+  // (modes 3 and 7 keep it).
+  if (mode >= 2 && mode != 3 && mode != 7)
+    opt.render.texture_footprint_px =
+        mode == 8 ? 0.5 : render::RendererOptions{}.texture_footprint_px;
   opt.duration = c.duration;
   const sim::Se3Spline traj = sim::makeTrajectory("handheld", sim::motionRegionOf(scene), opt.rig,
                                                   c.duration <= 0.5 ? 1.0 : 1.0 + c.duration, 3);
@@ -186,8 +189,8 @@ void simulateCase(benchmark::State& state, int mode) {
                          " warp with sRGB8 textures, 2 threads",
                          " warp sampling every sample, 2 threads",
                          " warp drawing in the scene's order, 2 threads",
-                         " warp with 0.5 px samples (before 2026-12-25), 2 threads",
-                         " warp with a 50 Hz render floor, 2 threads"};
+                         " warp, 0.5 px samples, 100 Hz floor (start of 2026-12-25), 2 threads",
+                         " warp, 100 Hz floor, 0.5 px texture footprint (before), 2 threads"};
   state.SetLabel(std::string(c.scene) + " " + c.rig + names[mode]);
 }
 }  // namespace
@@ -200,7 +203,7 @@ static void BM_SimulateWarpSrgbTextures(benchmark::State& state) { simulateCase(
 static void BM_SimulateWarpEverySample(benchmark::State& state) { simulateCase(state, 5); }
 static void BM_SimulateWarpSceneOrder(benchmark::State& state) { simulateCase(state, 6); }
 static void BM_SimulateWarpSparseSamples(benchmark::State& state) { simulateCase(state, 7); }
-static void BM_SimulateWarpFloor50Hz(benchmark::State& state) { simulateCase(state, 8); }
+static void BM_SimulateWarpFloor100Hz(benchmark::State& state) { simulateCase(state, 8); }
 BENCHMARK(BM_SimulateBaseline)
     ->DenseRange(0, 1)
     ->Unit(benchmark::kSecond)
@@ -241,7 +244,7 @@ BENCHMARK(BM_SimulateWarpSparseSamples)
     ->Unit(benchmark::kSecond)
     ->Iterations(1)
     ->UseRealTime();
-BENCHMARK(BM_SimulateWarpFloor50Hz)
+BENCHMARK(BM_SimulateWarpFloor100Hz)
     ->DenseRange(0, 3)
     ->Unit(benchmark::kSecond)
     ->Iterations(1)

@@ -48,12 +48,19 @@ struct RendererOptions {
   /// that a texture is filtered for this footprint or for one supersample, whichever is larger.
   /// Then supersampling refines geometric edges and no longer changes how much texture detail an
   /// output pixel sees: the images converge in k (the dense reference, k = 4, against k = 8 on a
-  /// 120 x 90 rpg rig in the desk, seed 4: events +1.2 % instead of -2.6 %, median timestamp
-  /// difference 0.11 instead of 0.22 ms; simulator/README.md, "Images that converge in the
-  /// supersampling"). At k = 1 and 2 the bias is 0 (the images are those of the rule before, bit
-  /// for bit). 0 = each supersample's own spacing (the only rule before 2026-12-25; with it a
-  /// reference at k = 4 saw finer texture than a run at k = 2).
-  double texture_footprint_px = 0.5;
+  /// 120 x 90 rpg rig in the desk, seed 4, footprint 0.5: events +1.2 % instead of -2.6 %, median
+  /// timestamp difference 0.11 instead of 0.22 ms; simulator/README.md, "Images that converge in
+  /// the supersampling").
+  /// Default 0.75 (since later on 2026-12-25; 0.5 before): at supersampling 2 the bias is then
+  /// log2(1.5) = 0.58 levels, so the supersamples no longer read textures at their own Nyquist
+  /// rate, where trilinear filtering aliases and a render stops being a warp of its neighbour.
+  /// That lets the motion-compensated events take renders 20 ms apart on slow motions
+  /// (SimulationOptions::warpMinRateHz; chosen on the desk / rpg seed 1, the smallest footprint
+  /// of 0.5 / 0.75 / 1.0 whose median timestamp error stays within 0.2 ms at a 50 Hz floor:
+  /// 0.205 / 0.168 / 0.148 ms). It costs texture detail: 4-5 % fewer events on the desk, 12 % on
+  /// the office (VGA). At k = 1 the bias is 0 (log2(0.75) < 0): those images are unchanged.
+  /// 0 = each supersample's own spacing (the only rule before 2026-12-25).
+  double texture_footprint_px = 0.75;
   /// Skip the mesh parts whose bounding sphere lies outside the view pyramid. The image does not
   /// change (a part outside the pyramid has no fragment in it; tested bit for bit); scenes of
   /// many small meshes render faster (bench_render, BM_RenderManyMeshes).

@@ -55,7 +55,9 @@ struct SimulationOptions {
   /// reference than those of renders 4 px apart without).
   double mc_render_pixel_motion = 0.0;
   /// kMotionCompensated: renders per second at least (sampling.min_rate_hz is the linear mode's).
-  /// 0 = automatic: 100 Hz with half-pixel images, else 200 Hz.
+  /// 0 = automatic: 50 Hz with half-pixel images (100 Hz until later on 2026-12-25, when the
+  /// textures' footprint became 0.75 px: render::RendererOptions::texture_footprint_px;
+  /// simulator/README.md, "A render floor of 50 Hz"), else 200 Hz.
   double mc_min_rate_hz = 0.0;
   /// kMotionCompensated: image motion [px] of a pixel between two of its warped samples
   /// (EventGenerator::stepWarped's sample_px). 0 = automatic: 0.25 px with half-pixel images
@@ -92,7 +94,7 @@ struct SimulationOptions {
     return mc_render_pixel_motion > 0.0 ? mc_render_pixel_motion : usesHalfPixels() ? 8.0 : 4.0;
   }
   double warpMinRateHz() const {
-    return mc_min_rate_hz > 0.0 ? mc_min_rate_hz : usesHalfPixels() ? 100.0 : 200.0;
+    return mc_min_rate_hz > 0.0 ? mc_min_rate_hz : usesHalfPixels() ? 50.0 : 200.0;
   }
   double warpSamplePixelMotion() const {
     return mc_sample_pixel_motion > 0.0 ? mc_sample_pixel_motion

@@ -89,7 +89,12 @@ int main(int argc, char** argv) {
   app.add_option("--min-rate", min_rate,
                  "fast run: renders per second at least (default: linear " +
                      io::formatDouble(defaults.sampling.min_rate_hz) +
-                     ", warp 100 with half-pixel images, else 200)");
+                     ", warp 50 with half-pixel images, else 200)");
+  double footprint = render::RendererOptions{}.texture_footprint_px;
+  app.add_option("--texture-footprint", footprint,
+                 "both runs: image-space footprint [output px] textures are filtered for "
+                 "(RendererOptions::texture_footprint_px)")
+      ->capture_default_str();
   bool no_half_pixel = false;
   app.add_flag("--no-half-pixel", no_half_pixel,
                "fast run, warp: warp the output images, not the renders' half-pixel images");
@@ -111,6 +116,7 @@ int main(int argc, char** argv) {
     opt.duration = duration;
     opt.seed = seed;
     opt.render.supersampling = supersampling;
+    opt.render.texture_footprint_px = footprint;
     if (interpolation == "linear")
       opt.interpolation = sim::Interpolation::kLinear;
     else if (interpolation == "warp")

@@ -118,7 +118,7 @@ int main(int argc, char** argv) {
     char help[160];
     std::snprintf(help, sizeof(help),
                   "renders per second at least (default: %g with --interpolation linear; with "
-                  "warp 100, or 200 at an odd --supersampling)",
+                  "warp 50, or 200 at an odd --supersampling)",
                   d.sampling.min_rate_hz);
     app.add_option("--min-render-rate", min_render_rate, help);
   }
