@@ -142,10 +142,12 @@ void EventGenerator::emitPending(double t_end, core::EventArray* out) {
 }
 
 void EventGenerator::logImage(const cv::Mat& intensity, double log_eps, cv::Mat* L) {
-  cv::Mat tmp;
-  cv::max(intensity, 0.0, tmp);
-  tmp += log_eps;
-  cv::log(tmp, *L);
+  // In place in *L (reused by the caller from call to call; never the input).
+  if (L->data != nullptr && L->data == intensity.data)
+    throw std::invalid_argument("EventGenerator::logImage: output aliases the input");
+  cv::max(intensity, 0.0, *L);
+  *L += log_eps;
+  cv::log(*L, *L);
 }
 
 namespace {
@@ -367,9 +369,10 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
   // at (2x - 1 or 2x, 2y - 1 or 2y), each clamped to >= 0: the same values, as a min / max of
   // four entries of blockRanges' images (before 2026-12-24 (night): a 3 x 3 erode / dilate of the
   // half-pixel image).
-  auto blockRange = [&](int which, bool max) {
+  auto blockRange = [&](int which, bool max) -> const cv::Mat& {
     const cv::Mat& B = max ? block_hi_[which] : block_lo_[which];
-    cv::Mat out(height_, width_, CV_32FC1);
+    cv::Mat& out = pixel_range_[2 * which + (max ? 1 : 0)];
+    out.create(height_, width_, CV_32FC1);
     for (int y = 0; y < height_; ++y) {
       const float* r0 = B.ptr<float>(std::max(2 * y - 1, 0));
       const float* r1 = B.ptr<float>(2 * y);
@@ -382,7 +385,8 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
     }
     return out;
   };
-  cv::Mat lo0, hi0, lo1, hi1;
+  cv::Mat &lo0 = window_range_[0], &hi0 = window_range_[1], &lo1 = window_range_[2],
+          &hi1 = window_range_[3];
   if (can_skip) {
     cv::erode(half ? blockRange(0, false) : L0m, lo0, window, cv::Point(-1, -1), 1,
               cv::BORDER_REPLICATE);

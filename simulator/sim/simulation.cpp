@@ -308,21 +308,29 @@ bool Simulation::next(SimPacket* packet) {
   auto events = [&](int i) {
     packet->events[i].clear();
     if (opt_.interpolation == Interpolation::kMotionCompensated) {
-      cv::Mat L1, d0, d1;
+      // The interval's images go to buffers kept per camera (warp_buffers_): at VGA they are
+      // megabytes each, and fresh ones every interval cost page faults (about 7 % of a run).
+      // L1 / H1 then swap with log_last_ / log_half_last_, whose old images are not needed after
+      // this interval. Only this camera's worker touches them.
+      WarpBuffers& b = warp_buffers_[i];
+      cv::Mat& L1 = b.L1;
       EventGenerator::logImage(r[i].intensity, opt_.events.log_eps, &L1);
       // d0: where what pixel x shows at t_ is at t1, minus x; d1: x minus where what it shows at
       // t1 was at t_ (the negated field of the render at t1 mapped back to t_).
-      displacementField(i, t_, t1, last_[i].depth, &d0);
-      displacementField(i, t1, t_, r[i].depth, &d1);
-      d1 = -d1;
-      cv::Mat H1;
+      displacementField(i, t_, t1, last_[i].depth, &b.d0);
+      displacementField(i, t1, t_, r[i].depth, &b.d1);
+      b.d1 *= -1.0;  // exact, in place
       const bool half = !r[i].intensity_half.empty() && !log_half_last_[i].empty();
-      if (half) EventGenerator::logImage(r[i].intensity_half, opt_.events.log_eps, &H1);
-      gen_[i]->stepWarped(log_last_[i], d0, L1, d1, r[i].intensity, opt_.warpSamplePixelMotion(),
-                          maxWarpSamples(), t1 - td, &packet->events[i],
-                          half ? &log_half_last_[i] : nullptr, half ? &H1 : nullptr);
-      log_last_[i] = L1;
-      log_half_last_[i] = H1;
+      if (half)
+        EventGenerator::logImage(r[i].intensity_half, opt_.events.log_eps, &b.H1);
+      else
+        b.H1.release();
+      gen_[i]->stepWarped(log_last_[i], b.d0, L1, b.d1, r[i].intensity,
+                          opt_.warpSamplePixelMotion(), maxWarpSamples(), t1 - td,
+                          &packet->events[i], half ? &log_half_last_[i] : nullptr,
+                          half ? &b.H1 : nullptr);
+      std::swap(log_last_[i], L1);
+      std::swap(log_half_last_[i], b.H1);
     } else {
       const cv::Mat L_before = gen_[i]->logIntensity().clone();
       gen_[i]->step(r[i].intensity, t1 - td, &packet->events[i]);

@@ -167,6 +167,12 @@ class Simulation {
   std::array<cv::Mat, 2> xn_, J_;
   std::array<cv::Mat, 2> log_last_;  ///< log intensity of last_ (CV_32FC1, kMotionCompensated)
   std::array<cv::Mat, 2> log_half_last_;  ///< log of last_'s intensity_half (may be empty)
+  /// Per camera, kMotionCompensated: the interval's log images and displacement fields, reused
+  /// from interval to interval (Simulation::next).
+  struct WarpBuffers {
+    cv::Mat L1, H1, d0, d1;
+  };
+  std::array<WarpBuffers, 2> warp_buffers_;
 
   SimulationOptions opt_;
   Se3Spline traj_;
