@@ -2,10 +2,13 @@
 //  BM_EventGeneratorStep : one VGA log-intensity update + crossings (pixel updates/s, events/s),
 //                          on a drifting grating (a dense, realistic event load).
 //  BM_NoiseInjector      : noise of the "default"/"noisy" presets for a 1 ms interval at VGA.
+//  BM_StepWarped         : one motion-compensated interval at VGA (EventGenerator::stepWarped
+//                          with half-pixel images), a smooth random texture moving 6.7 px, with
+//                          and without the exact sample bounds (samples/s, events/s).
 //  BM_SimulateBaseline / BM_SimulateLinear2Threads / BM_SimulateWarp /
 //  BM_SimulateWarpBeforeHalfPixels / BM_SimulateWarpSrgbTextures /
 //  BM_SimulateWarpEverySample / BM_SimulateWarpSceneOrder / BM_SimulateWarpSparseSamples /
-//  BM_SimulateWarpFloor100Hz :
+//  BM_SimulateWarpFloor100Hz / BM_SimulateWarp8px :
 //                          the whole stream (stereo
 //                          render + events + noise + IMU), office / vector (VGA) and desk / rpg
 //                          (240 x 180), today's path, its two-thread form, the motion-compensated
@@ -14,6 +17,8 @@
 //                          counter "rtf" = simulated seconds per wall second.
 // The generator step on a static image is the baseline of the first family (same binary).
 #include <benchmark/benchmark.h>
+
+#include <opencv2/imgproc.hpp>
 
 #include <cmath>
 #include <memory>
@@ -80,6 +85,67 @@ static void BM_NoiseInjector(benchmark::State& state) {
 }
 BENCHMARK(BM_NoiseInjector)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
+namespace {
+// A smooth random texture (Gaussian-filtered uniform noise, sigma 1.5 px at output resolution),
+// intensity in [0.1, 0.9], evaluated on a grid of spacing `step` output px offset by (ox, oy):
+// step 1 gives an output image, step 0.5 a half-pixel image (2 h - 1) x (2 w - 1).
+struct SmoothTexture {
+  cv::Mat fine;  // at 1/4 px, with a margin of 64 px
+  static constexpr int kSub = 4, kMargin = 64;
+  SmoothTexture(int w, int h) {
+    cv::Mat noise((h + 2 * kMargin) * kSub, (w + 2 * kMargin) * kSub, CV_32FC1);
+    cv::RNG rng(7);
+    rng.fill(noise, cv::RNG::UNIFORM, 0.0, 1.0);
+    cv::GaussianBlur(noise, fine, cv::Size(0, 0), 2.5 * kSub);
+    cv::normalize(fine, fine, 0.3, 0.7, cv::NORM_MINMAX);
+  }
+  cv::Mat sample(int cols, int rows, double step, double ox, double oy) const {
+    cv::Mat out(rows, cols, CV_32FC1);
+    for (int j = 0; j < rows; ++j)
+      for (int i = 0; i < cols; ++i) {
+        const int u = static_cast<int>(std::lround((i * step + ox + kMargin) * kSub));
+        const int v = static_cast<int>(std::lround((j * step + oy + kMargin) * kSub));
+        out.at<float>(j, i) = fine.at<float>(v, u);
+      }
+    return out;
+  }
+};
+}  // namespace
+
+static void BM_StepWarped(benchmark::State& state) {
+  const int w = 640, h = 480;
+  const float dx = 6.0f, dy = 3.0f;  // image motion per interval [px]
+  const SmoothTexture tex(w, h);
+  sim::EventGeneratorOptions opt;
+  sim::eventGeneratorPreset("default", &opt);
+  opt.warp_sample_bounds = state.range(0) != 0;
+  cv::Mat I[2], Ih[2], L[2], H[2];
+  for (int k = 0; k < 2; ++k) {
+    I[k] = tex.sample(w, h, 1.0, -k * dx, -k * dy);  // the texture moves by (dx, dy)
+    Ih[k] = tex.sample(2 * w - 1, 2 * h - 1, 0.5, -k * dx, -k * dy);
+    sim::EventGenerator::logImage(I[k], opt.log_eps, &L[k]);
+    sim::EventGenerator::logImage(Ih[k], opt.log_eps, &H[k]);
+  }
+  const cv::Mat d(h, w, CV_32FC2, cv::Scalar(dx, dy));  // d0 = d1 for a translation
+  size_t events = 0;
+  uint64_t samples = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    sim::EventGenerator gen(w, h, opt);
+    gen.reset(I[0], 0.0);
+    core::EventArray out;
+    state.ResumeTiming();
+    gen.stepWarped(L[0], d, L[1], d, I[1], 0.25, 64, 0.01, &out, &H[0], &H[1]);
+    events += out.size();
+    samples += gen.warpStats().samples;
+    benchmark::DoNotOptimize(out.t.data());
+  }
+  state.counters["samples/s"] = benchmark::Counter(double(samples), benchmark::Counter::kIsRate);
+  state.counters["events/s"] = benchmark::Counter(double(events), benchmark::Counter::kIsRate);
+  state.SetLabel(state.range(0) != 0 ? "exact sample bounds" : "every sample (baseline)");
+}
+BENCHMARK(BM_StepWarped)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
 // The whole stream of one scene / rig / handheld motion with the "default" noise, today's code
 // path (sim::baselineOptions: linear interpolation, renders every 0.5 px, supersampling 2) against
 // the two-thread and motion-compensated variants, same process, same trajectory segment. Setup
@@ -105,7 +171,7 @@ const SimCase kSimCases[] = {{"office", "vector", 0.1},
 
 // mode 0: today's path (linear, 0.5 px, supersampling 2, one thread); 1: the same with the
 // second thread (identical events); 2: motion-compensated interpolation with its defaults (renders
-// 8 px apart, at least 50 Hz, warped samples 0.25 px apart, half-pixel images, fine resampling
+// 12 px apart, at least 50 Hz, warped samples 0.25 px apart, half-pixel images, fine resampling
 // of distorted cameras),
 // supersampling 2 with the renderer's separate depth pass (its default), two threads; 3: the
 // motion-compensated path before half-pixel images (2026-12-23: at least 200 Hz, output images
@@ -115,10 +181,11 @@ const SimCase kSimCases[] = {{"office", "vector", 0.1},
 // drawing the parts in the scene's order (RendererOptions::DrawOrder::kAsLoaded, the order before
 // 2026-12-25); 7: mode 2 with a pixel's warped samples 0.5 px apart (the spacing before
 // 2026-12-25; 0.25 px now), textures filtered per supersample (the rule before 2026-12-25)
-// and at least 100 renders per second: the defaults at the start of 2026-12-25; 8: mode 2 with
-// at least 100 renders per second and textures filtered for half an output pixel (the defaults
-// until later on 2026-12-25; now 50 Hz and 0.75 px: simulator/README.md, "A render floor of
-// 50 Hz"). Modes 2-5, 7 and 8 draw front to back.
+// and at least 100 renders per second, 8 px apart: the defaults at the start of 2026-12-25; 8:
+// mode 2 with renders 8 px apart and at least 100 per second, textures filtered for half an
+// output pixel (the defaults until later on 2026-12-25; then 50 Hz and 0.75 px:
+// simulator/README.md, "A render floor of 50 Hz"); 9: mode 2 with renders 8 px apart (the
+// spacing before 12 px, later on 2026-12-25). Modes 2-5 and 7-9 draw front to back.
 void simulateCase(benchmark::State& state, int mode) {
   const SimCase& c = kSimCases[state.range(0)];
   const render::Scene scene =
@@ -135,11 +202,12 @@ void simulateCase(benchmark::State& state, int mode) {
     opt.render.separate_depth_pass = true;
     opt.render.fine_resampling = current;
     opt.warp_half_pixel = current;
-    opt.mc_render_pixel_motion = current ? 0.0 : 4.0;  // 0: the default (8 px with half pixels)
+    opt.mc_render_pixel_motion = current ? 0.0 : 4.0;  // 0: the default (12 px with half pixels)
     opt.mc_min_rate_hz = current ? 0.0 : 200.0;
   }
   if (mode == 7) opt.mc_sample_pixel_motion = 0.5;  // and baselineOptions' texture rule
   if (mode == 7 || mode == 8) opt.mc_min_rate_hz = 100.0;
+  if (mode >= 7) opt.mc_render_pixel_motion = 8.0;
   if (mode == 2 || mode >= 5)
     opt.render.textures = render::RendererOptions{}.textures;  // baselineOptions: sRGB8
   if (mode == 5) opt.events.warp_sample_bounds = false;
@@ -190,7 +258,8 @@ void simulateCase(benchmark::State& state, int mode) {
                          " warp sampling every sample, 2 threads",
                          " warp drawing in the scene's order, 2 threads",
                          " warp, 0.5 px samples, 100 Hz floor (start of 2026-12-25), 2 threads",
-                         " warp, 100 Hz floor, 0.5 px texture footprint (before), 2 threads"};
+                         " warp, 8 px, 100 Hz floor, 0.5 px texture footprint (before), 2 threads",
+                         " warp, renders 8 px apart (before), 2 threads"};
   state.SetLabel(std::string(c.scene) + " " + c.rig + names[mode]);
 }
 }  // namespace
@@ -204,6 +273,7 @@ static void BM_SimulateWarpEverySample(benchmark::State& state) { simulateCase(s
 static void BM_SimulateWarpSceneOrder(benchmark::State& state) { simulateCase(state, 6); }
 static void BM_SimulateWarpSparseSamples(benchmark::State& state) { simulateCase(state, 7); }
 static void BM_SimulateWarpFloor100Hz(benchmark::State& state) { simulateCase(state, 8); }
+static void BM_SimulateWarp8px(benchmark::State& state) { simulateCase(state, 9); }
 BENCHMARK(BM_SimulateBaseline)
     ->DenseRange(0, 1)
     ->Unit(benchmark::kSecond)
@@ -245,6 +315,11 @@ BENCHMARK(BM_SimulateWarpSparseSamples)
     ->Iterations(1)
     ->UseRealTime();
 BENCHMARK(BM_SimulateWarpFloor100Hz)
+    ->DenseRange(0, 3)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime();
+BENCHMARK(BM_SimulateWarp8px)
     ->DenseRange(0, 3)
     ->Unit(benchmark::kSecond)
     ->Iterations(1)

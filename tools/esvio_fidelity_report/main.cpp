@@ -7,6 +7,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <vector>
 
 #include "estimator/io/text_parse.h"
 #include "simulator/sim/fidelity.h"
@@ -63,7 +64,9 @@ int main(int argc, char** argv) {
   int supersampling = 2;
   std::string interpolation = "warp";  // what is evaluated
   sim::SimulationOptions defaults;
-  double render_px = defaults.mc_render_pixel_motion, sample_px = 0.0;  // 0: the mode's default
+  // 0: the mode's default. Several values (a list) are run one after the other against the one
+  // reference, which is the run that costs.
+  std::vector<double> render_px{defaults.mc_render_pixel_motion}, sample_px{0.0};
   app.add_option("--scene", scene_file, "scene YAML")->required();
   app.add_option("--rig", rig_spec, "rig preset or calibration file")->capture_default_str();
   app.add_option("--trajectory", traj_spec, "handheld, driving, or a file")->capture_default_str();
@@ -78,13 +81,16 @@ int main(int argc, char** argv) {
   app.add_option("--interpolation", interpolation, "fast run: warp or linear")
       ->capture_default_str();
   app.add_option("--render-px", render_px,
-                 "fast run, warp: image motion between renders [px] (default 8 with half-pixel "
-                 "images, else 4)");
+                 "fast run, warp: image motion between renders [px] (default 12 with half-pixel "
+                 "images, else 4); a comma-separated list runs each against the same reference")
+      ->delimiter(',');
   app.add_option("--sample-px", sample_px,
                  "fast run: image motion between log-intensity samples [px] (linear: renders; "
                  "default linear " +
                      io::formatDouble(defaults.sampling.max_pixel_motion) +
-                     "; warp 0.25 with half-pixel images, else the linear value)");
+                     "; warp 0.25 with half-pixel images, else the linear value); a list as "
+                     "--render-px")
+      ->delimiter(',');
   double min_rate = 0.0;  // 0: the mode's default
   app.add_option("--min-rate", min_rate,
                  "fast run: renders per second at least (default: linear " +
@@ -123,7 +129,6 @@ int main(int argc, char** argv) {
       opt.interpolation = sim::Interpolation::kMotionCompensated;
     else
       throw std::invalid_argument("--interpolation: warp or linear");
-    opt.mc_render_pixel_motion = render_px;
     if (min_rate != 0.0) {
       if (opt.interpolation == sim::Interpolation::kLinear)
         opt.sampling.min_rate_hz = min_rate;
@@ -131,9 +136,6 @@ int main(int argc, char** argv) {
         opt.mc_min_rate_hz = min_rate;
     }
     opt.warp_half_pixel = !no_half_pixel;
-    if (sample_px != 0.0)
-      (opt.interpolation == sim::Interpolation::kLinear ? opt.sampling.max_pixel_motion
-                                                        : opt.mc_sample_pixel_motion) = sample_px;
     const render::Scene scene = render::Scene::load(scene_file);
     const sim::Se3Spline traj =
         sim::makeTrajectory(traj_spec, sim::motionRegionOf(scene), opt.rig, skip + duration, seed);
@@ -156,10 +158,25 @@ int main(int argc, char** argv) {
       q_ref = tools::trackRun(ref, opt.rig, scene, traj, fo);
       printTrackRow("reference", q_ref, nullptr);
     }
-    const sim::RunRecord fast = sim::runAndRecord(opt, scene, traj);
-    printRow(interpolation.c_str(), fast, &ref, opt.rig, duration);
-    if (track)
-      printTrackRow(interpolation.c_str(), tools::trackRun(fast, opt.rig, scene, traj, fo), &q_ref);
+    for (const double rp : render_px)
+      for (const double sp : sample_px) {
+        sim::SimulationOptions o = opt;
+        o.mc_render_pixel_motion = rp;
+        if (sp != 0.0)
+          (o.interpolation == sim::Interpolation::kLinear ? o.sampling.max_pixel_motion
+                                                          : o.mc_sample_pixel_motion) = sp;
+        if (const std::string e = o.validate(); !e.empty())
+          throw std::invalid_argument("--render-px / --sample-px: " + e);
+        if (render_px.size() > 1 || sample_px.size() > 1)
+          std::printf("render px %g, sample px %g:\n", o.warpRenderPixelMotion(),
+                      o.interpolation == sim::Interpolation::kLinear ? o.sampling.max_pixel_motion
+                                                                     : o.warpSamplePixelMotion());
+        const sim::RunRecord fast = sim::runAndRecord(o, scene, traj);
+        printRow(interpolation.c_str(), fast, &ref, o.rig, duration);
+        if (track)
+          printTrackRow(interpolation.c_str(), tools::trackRun(fast, o.rig, scene, traj, fo),
+                        &q_ref);
+      }
     if (baseline) {
       const sim::RunRecord base = sim::runAndRecord(sim::baselineOptions(opt), scene, traj);
       printRow("baseline", base, &ref, opt.rig, duration);
