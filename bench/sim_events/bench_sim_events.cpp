@@ -8,7 +8,7 @@
 //  BM_SimulateBaseline / BM_SimulateLinear2Threads / BM_SimulateWarp /
 //  BM_SimulateWarpBeforeHalfPixels / BM_SimulateWarpSrgbTextures /
 //  BM_SimulateWarpEverySample / BM_SimulateWarpSceneOrder / BM_SimulateWarpSparseSamples /
-//  BM_SimulateWarpFloor100Hz / BM_SimulateWarp8px :
+//  BM_SimulateWarpFloor100Hz / BM_SimulateWarp12px :
 //                          the whole stream (stereo
 //                          render + events + noise + IMU), office / vector (VGA) and desk / rpg
 //                          (240 x 180), today's path, its two-thread form, the motion-compensated
@@ -171,7 +171,7 @@ const SimCase kSimCases[] = {{"office", "vector", 0.1},
 
 // mode 0: today's path (linear, 0.5 px, supersampling 2, one thread); 1: the same with the
 // second thread (identical events); 2: motion-compensated interpolation with its defaults (renders
-// 12 px apart, at least 50 Hz, warped samples 0.25 px apart, half-pixel images, fine resampling
+// 8 px apart, at least 50 Hz, warped samples 0.25 px apart, half-pixel images, fine resampling
 // of distorted cameras),
 // supersampling 2 with the renderer's separate depth pass (its default), two threads; 3: the
 // motion-compensated path before half-pixel images (2026-12-23: at least 200 Hz, output images
@@ -181,11 +181,11 @@ const SimCase kSimCases[] = {{"office", "vector", 0.1},
 // drawing the parts in the scene's order (RendererOptions::DrawOrder::kAsLoaded, the order before
 // 2026-12-25); 7: mode 2 with a pixel's warped samples 0.5 px apart (the spacing before
 // 2026-12-25; 0.25 px now), textures filtered per supersample (the rule before 2026-12-25)
-// and at least 100 renders per second, 8 px apart: the defaults at the start of 2026-12-25; 8:
-// mode 2 with renders 8 px apart and at least 100 per second, textures filtered for half an
-// output pixel (the defaults until later on 2026-12-25; then 50 Hz and 0.75 px:
-// simulator/README.md, "A render floor of 50 Hz"); 9: mode 2 with renders 8 px apart (the
-// spacing before 12 px, later on 2026-12-25). Modes 2-5 and 7-9 draw front to back.
+// and at least 100 renders per second: the defaults at the start of 2026-12-25; 8: mode 2 with
+// at least 100 renders per second and textures filtered for half an output pixel (the defaults
+// until later on 2026-12-25; then 50 Hz and 0.75 px: simulator/README.md, "A render floor of
+// 50 Hz"); 9: mode 2 with renders 12 px apart (esvio_sim --warp-render-px 12: a cost / accuracy
+// choice, not the default). Modes 2-5 and 7-9 draw front to back.
 void simulateCase(benchmark::State& state, int mode) {
   const SimCase& c = kSimCases[state.range(0)];
   const render::Scene scene =
@@ -202,12 +202,12 @@ void simulateCase(benchmark::State& state, int mode) {
     opt.render.separate_depth_pass = true;
     opt.render.fine_resampling = current;
     opt.warp_half_pixel = current;
-    opt.mc_render_pixel_motion = current ? 0.0 : 4.0;  // 0: the default (12 px with half pixels)
+    opt.mc_render_pixel_motion = current ? 0.0 : 4.0;  // 0: the default (8 px with half pixels)
     opt.mc_min_rate_hz = current ? 0.0 : 200.0;
   }
   if (mode == 7) opt.mc_sample_pixel_motion = 0.5;  // and baselineOptions' texture rule
   if (mode == 7 || mode == 8) opt.mc_min_rate_hz = 100.0;
-  if (mode >= 7) opt.mc_render_pixel_motion = 8.0;
+  if (mode == 9) opt.mc_render_pixel_motion = 12.0;
   if (mode == 2 || mode >= 5)
     opt.render.textures = render::RendererOptions{}.textures;  // baselineOptions: sRGB8
   if (mode == 5) opt.events.warp_sample_bounds = false;
@@ -258,8 +258,8 @@ void simulateCase(benchmark::State& state, int mode) {
                          " warp sampling every sample, 2 threads",
                          " warp drawing in the scene's order, 2 threads",
                          " warp, 0.5 px samples, 100 Hz floor (start of 2026-12-25), 2 threads",
-                         " warp, 8 px, 100 Hz floor, 0.5 px texture footprint (before), 2 threads",
-                         " warp, renders 8 px apart (before), 2 threads"};
+                         " warp, 100 Hz floor, 0.5 px texture footprint (before), 2 threads",
+                         " warp, renders 12 px apart, 2 threads"};
   state.SetLabel(std::string(c.scene) + " " + c.rig + names[mode]);
 }
 }  // namespace
@@ -273,7 +273,7 @@ static void BM_SimulateWarpEverySample(benchmark::State& state) { simulateCase(s
 static void BM_SimulateWarpSceneOrder(benchmark::State& state) { simulateCase(state, 6); }
 static void BM_SimulateWarpSparseSamples(benchmark::State& state) { simulateCase(state, 7); }
 static void BM_SimulateWarpFloor100Hz(benchmark::State& state) { simulateCase(state, 8); }
-static void BM_SimulateWarp8px(benchmark::State& state) { simulateCase(state, 9); }
+static void BM_SimulateWarp12px(benchmark::State& state) { simulateCase(state, 9); }
 BENCHMARK(BM_SimulateBaseline)
     ->DenseRange(0, 1)
     ->Unit(benchmark::kSecond)
@@ -319,7 +319,7 @@ BENCHMARK(BM_SimulateWarpFloor100Hz)
     ->Unit(benchmark::kSecond)
     ->Iterations(1)
     ->UseRealTime();
-BENCHMARK(BM_SimulateWarp8px)
+BENCHMARK(BM_SimulateWarp12px)
     ->DenseRange(0, 3)
     ->Unit(benchmark::kSecond)
     ->Iterations(1)

@@ -13,7 +13,7 @@
 // Interpolation between renders (SimulationOptions::interpolation):
 //  kLinear             today's ESIM path: each pixel's log intensity is linear in time between two
 //                      renders, so renders must be sampling.max_pixel_motion (0.5 px) apart.
-//  kMotionCompensated  renders are mc_render_pixel_motion (default 12 px with half-pixel images,
+//  kMotionCompensated  renders are mc_render_pixel_motion (default 8 px with half-pixel images,
 //                      else 4 px) apart; in between, each
 //                      pixel's log intensity is predicted by warping both renders along the motion
 //                      field (depth of each render + the known trajectory), sampled every
@@ -50,11 +50,9 @@ struct SimulationOptions {
   Interpolation interpolation = Interpolation::kLinear;
   /// kMotionCompensated: largest image motion [px] between two renders (the adaptive sampler's
   /// pixel-motion bound for renders).
-  /// 0 = automatic: 12 px when the half-pixel images are warped (usesHalfPixels()), else 4 px
+  /// 0 = automatic: 8 px when the half-pixel images are warped (usesHalfPixels()), else 4 px
   /// (simulator/README.md: with them the events of renders 8 px apart are closer to the dense
-  /// reference than those of renders 4 px apart without; 12 px since later on 2026-12-25, with
-  /// textures filtered for 0.75 px, chosen on the office / vector seed 1 as the largest of 8 /
-  /// 12 / 16 px within issue 12's bounds: median timestamp error 0.107 / 0.145 / 0.208 ms).
+  /// reference than those of renders 4 px apart without).
   double mc_render_pixel_motion = 0.0;
   /// kMotionCompensated: renders per second at least (sampling.min_rate_hz is the linear mode's).
   /// 0 = automatic: 50 Hz with half-pixel images (100 Hz until later on 2026-12-25, when the
@@ -93,7 +91,7 @@ struct SimulationOptions {
   }
   /// mc_render_pixel_motion, mc_min_rate_hz and mc_sample_pixel_motion with 0 resolved.
   double warpRenderPixelMotion() const {
-    return mc_render_pixel_motion > 0.0 ? mc_render_pixel_motion : usesHalfPixels() ? 12.0 : 4.0;
+    return mc_render_pixel_motion > 0.0 ? mc_render_pixel_motion : usesHalfPixels() ? 8.0 : 4.0;
   }
   double warpMinRateHz() const {
     return mc_min_rate_hz > 0.0 ? mc_min_rate_hz : usesHalfPixels() ? 50.0 : 200.0;
@@ -159,7 +157,7 @@ class Simulation {
   /// the motion-field bound; NaN where undistortion fails.
   static constexpr int kFlowStride = 4;
   /// Cap on warped samples per pixel and render interval: at least 64, and twice the samples of
-  /// a pixel moving the renders' full spacing (12 px at 0.25 px: 96), so that a pixel may move
+  /// a pixel moving the renders' full spacing (8 px at 0.25 px: 64), so that a pixel may move
   /// twice as far as the sampler predicted before its samples thin out.
   static constexpr int kMinMaxWarpSamples = 64;
   int maxWarpSamples() const;

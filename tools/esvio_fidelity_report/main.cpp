@@ -81,7 +81,7 @@ int main(int argc, char** argv) {
   app.add_option("--interpolation", interpolation, "fast run: warp or linear")
       ->capture_default_str();
   app.add_option("--render-px", render_px,
-                 "fast run, warp: image motion between renders [px] (default 12 with half-pixel "
+                 "fast run, warp: image motion between renders [px] (default 8 with half-pixel "
                  "images, else 4); a comma-separated list runs each against the same reference")
       ->delimiter(',');
   app.add_option("--sample-px", sample_px,

@@ -128,7 +128,7 @@ int main(int argc, char** argv) {
          "renders every --warp-render-px; 3-4x fewer renders, see simulator/README.md)")
       ->capture_default_str();
   app.add_option("--warp-render-px", warp_render_px,
-                 "with --interpolation warp: px between renders (default 12, or 4 at an odd "
+                 "with --interpolation warp: px between renders (default 8, or 4 at an odd "
                  "--supersampling, where there are no half-pixel images to warp)");
   app.add_option("--warp-sample-px", warp_sample_px,
                  "with --interpolation warp: a pixel's own image motion between two of its "
