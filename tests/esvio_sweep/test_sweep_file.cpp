@@ -145,6 +145,8 @@ TEST(SweepFile, EveryErrorNamesTheFileTheKeyAndTheLine) {
             std::string::npos);
   EXPECT_EQ(f.error(sweepText("run: {features: gt}\n")),
             "s.yaml:run.features: gt needs simulation.gt_rate > 0 (ground-truth tracks) (line 9)");
+  EXPECT_EQ(f.error(sweepText("simulation: {interpolation: linear, warp_render_px: 6}\n")),
+            "s.yaml:simulation.warp_render_px: only with simulation.interpolation: warp (line 9)");
   EXPECT_EQ(f.error(sweepText("report: {trajectory: {variant: none}}\n")),
             "s.yaml:report.trajectory.variant: no variant 'none' in the sweep (line 9)");
   auto withScenes = [&](const std::string& scenes) {

@@ -1,6 +1,7 @@
 // Issue 16, simulator side: inputs that were accepted without a word and gave nonsense.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -67,4 +68,28 @@ TEST(EsvioSimTool, ZeroDurationNamesTheFlag) {
   EXPECT_NE(text.find("--duration: must be > 0 (got 0)"), std::string::npos) << text;
   EXPECT_EQ(text.find("HandheldOptions"), std::string::npos) << text;
   EXPECT_FALSE(fs::exists(dir / "ds"));
+}
+
+// The warp's spacings with the linear mode were silently ignored: now a one-line error naming the
+// flag, and nothing written.
+TEST(EsvioSimTool, WarpSpacingsWithTheLinearModeAreRefused) {
+  const auto dir = esvio::test::scratchDir();
+  const fs::path scene = fixture::writeRoomScene(dir);
+  const std::string tool = std::string(ESVIO_TOOLS_DIR) + "/esvio_sim";
+  if (!fs::exists(tool)) GTEST_SKIP() << "esvio_sim not built";
+  for (const std::string flag : {"--warp-render-px", "--warp-sample-px"}) {
+    SCOPED_TRACE(flag);
+    const std::string log = (dir / "log.txt").string();
+    const std::string cmd = tool + " --scene " + scene.string() + " --duration 0.05 " + flag +
+                            " 4 --quiet --out " + (dir / "ds").string() + " > " + log + " 2>&1";
+    EXPECT_NE(std::system(cmd.c_str()), 0);
+    std::ifstream in(log);
+    const std::string text((std::istreambuf_iterator<char>(in)),
+                           std::istreambuf_iterator<char>());
+    EXPECT_NE(text.find("esvio_sim: error: " + flag + ": only with --interpolation warp"),
+              std::string::npos)
+        << text;
+    EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 1) << text;
+    EXPECT_FALSE(fs::exists(dir / "ds"));
+  }
 }

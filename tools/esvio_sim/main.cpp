@@ -127,10 +127,10 @@ int main(int argc, char** argv) {
          "between renders: linear (ESIM, renders every 0.5 px) or warp (motion-compensated, "
          "renders every --warp-render-px; 3-4x fewer renders, see simulator/README.md)")
       ->capture_default_str();
-  app.add_option("--warp-render-px", warp_render_px,
+  CLI::Option* warp_render_opt = app.add_option("--warp-render-px", warp_render_px,
                  "with --interpolation warp: px between renders (default 8, or 4 at an odd "
                  "--supersampling, where there are no half-pixel images to warp)");
-  app.add_option("--warp-sample-px", warp_sample_px,
+  CLI::Option* warp_sample_opt = app.add_option("--warp-sample-px", warp_sample_px,
                  "with --interpolation warp: a pixel's own image motion between two of its "
                  "warped samples [px] (default 0.25, or 0.5 at an odd --supersampling)");
   app.add_option("--gt-features", gt_feature_rate,
@@ -179,6 +179,12 @@ int main(int argc, char** argv) {
       throw std::invalid_argument("--interpolation: expected linear or warp, got '" +
                                   interpolation + "'");
     const bool warp = opt.interpolation == sim::Interpolation::kMotionCompensated;
+    // The warp's spacings mean nothing to the linear mode: refused, not ignored.
+    for (const CLI::Option* o : {warp_render_opt, warp_sample_opt})
+      if (!warp && o->count() > 0)
+        throw std::invalid_argument(o->get_name() +
+                                    ": only with --interpolation warp (the linear mode renders "
+                                    "every 0.5 px of motion and has no warped samples)");
     if (min_render_rate != 0.0)
       (warp ? opt.mc_min_rate_hz : opt.sampling.min_rate_hz) = min_render_rate;
     opt.mc_render_pixel_motion = warp_render_px;

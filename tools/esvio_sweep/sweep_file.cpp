@@ -478,6 +478,10 @@ SweepSpec parseSweepText(const std::string& text, const std::string& file,
             rd.fail("simulation." + key, key == "gt_rate" ? "must be >= 0" : "must be > 0",
                     m.at(key));
         }
+      // esvio_sim refuses the warp's spacings with the linear mode; say so here, before any run.
+      for (const std::string key : {"warp_render_px", "warp_sample_px"})
+        if (m.count(key) && sim.interpolation != "warp")
+          rd.fail("simulation." + key, "only with simulation.interpolation: warp", m.at(key));
     }
 
     if (top.count("run")) {
