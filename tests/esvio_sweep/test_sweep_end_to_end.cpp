@@ -12,9 +12,11 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <sstream>
 
+#include "estimator/core/output_version.h"
 #include "estimator/io/calibration_io.h"
 #include "tests/pipeline/pipeline_fixture.h"
 #include "tests/simulation/sim_fixture.h"
@@ -259,6 +261,34 @@ TEST(EsvioSweep, CiSweepRunsResumesAndReports) {
       tp::runTool("esvio_sweep", {sweep, "--out", out.string(), "--report"}, dir);
   ASSERT_EQ(rep.exit_code, 0) << rep.err;
   EXPECT_TRUE(fs::exists(out / "report.md"));
+
+  // A folder made by another simulator output version (core/output_version.h: a default that
+  // changes esvio_sim's files changed since): every marker holds the old version; refused in
+  // one line, nothing reused.
+  {
+    const std::string now =
+        "simulator output version " + std::string(core::kSimulatorOutputVersion) + "\n";
+    std::map<fs::path, std::string> markers;
+    for (const auto& e : fs::recursive_directory_iterator(out))
+      if (e.path().filename() == "done") {
+        std::ifstream in(e.path());
+        markers[e.path()] = std::string((std::istreambuf_iterator<char>(in)),
+                                        std::istreambuf_iterator<char>());
+      }
+    ASSERT_GE(markers.size(), 5u);  // 4 jobs and their dataset(s)
+    for (const auto& [path, text] : markers) {
+      ASSERT_NE(text.find(now), std::string::npos) << path << "\n" << text;
+      std::string older = text;
+      older.replace(older.find(now), now.size(), "simulator output version 2000-01-01.1\n");
+      std::ofstream(path) << older;
+    }
+    const tp::ToolResult stale =
+        tp::runTool("esvio_sweep", {sweep, "--out", out.string(), "-j", "2"}, dir);
+    EXPECT_EQ(stale.exit_code, 1);
+    EXPECT_EQ(tp::countLines(stale.err), 1) << stale.err;
+    EXPECT_NE(stale.err.find("output version"), std::string::npos) << stale.err;
+    for (const auto& [path, text] : markers) std::ofstream(path) << text;
+  }
 
   // A changed sweep file resumed into the same folder: refused, one line, nothing rerun.
   test::writeFile(dir, "ci.yaml", sweep_text + "evaluation: {purity_abs_m: 0.05}\n");

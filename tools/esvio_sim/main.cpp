@@ -11,6 +11,7 @@
 #include <optional>
 #include <sstream>
 
+#include "estimator/core/output_version.h"
 #include "estimator/io/calibration_io.h"
 #include "estimator/io/gt_features_csv.h"
 #include "estimator/io/input_error.h"
@@ -269,6 +270,7 @@ int main(int argc, char** argv) {
     // The draw order decides exact depth ties between parts (a few pixels in some views).
     meta["render.draw_order"] = std::string(render::toString(opt.render.draw_order));
     meta["render.texture_footprint_px"] = opt.render.texture_footprint_px;
+    meta["simulator.output_version"] = std::string(core::kSimulatorOutputVersion);
     if (interpolation == "warp") {
       meta["render.warp_render_px"] = warp_render_px;
       meta["render.warp_sample_px"] = warp_sample_px;

@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "estimator/core/output_version.h"
 #include "estimator/io/calibration_io.h"
 #include "estimator/io/dataset.h"
 #include "estimator/io/text_parse.h"
@@ -55,8 +56,9 @@ bool checkMarker(const std::string& marker, const std::string& recipe, const std
   if (!fs::exists(marker)) return false;
   if (readText(marker) != recipe)
     throw std::runtime_error(marker + ": " + what +
-                             " was made from another sweep definition (the sweep file changed "
-                             "since); use another --out folder, or delete this one");
+                             " was made from another sweep definition (the sweep file, or the "
+                             "simulator's or estimator's output version, changed since); use "
+                             "another --out folder, or delete this one");
   return true;
 }
 
@@ -136,7 +138,8 @@ double optionValue(const nlohmann::json& stats, const std::string& key, double f
 
 std::string jobRecipe(const SweepPlan& plan, const Job& job) {
   const SweepSpec& s = plan.spec;
-  std::string r = "job " + job.line() + "\nesvio_run";
+  std::string r = "job " + job.line() + "\nestimator output version " +
+                  std::string(core::kEstimatorOutputVersion) + "\nesvio_run";
   for (const std::string& a : runArgs(s)) r += " " + a;
   r += "\nconfig\n" + configYaml(s, s.variants[job.variant]);
   char eval[160];

@@ -3,6 +3,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "estimator/core/output_version.h"
 #include "estimator/io/input_error.h"
 #include "estimator/io/text_parse.h"
 
@@ -10,6 +11,8 @@ namespace esvio::tools::sweep {
 
 std::string DatasetNode::recipe() const {
   std::string r = "tool " + tool + "\n";
+  // What the tool writes for these arguments also depends on its defaults (core/output_version.h).
+  r += "simulator output version " + std::string(core::kSimulatorOutputVersion) + "\n";
   for (const std::string& a : args) r += "arg " + a + "\n";
   for (const auto& [name, text] : files)
     r += "file " + name + "\n" + text + "end of " + name + "\n";
