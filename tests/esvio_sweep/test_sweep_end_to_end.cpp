@@ -272,8 +272,8 @@ TEST(EsvioSweep, CiSweepRunsResumesAndReports) {
     for (const auto& e : fs::recursive_directory_iterator(out))
       if (e.path().filename() == "done") {
         std::ifstream in(e.path());
-        markers[e.path()] = std::string((std::istreambuf_iterator<char>(in)),
-                                        std::istreambuf_iterator<char>());
+        markers[e.path()] =
+            std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
       }
     ASSERT_GE(markers.size(), 5u);  // 4 jobs and their dataset(s)
     for (const auto& [path, text] : markers) {

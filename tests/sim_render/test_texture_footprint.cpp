@@ -44,7 +44,8 @@ TEST(TextureFootprint, ImagesConvergeInTheSupersamplingAndStayWhereUnbiased) {
   Renderer a3(test::context(), scene, options(3, 0.0)), b3(test::context(), scene, options(3, fp));
   Renderer former4(test::context(), scene, options(4, 0.0)),
       former8(test::context(), scene, options(8, 0.0));
-  Renderer new4(test::context(), scene, options(4, fp)), new8(test::context(), scene, options(8, fp));
+  Renderer new4(test::context(), scene, options(4, fp)),
+      new8(test::context(), scene, options(8, fp));
   auto differing = [&](Renderer& a, Renderer& b, const SceneView& v) {
     cv::Mat ne;
     cv::compare(a.render(v.T_CtoW, cam).intensity, b.render(v.T_CtoW, cam).intensity, ne,
@@ -66,8 +67,8 @@ TEST(TextureFootprint, ImagesConvergeInTheSupersamplingAndStayWhereUnbiased) {
                                new8.render(v.T_CtoW, cam).intensity) /
              n;
   }
-  std::printf("mean |log I(k=4) - log I(k=8)|: former rule %.5f, footprint %.2f px %.5f\n",
-              before, fp, after);
+  std::printf("mean |log I(k=4) - log I(k=8)|: former rule %.5f, footprint %.2f px %.5f\n", before,
+              fp, after);
   // Measured 2026-12-25 (desk, its three views, DAVIS240 radtan): 0.00316 with the former rule,
   // 0.00112 with a 0.5 px footprint, 0.00102 with 0.75 px (the default); it must at least halve the
   // difference.

@@ -48,10 +48,11 @@ TEST(SimFidelity, MotionCompensatedEventsMatchDenseReference) {
     EXPECT_LT(fast.renders * 4, ref.renders);  // really fewer renders
     const auto f = compareRuns(fast, ref, opt.rig);
     for (int i = 0; i < 2; ++i) {
-      std::printf("render px %g, min rate %g, camera %d: %+.2f %%, corr %.4f, dt median %.3f ms, "
-                  "p90 %.3f ms, %zu renders (reference %zu)\n",
-                  c.render_px, c.min_rate_hz, i, 100.0 * f[i].count_rel, f[i].map_corr,
-                  1e3 * f[i].dt_median, 1e3 * f[i].dt_p90, fast.renders, ref.renders);
+      std::printf(
+          "render px %g, min rate %g, camera %d: %+.2f %%, corr %.4f, dt median %.3f ms, "
+          "p90 %.3f ms, %zu renders (reference %zu)\n",
+          c.render_px, c.min_rate_hz, i, 100.0 * f[i].count_rel, f[i].map_corr,
+          1e3 * f[i].dt_median, 1e3 * f[i].dt_p90, fast.renders, ref.renders);
       SCOPED_TRACE("camera " + std::to_string(i));
       EXPECT_GT(f[i].n_ref, 2000u);
       // Issue 12's bounds: 3 %, 0.95, 0.2 ms, 1 ms.

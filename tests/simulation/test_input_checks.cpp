@@ -84,8 +84,7 @@ TEST(EsvioSimTool, WarpSpacingsWithTheLinearModeAreRefused) {
                             " 4 --quiet --out " + (dir / "ds").string() + " > " + log + " 2>&1";
     EXPECT_NE(std::system(cmd.c_str()), 0);
     std::ifstream in(log);
-    const std::string text((std::istreambuf_iterator<char>(in)),
-                           std::istreambuf_iterator<char>());
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     EXPECT_NE(text.find("esvio_sim: error: " + flag + ": only with --interpolation warp"),
               std::string::npos)
         << text;

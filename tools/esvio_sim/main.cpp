@@ -128,12 +128,14 @@ int main(int argc, char** argv) {
          "between renders: linear (ESIM, renders every 0.5 px) or warp (motion-compensated, "
          "renders every --warp-render-px; 3-4x fewer renders, see simulator/README.md)")
       ->capture_default_str();
-  CLI::Option* warp_render_opt = app.add_option("--warp-render-px", warp_render_px,
-                 "with --interpolation warp: px between renders (default 8, or 4 at an odd "
-                 "--supersampling, where there are no half-pixel images to warp)");
-  CLI::Option* warp_sample_opt = app.add_option("--warp-sample-px", warp_sample_px,
-                 "with --interpolation warp: a pixel's own image motion between two of its "
-                 "warped samples [px] (default 0.25, or 0.5 at an odd --supersampling)");
+  CLI::Option* warp_render_opt =
+      app.add_option("--warp-render-px", warp_render_px,
+                     "with --interpolation warp: px between renders (default 8, or 4 at an odd "
+                     "--supersampling, where there are no half-pixel images to warp)");
+  CLI::Option* warp_sample_opt =
+      app.add_option("--warp-sample-px", warp_sample_px,
+                     "with --interpolation warp: a pixel's own image motion between two of its "
+                     "warped samples [px] (default 0.25, or 0.5 at an odd --supersampling)");
   app.add_option("--gt-features", gt_feature_rate,
                  "also write ground-truth feature tracks at this rate [Hz] (gt_features.csv)");
   app.add_option("--gt-pixel-noise", gt_pixel_noise, "pixel noise of those tracks [px]");
