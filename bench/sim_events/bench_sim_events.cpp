@@ -86,8 +86,8 @@ static void BM_NoiseInjector(benchmark::State& state) {
 BENCHMARK(BM_NoiseInjector)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 namespace {
-// A smooth random texture (Gaussian-filtered uniform noise, sigma 1.5 px at output resolution),
-// intensity in [0.1, 0.9], evaluated on a grid of spacing `step` output px offset by (ox, oy):
+// A smooth random texture (Gaussian-filtered uniform noise, sigma 2.5 px at output resolution),
+// intensity in [0.3, 0.7], evaluated on a grid of spacing `step` output px offset by (ox, oy):
 // step 1 gives an output image, step 0.5 a half-pixel image (2 h - 1) x (2 w - 1).
 struct SmoothTexture {
   cv::Mat fine;  // at 1/4 px, with a margin of 64 px

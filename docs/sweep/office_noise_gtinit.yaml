@@ -12,7 +12,7 @@ noise: [clean, default, noisy, extreme]
 seeds: [1, 2, 3]
 variants: [full, no_management, no_map_points]
 # The warp's render spacing and floor these results were made with (esvio_sim's defaults until
-# 2026-12-24; since then 8 px and 100 Hz).
+# 2026-12-24; then, at an even supersampling, 8 px and 100 Hz; since later on 2026-12-25, 50 Hz).
 simulation: {interpolation: warp, supersampling: 1, warp_render_px: 4, min_render_rate: 200}
 run:
   init: groundtruth

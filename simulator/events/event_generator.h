@@ -83,7 +83,9 @@ class EventGenerator {
 
   /// L = log(log_eps + max(I, 0)) in single precision (cv::log: SIMD polynomial; measured error
   /// against std::log in double < 1e-6 log units on [0, 1], test LogImageMatchesStdLog), i.e.
-  /// five orders of magnitude below any contrast threshold.
+  /// five orders of magnitude below any contrast threshold. Computed in place in *L (its buffer
+  /// is reused when its size and type fit); throws std::invalid_argument when *L shares the
+  /// input's data.
   static void logImage(const cv::Mat& intensity, double log_eps, cv::Mat* L);
 
   double time() const { return t_; }

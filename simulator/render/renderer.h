@@ -57,8 +57,9 @@ struct RendererOptions {
   /// That lets the motion-compensated events take renders 20 ms apart on slow motions
   /// (SimulationOptions::warpMinRateHz; chosen on the desk / rpg seed 1, the smallest footprint
   /// of 0.5 / 0.75 / 1.0 whose median timestamp error stays within 0.2 ms at a 50 Hz floor:
-  /// 0.205 / 0.168 / 0.148 ms). It costs texture detail: 4-5 % fewer events on the desk, 12 % on
-  /// the office (VGA). At k = 1 the bias is 0 (log2(0.75) < 0): those images are unchanged.
+  /// 0.205 / 0.168 / 0.148 ms). It costs texture detail: against 0.5 px, 4-5 % (camera 0) and
+  /// 4 % (camera 1) fewer events on the desk, 12-13 % on the office (VGA), at supersampling 2
+  /// and 4 alike. At k = 1 the bias is 0 (log2(0.75) < 0): those images are unchanged.
   /// 0 = each supersample's own spacing (the only rule before 2026-12-25).
   double texture_footprint_px = 0.75;
   /// Skip the mesh parts whose bounding sphere lies outside the view pyramid. The image does not

@@ -45,7 +45,8 @@ enum class Interpolation { kLinear, kMotionCompensated };
 
 struct SimulationOptions {
   core::RigCalibration rig;
-  /// kLinear stays the default: kMotionCompensated renders 3-4x less but its events are measurably
+  /// kLinear stays the default: kMotionCompensated renders 10-15x less (the bundled scenes,
+  /// simulator/README.md) but its events are measurably
   /// less exact (simulator/README.md, fidelity table); opt in with esvio_sim --interpolation warp.
   Interpolation interpolation = Interpolation::kLinear;
   /// kMotionCompensated: largest image motion [px] between two renders (the adaptive sampler's

@@ -80,7 +80,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--interpolation", interpolation, "fast run: warp or linear")
       ->capture_default_str();
-  app.add_option("--render-px", render_px,
+  CLI::Option* render_px_opt = app.add_option("--render-px", render_px,
                  "fast run, warp: image motion between renders [px] (default 8 with half-pixel "
                  "images, else 4); a comma-separated list runs each against the same reference")
       ->delimiter(',');
@@ -151,13 +151,10 @@ int main(int argc, char** argv) {
     fo.tracker = frontend::StereoTrackerOptions::forImageWidth(opt.rig.cam[0].model.width());
     if (const std::string e = fo.validate(); !e.empty())
       throw std::invalid_argument("--frame-rate: " + e);
-    const sim::RunRecord ref = sim::runAndRecord(sim::denseReference(opt), scene, traj);
-    printRow("reference", ref, nullptr, opt.rig, duration);
-    frontend::truth::TrackQuality q_ref;
-    if (track) {
-      q_ref = tools::trackRun(ref, opt.rig, scene, traj, fo);
-      printTrackRow("reference", q_ref, nullptr);
-    }
+    // Every fast run's options, checked before the reference (the run that costs) is made.
+    if (opt.interpolation == sim::Interpolation::kLinear && render_px_opt->count() > 0)
+      throw std::invalid_argument("--render-px: only with --interpolation warp");
+    std::vector<sim::SimulationOptions> fast_runs;
     for (const double rp : render_px)
       for (const double sp : sample_px) {
         sim::SimulationOptions o = opt;
@@ -167,16 +164,26 @@ int main(int argc, char** argv) {
                                                           : o.mc_sample_pixel_motion) = sp;
         if (const std::string e = o.validate(); !e.empty())
           throw std::invalid_argument("--render-px / --sample-px: " + e);
-        if (render_px.size() > 1 || sample_px.size() > 1)
-          std::printf("render px %g, sample px %g:\n", o.warpRenderPixelMotion(),
-                      o.interpolation == sim::Interpolation::kLinear ? o.sampling.max_pixel_motion
-                                                                     : o.warpSamplePixelMotion());
-        const sim::RunRecord fast = sim::runAndRecord(o, scene, traj);
-        printRow(interpolation.c_str(), fast, &ref, o.rig, duration);
-        if (track)
-          printTrackRow(interpolation.c_str(), tools::trackRun(fast, o.rig, scene, traj, fo),
-                        &q_ref);
+        fast_runs.push_back(o);
       }
+    const sim::RunRecord ref = sim::runAndRecord(sim::denseReference(opt), scene, traj);
+    printRow("reference", ref, nullptr, opt.rig, duration);
+    frontend::truth::TrackQuality q_ref;
+    if (track) {
+      q_ref = tools::trackRun(ref, opt.rig, scene, traj, fo);
+      printTrackRow("reference", q_ref, nullptr);
+    }
+    for (const sim::SimulationOptions& o : fast_runs) {
+      if (fast_runs.size() > 1)
+        std::printf("render px %g, sample px %g:\n", o.warpRenderPixelMotion(),
+                    o.interpolation == sim::Interpolation::kLinear ? o.sampling.max_pixel_motion
+                                                                   : o.warpSamplePixelMotion());
+      const sim::RunRecord fast = sim::runAndRecord(o, scene, traj);
+      printRow(interpolation.c_str(), fast, &ref, o.rig, duration);
+      if (track)
+        printTrackRow(interpolation.c_str(), tools::trackRun(fast, o.rig, scene, traj, fo),
+                      &q_ref);
+    }
     if (baseline) {
       const sim::RunRecord base = sim::runAndRecord(sim::baselineOptions(opt), scene, traj);
       printRow("baseline", base, &ref, opt.rig, duration);

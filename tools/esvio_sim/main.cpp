@@ -126,7 +126,8 @@ int main(int argc, char** argv) {
   app.add_option(
          "--interpolation", interpolation,
          "between renders: linear (ESIM, renders every 0.5 px) or warp (motion-compensated, "
-         "renders every --warp-render-px; 3-4x fewer renders, see simulator/README.md)")
+         "renders every --warp-render-px, at least 50 per second at an even --supersampling; "
+         "10-15x fewer renders on the bundled scenes, see simulator/README.md)")
       ->capture_default_str();
   CLI::Option* warp_render_opt =
       app.add_option("--warp-render-px", warp_render_px,

@@ -33,8 +33,8 @@
 //     supersampling: 1               # default 1
 //     max_render_rate: 5000          # Hz (default esvio_sim's)
 //     min_render_rate: 200           # Hz (default esvio_sim's for the interpolation)
-//     warp_render_px: 8              # px between renders with warp (default esvio_sim's)
-//     warp_sample_px: 0.25           # px between a pixel's warped samples (default esvio_sim's)
+//     warp_render_px: 8              # px between renders (default esvio_sim's; warp only)
+//     warp_sample_px: 0.25           # px between a pixel's warped samples (likewise)
 //   run:                             # esvio_run options of every job
 //     features: events               # events | gt (gt needs gt_rate > 0 in simulation)
 //     init: auto                     # auto | groundtruth
