@@ -80,10 +80,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--interpolation", interpolation, "fast run: warp or linear")
       ->capture_default_str();
-  CLI::Option* render_px_opt = app.add_option("--render-px", render_px,
-                 "fast run, warp: image motion between renders [px] (default 8 with half-pixel "
-                 "images, else 4); a comma-separated list runs each against the same reference")
-      ->delimiter(',');
+  CLI::Option* render_px_opt =
+      app.add_option("--render-px", render_px,
+                     "fast run, warp: image motion between renders [px] (default 8 with half-pixel "
+                     "images, else 4); a comma-separated list runs each against the same reference")
+          ->delimiter(',');
   app.add_option("--sample-px", sample_px,
                  "fast run: image motion between log-intensity samples [px] (linear: renders; "
                  "default linear " +
@@ -181,8 +182,7 @@ int main(int argc, char** argv) {
       const sim::RunRecord fast = sim::runAndRecord(o, scene, traj);
       printRow(interpolation.c_str(), fast, &ref, o.rig, duration);
       if (track)
-        printTrackRow(interpolation.c_str(), tools::trackRun(fast, o.rig, scene, traj, fo),
-                      &q_ref);
+        printTrackRow(interpolation.c_str(), tools::trackRun(fast, o.rig, scene, traj, fo), &q_ref);
     }
     if (baseline) {
       const sim::RunRecord base = sim::runAndRecord(sim::baselineOptions(opt), scene, traj);
