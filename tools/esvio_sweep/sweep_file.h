@@ -27,8 +27,7 @@
 //     - name: small_voxels
 //       label: "0.15 m voxels"
 //       base: full                   # start from a built-in variant's overrides (optional)
-//       config: {msckf.map_points.map.voxel_size: 0.15}   # esvio_run --config keys (dotted or
-//       nested)
+//       config: {msckf.map_points.map.voxel_size: 0.15}   # esvio_run --config keys
 //   simulation:                      # esvio_sim options of every dataset
 //     interpolation: warp            # linear | warp (default warp)
 //     supersampling: 1               # default 1
