@@ -313,8 +313,7 @@ bool Simulation::next(SimPacket* packet) {
       // L1 / H1 then swap with log_last_ / log_half_last_, whose old images are not needed after
       // this interval. Only this camera's worker touches them.
       WarpBuffers& b = warp_buffers_[i];
-      cv::Mat& L1 = b.L1;
-      EventGenerator::logImage(r[i].intensity, opt_.events.log_eps, &L1);
+      EventGenerator::logImage(r[i].intensity, opt_.events.log_eps, &b.L1);
       // d0: where what pixel x shows at t_ is at t1, minus x; d1: x minus where what it shows at
       // t1 was at t_ (the negated field of the render at t1 mapped back to t_).
       displacementField(i, t_, t1, last_[i].depth, &b.d0);
@@ -325,11 +324,11 @@ bool Simulation::next(SimPacket* packet) {
         EventGenerator::logImage(r[i].intensity_half, opt_.events.log_eps, &b.H1);
       else
         b.H1.release();
-      gen_[i]->stepWarped(log_last_[i], b.d0, L1, b.d1, r[i].intensity,
+      gen_[i]->stepWarped(log_last_[i], b.d0, b.L1, b.d1, r[i].intensity,
                           opt_.warpSamplePixelMotion(), maxWarpSamples(), t1 - td,
                           &packet->events[i], half ? &log_half_last_[i] : nullptr,
                           half ? &b.H1 : nullptr);
-      std::swap(log_last_[i], L1);
+      std::swap(log_last_[i], b.L1);
       std::swap(log_half_last_[i], b.H1);
     } else {
       const cv::Mat L_before = gen_[i]->logIntensity().clone();

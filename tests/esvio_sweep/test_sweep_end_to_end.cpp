@@ -12,7 +12,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <map>
 #include <sstream>
 
@@ -270,11 +269,7 @@ TEST(EsvioSweep, CiSweepRunsResumesAndReports) {
         "simulator output version " + std::string(core::kSimulatorOutputVersion) + "\n";
     std::map<fs::path, std::string> markers;
     for (const auto& e : fs::recursive_directory_iterator(out))
-      if (e.path().filename() == "done") {
-        std::ifstream in(e.path());
-        markers[e.path()] =
-            std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-      }
+      if (e.path().filename() == "done") markers[e.path()] = tp::readAll(e.path());
     ASSERT_GE(markers.size(), 5u);  // 4 jobs and their dataset(s)
     for (const auto& [path, text] : markers) {
       ASSERT_NE(text.find(now), std::string::npos) << path << "\n" << text;
