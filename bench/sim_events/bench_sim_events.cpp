@@ -128,7 +128,7 @@ static void BM_StepWarped(benchmark::State& state) {
   }
   const cv::Mat d(h, w, CV_32FC2, cv::Scalar(dx, dy));  // d0 = d1 for a translation
   size_t events = 0;
-  uint64_t samples = 0;
+  uint64_t samples = 0, evaluated = 0;
   for (auto _ : state) {
     state.PauseTiming();
     sim::EventGenerator gen(w, h, opt);
@@ -138,10 +138,13 @@ static void BM_StepWarped(benchmark::State& state) {
     gen.stepWarped(L[0], d, L[1], d, I[1], 0.25, 64, 0.01, &out, &H[0], &H[1]);
     events += out.size();
     samples += gen.warpStats().samples;
+    evaluated += gen.warpStats().evaluated;
     benchmark::DoNotOptimize(out.t.data());
   }
   state.counters["samples/s"] = benchmark::Counter(double(samples), benchmark::Counter::kIsRate);
   state.counters["events/s"] = benchmark::Counter(double(events), benchmark::Counter::kIsRate);
+  // The share of the warped samples that were looked up (the others' bounds lay in the band).
+  state.counters["evaluated"] = samples > 0 ? double(evaluated) / double(samples) : 0.0;
   state.SetLabel(state.range(0) != 0 ? "exact sample bounds" : "every sample (baseline)");
 }
 BENCHMARK(BM_StepWarped)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);

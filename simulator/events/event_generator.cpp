@@ -233,6 +233,21 @@ inline void bicubicRange(const float* lo_img, const float* hi_img, int w, int h,
 }  // namespace
 
 namespace {
+// Where pixel (x, y)'s sample at fraction a looks up L0 (x0, y0) and L1 (x1, y1): along the
+// surface's path through the interval, x - (a d0 + a (1 - a) c0) and x + ((1 - a) d1 +
+// a (1 - a) c1) (EventGenerator::stepWarped). With c0 = c1 = 0 (straight paths) these are
+// x - a d0 and x + (1 - a) d1 bit for bit: adding b * 0 = +0 changes no value but the sign of a
+// zero, which x - u and x + u do not see. warpBounds' SSE lanes use the same operations.
+struct WarpPositions {
+  float x0, y0, x1, y1;
+};
+inline WarpPositions warpPositions(int x, int y, float a, float d0x, float d0y, float d1x,
+                                   float d1y, float c0x, float c0y, float c1x, float c1y) {
+  const float oma = 1 - a, b = a * oma;
+  return {x - (a * d0x + b * c0x), y - (a * d0y + b * c0y), x + (oma * d1x + b * c1x),
+          y + (oma * d1y + b * c1y)};
+}
+
 // The bounds of a pixel's warped samples k = 1 .. n - 1 (lo[k], hi[k]): (1 - a) r0 + a r1 with
 // a = k / n and r0, r1 the 2 x 2 ranges (blockRanges) of its two lookups, the positions, their
 // clamping and the blend computed as bicubicRange() and the scalar expression do, so that each
@@ -240,8 +255,8 @@ namespace {
 // operations per lane (no fused multiply-add: event_generator.cpp is compiled without
 // contraction), the flat index y * w + x formed in float, exact below 2^24 (else scalar).
 void warpBounds(const float* lo0, const float* hi0, const float* lo1, const float* hi1, int w,
-                int h, bool half, int x, int y, float d0x, float d0y, float d1x, float d1y, int n,
-                float* lo, float* hi) {
+                int h, bool half, int x, int y, float d0x, float d0y, float d1x, float d1y,
+                float c0x, float c0y, float c1x, float c1y, int n, float* lo, float* hi) {
   int k = 1;
 #if defined(__SSE2__)
   if (static_cast<double>(w) * h < 16777216.0) {
@@ -253,6 +268,8 @@ void warpBounds(const float* lo0, const float* hi0, const float* lo1, const floa
     const __m128 fx = _mm_set1_ps(static_cast<float>(x)), fy = _mm_set1_ps(static_cast<float>(y));
     const __m128 v0x = _mm_set1_ps(d0x), v0y = _mm_set1_ps(d0y), v1x = _mm_set1_ps(d1x),
                  v1y = _mm_set1_ps(d1y);
+    const __m128 k0x = _mm_set1_ps(c0x), k0y = _mm_set1_ps(c0y), k1x = _mm_set1_ps(c1x),
+                 k1y = _mm_set1_ps(c1y);
     auto index = [&](__m128 px, __m128 py) {
       px = _mm_min_ps(_mm_max_ps(px, zero), wmax);
       py = _mm_min_ps(_mm_max_ps(py, zero), hmax);
@@ -263,9 +280,11 @@ void warpBounds(const float* lo0, const float* hi0, const float* lo1, const floa
     for (; k + 3 < n; k += 4) {
       const __m128 kk = _mm_set_ps(static_cast<float>(k + 3), static_cast<float>(k + 2),
                                    static_cast<float>(k + 1), static_cast<float>(k));
-      const __m128 a = _mm_div_ps(kk, fn), oma = _mm_sub_ps(one, a);
-      __m128 p0x = _mm_sub_ps(fx, _mm_mul_ps(a, v0x)), p0y = _mm_sub_ps(fy, _mm_mul_ps(a, v0y));
-      __m128 p1x = _mm_add_ps(fx, _mm_mul_ps(oma, v1x)), p1y = _mm_add_ps(fy, _mm_mul_ps(oma, v1y));
+      const __m128 a = _mm_div_ps(kk, fn), oma = _mm_sub_ps(one, a), b = _mm_mul_ps(a, oma);
+      __m128 p0x = _mm_sub_ps(fx, _mm_add_ps(_mm_mul_ps(a, v0x), _mm_mul_ps(b, k0x)));
+      __m128 p0y = _mm_sub_ps(fy, _mm_add_ps(_mm_mul_ps(a, v0y), _mm_mul_ps(b, k0y)));
+      __m128 p1x = _mm_add_ps(fx, _mm_add_ps(_mm_mul_ps(oma, v1x), _mm_mul_ps(b, k1x)));
+      __m128 p1y = _mm_add_ps(fy, _mm_add_ps(_mm_mul_ps(oma, v1y), _mm_mul_ps(b, k1y)));
       // Always multiplied (by 2 with half-pixel images, else by 1: exact), no branch: GCC 12 with
       // AVX-512VL turned `if (half)` here into a multiply masked by the bool's byte, which scaled
       // lane 0 only (found in review with -march=native when the function is not inlined).
@@ -287,13 +306,14 @@ void warpBounds(const float* lo0, const float* hi0, const float* lo1, const floa
 #endif
   for (; k < n; ++k) {
     const float a = static_cast<float>(k) / static_cast<float>(n);
+    const WarpPositions q = warpPositions(x, y, a, d0x, d0y, d1x, d1y, c0x, c0y, c1x, c1y);
     float l0, u0, l1, u1;
     if (half) {
-      bicubicRange(lo0, hi0, w, h, 2 * (x - a * d0x), 2 * (y - a * d0y), &l0, &u0);
-      bicubicRange(lo1, hi1, w, h, 2 * (x + (1 - a) * d1x), 2 * (y + (1 - a) * d1y), &l1, &u1);
+      bicubicRange(lo0, hi0, w, h, 2 * q.x0, 2 * q.y0, &l0, &u0);
+      bicubicRange(lo1, hi1, w, h, 2 * q.x1, 2 * q.y1, &l1, &u1);
     } else {
-      bicubicRange(lo0, hi0, w, h, x - a * d0x, y - a * d0y, &l0, &u0);
-      bicubicRange(lo1, hi1, w, h, x + (1 - a) * d1x, y + (1 - a) * d1y, &l1, &u1);
+      bicubicRange(lo0, hi0, w, h, q.x0, q.y0, &l0, &u0);
+      bicubicRange(lo1, hi1, w, h, q.x1, q.y1, &l1, &u1);
     }
     lo[k] = (1 - a) * l0 + a * l1;
     hi[k] = (1 - a) * u0 + a * u1;
@@ -304,7 +324,8 @@ void warpBounds(const float* lo0, const float* hi0, const float* lo1, const floa
 void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv::Mat& L1m,
                                 const cv::Mat& d1m, const cv::Mat& intensity1, double sample_px,
                                 int max_samples, double t, core::EventArray* out,
-                                const cv::Mat* H0m, const cv::Mat* H1m) {
+                                const cv::Mat* H0m, const cv::Mat* H1m, const cv::Mat* C0m,
+                                const cv::Mat* C1m) {
   checkImage(intensity1);
   if (!initialized_) throw std::logic_error("EventGenerator::stepWarped before reset");
   if (!(t > t_)) throw std::invalid_argument("EventGenerator: time must increase");
@@ -324,6 +345,14 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
       if (H->type() != CV_32FC1 || H->cols != hw || H->rows != hh || !H->isContinuous())
         throw std::invalid_argument("EventGenerator::stepWarped: bad half-pixel image");
   }
+  const bool curved = C0m != nullptr || C1m != nullptr;
+  if (curved) {
+    if (!C0m || !C1m) throw std::invalid_argument("EventGenerator::stepWarped: c0 without c1");
+    check(*C0m, CV_32FC2, "c0");
+    check(*C1m, CV_32FC2, "c1");
+  }
+  const float* c0 = curved ? C0m->ptr<float>() : nullptr;
+  const float* c1 = curved ? C1m->ptr<float>() : nullptr;
   const float* H0 = half ? H0m->ptr<float>() : nullptr;
   const float* H1 = half ? H1m->ptr<float>() : nullptr;
   if (!(sample_px > 0.0) || max_samples < 1)
@@ -346,11 +375,27 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
   // that range and the current L). A pixel whose window range sits strictly inside its
   // threshold band fires no event whatever the path: it takes L1 without being sampled (not with
   // the low-pass filter, whose state after n sub-steps depends on the path).
-  float d_max = 0.0f;
-  for (int i = 0; i < width_ * height_; ++i)
-    d_max = std::max({d_max, d0[2 * i] * d0[2 * i] + d0[2 * i + 1] * d0[2 * i + 1],
-                      d1[2 * i] * d1[2 * i] + d1[2 * i + 1] * d1[2 * i + 1]});
-  const float r_f = std::sqrt(d_max);
+  // A pixel's reach: how far its lookups go from it, and the length its samples are spaced
+  // along. Straight paths: max(|d0|, |d1|). Curved ones: |a d + a (1 - a) c| <= |d| + |c| / 4,
+  // and the path is at most |d| + |c| / 2 long; the reach takes the latter.
+  auto reach = [&](int i) -> float {
+    const float s0 = d0[2 * i] * d0[2 * i] + d0[2 * i + 1] * d0[2 * i + 1];
+    const float s1 = d1[2 * i] * d1[2 * i] + d1[2 * i + 1] * d1[2 * i + 1];
+    if (!curved) return std::sqrt(std::max(s0, s1));
+    const float k0 = std::sqrt(c0[2 * i] * c0[2 * i] + c0[2 * i + 1] * c0[2 * i + 1]);
+    const float k1 = std::sqrt(c1[2 * i] * c1[2 * i] + c1[2 * i + 1] * c1[2 * i + 1]);
+    return std::max(std::sqrt(s0) + 0.5f * k0, std::sqrt(s1) + 0.5f * k1);
+  };
+  float r_f = 0.0f;
+  if (curved) {
+    for (int i = 0; i < width_ * height_; ++i) r_f = std::max(r_f, reach(i));
+  } else {
+    float d_max = 0.0f;
+    for (int i = 0; i < width_ * height_; ++i)
+      d_max = std::max({d_max, d0[2 * i] * d0[2 * i] + d0[2 * i + 1] * d0[2 * i + 1],
+                        d1[2 * i] * d1[2 * i] + d1[2 * i + 1] * d1[2 * i + 1]});
+    r_f = std::sqrt(d_max);
+  }
   // Beyond 63 px (a sampler prediction far off) the window would be costly: no skipping then.
   const bool can_skip = !lowpass && std::isfinite(r_f) && r_f <= 63.0f;
   const int R = can_skip ? static_cast<int>(std::ceil(r_f)) + 1 : 1;
@@ -422,7 +467,9 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
   for (int y = 0, i = 0; y < height_; ++y) {
     for (int x = 0; x < width_; ++x, ++i) {
       const float d0x = d0[2 * i], d0y = d0[2 * i + 1], d1x = d1[2 * i], d1y = d1[2 * i + 1];
-      const float len = std::sqrt(std::max(d0x * d0x + d0y * d0y, d1x * d1x + d1y * d1y));
+      const float c0x = curved ? c0[2 * i] : 0.0f, c0y = curved ? c0[2 * i + 1] : 0.0f,
+                  c1x = curved ? c1[2 * i] : 0.0f, c1y = curved ? c1[2 * i + 1] : 0.0f;
+      const float len = reach(i);
       // Clamped as a float first: a huge or non-finite displacement must not reach the int cast.
       const float n_f =
           std::isfinite(len) ? std::min(std::ceil(len * inv_step), float(max_samples)) : 1.0f;
@@ -437,11 +484,11 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
       auto sample = [&](int k) -> double {
         if (k == n) return L1[i];
         const float a = static_cast<float>(k) / static_cast<float>(n);
-        const float s0 = half ? bicubic(H0, hw, hh, 2 * (x - a * d0x), 2 * (y - a * d0y))
-                              : bicubic(L0, width_, height_, x - a * d0x, y - a * d0y);
-        const float s1 = half
-                             ? bicubic(H1, hw, hh, 2 * (x + (1 - a) * d1x), 2 * (y + (1 - a) * d1y))
-                             : bicubic(L1, width_, height_, x + (1 - a) * d1x, y + (1 - a) * d1y);
+        const WarpPositions q = warpPositions(x, y, a, d0x, d0y, d1x, d1y, c0x, c0y, c1x, c1y);
+        const float s0 = half ? bicubic(H0, hw, hh, 2 * q.x0, 2 * q.y0)
+                              : bicubic(L0, width_, height_, q.x0, q.y0);
+        const float s1 = half ? bicubic(H1, hw, hh, 2 * q.x1, 2 * q.y1)
+                              : bicubic(L1, width_, height_, q.x1, q.y1);
         return (1 - a) * s0 + a * s1;
       };
       if (!bounds) {
@@ -474,7 +521,7 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
       samples += static_cast<uint64_t>(n - 1);
       // The bounds of samples 1 .. n - 1 do not depend on the band: made first, four at a time.
       warpBounds(blo0, bhi0, blo1, bhi1, half ? hw : width_, half ? hh : height_, half, x, y, d0x,
-                 d0y, d1x, d1y, n, bound_lo, bound_hi);
+                 d0y, d1x, d1y, c0x, c0y, c1x, c1y, n, bound_lo, bound_hi);
       for (int k = 1; k <= n; ++k) {
         const double up = ref[i] + cp[i], down = ref[i] - cn[i];
         if (k < n && bound_hi[k] < up && bound_lo[k] > down) {

@@ -76,10 +76,18 @@ class EventGenerator {
   /// instead of interpolating L0 / L1, whose pixels are already box averages: a cubic through
   /// box-filtered samples loses the texture between them, so that warped pixels fire fewer and
   /// later events the further renders are apart (simulator/README.md, fidelity).
+  ///
+  /// c0, c1 (optional, both or neither, CV_32FC2): the paths' curvature. A surface's image path
+  /// over an interval is not straight when the camera turns or changes speed, and a long interval
+  /// (the render floor on slow motions) makes the chord's error a timestamp error. With them the
+  /// lookups follow the parabola through the surface's positions at both ends and at mid-interval:
+  ///   L(x, a) = (1 - a) L0(x - a d0 - a (1 - a) c0) + a L1(x + (1 - a) d1 + a (1 - a) c1)
+  /// with c = 4 (m - d / 2), m the displacement to mid-interval (Simulation::displacementField).
+  /// Without them (or with zero fields) the paths are the straight ones above, bit for bit.
   void stepWarped(const cv::Mat& L0, const cv::Mat& d0, const cv::Mat& L1, const cv::Mat& d1,
                   const cv::Mat& intensity1, double sample_px, int max_samples, double t,
-                  core::EventArray* out, const cv::Mat* H0 = nullptr,
-                  const cv::Mat* H1 = nullptr);
+                  core::EventArray* out, const cv::Mat* H0 = nullptr, const cv::Mat* H1 = nullptr,
+                  const cv::Mat* c0 = nullptr, const cv::Mat* c1 = nullptr);
 
   /// L = log(log_eps + max(I, 0)) in single precision (cv::log: SIMD polynomial; measured error
   /// against std::log in double < 1e-6 log units on [0, 1], test LogImageMatchesStdLog), i.e.

@@ -227,7 +227,7 @@ double Simulation::maxPixelSpeed(double tau,
 }
 
 float Simulation::displacementField(int i, double tau_from, double tau_to, const cv::Mat& depth,
-                                    cv::Mat* d) const {
+                                    cv::Mat* d, cv::Mat* c) const {
   // The surface point seen at pixel x (normalised ray r = (xn, 1), depth Z) at tau_from is
   // P = Z r in that camera frame and T_rel P = R P + p in the camera frame at tau_to; dividing by
   // Z (a homogeneous point, so Z = inf is the point at infinity): q = R r + p / Z, and the new
@@ -236,29 +236,49 @@ float Simulation::displacementField(int i, double tau_from, double tau_to, const
   const core::Pose T_rel = cameraPose(i, tau_to).inverse() * cameraPose(i, tau_from);
   const Eigen::Matrix3f R = T_rel.R().cast<float>();
   const Eigen::Vector3f p = T_rel.p.cast<float>();
+  const core::Pose T_mid =
+      cameraPose(i, 0.5 * (tau_from + tau_to)).inverse() * cameraPose(i, tau_from);
+  const Eigen::Matrix3f Rm = T_mid.R().cast<float>();
+  const Eigen::Vector3f pm = T_mid.p.cast<float>();
   const int w = depth.cols, h = depth.rows;
   d->create(h, w, CV_32FC2);
+  if (c) c->create(h, w, CV_32FC2);
+  // Displacement of ray r at inverse depth inv_z under (R, p), in pixels; false where the point
+  // is behind (or at) the camera or the result is not finite.
+  auto displace = [&](const Eigen::Matrix3f& R, const Eigen::Vector3f& p, float rx, float ry,
+                      float inv_z, const cv::Vec4f& J, float* dx, float* dy) {
+    const float qx = R(0, 0) * rx + R(0, 1) * ry + R(0, 2) + p.x() * inv_z;
+    const float qy = R(1, 0) * rx + R(1, 1) * ry + R(1, 2) + p.y() * inv_z;
+    const float qz = R(2, 0) * rx + R(2, 1) * ry + R(2, 2) + p.z() * inv_z;
+    *dx = *dy = 0.0f;
+    if (!(qz > 1e-3f)) return false;
+    const float ux = qx / qz - rx, uy = qy / qz - ry;
+    *dx = J[0] * ux + J[1] * uy;
+    *dy = J[2] * ux + J[3] * uy;
+    if (std::isfinite(*dx) && std::isfinite(*dy)) return true;
+    *dx = *dy = 0.0f;
+    return false;
+  };
   float best = 0.0f;
   for (int y = 0; y < h; ++y) {
     const float* z = depth.ptr<float>(y);
     const cv::Vec2f* xn = xn_[i].ptr<cv::Vec2f>(y);
     const cv::Vec4f* J = J_[i].ptr<cv::Vec4f>(y);
     cv::Vec2f* out = d->ptr<cv::Vec2f>(y);
+    cv::Vec2f* out_c = c ? c->ptr<cv::Vec2f>(y) : nullptr;
     for (int x = 0; x < w; ++x) {
       const float inv_z = z[x] > 0.0f ? 1.0f / z[x] : 0.0f;  // 1 / inf = 0
       const float rx = xn[x][0], ry = xn[x][1];
-      const float qx = R(0, 0) * rx + R(0, 1) * ry + R(0, 2) + p.x() * inv_z;
-      const float qy = R(1, 0) * rx + R(1, 1) * ry + R(1, 2) + p.y() * inv_z;
-      const float qz = R(2, 0) * rx + R(2, 1) * ry + R(2, 2) + p.z() * inv_z;
-      float dx = 0.0f, dy = 0.0f;
-      if (qz > 1e-3f) {
-        const float ux = qx / qz - rx, uy = qy / qz - ry;
-        dx = J[x][0] * ux + J[x][1] * uy;
-        dy = J[x][2] * ux + J[x][3] * uy;
-        if (!std::isfinite(dx) || !std::isfinite(dy)) dx = dy = 0.0f;
-      }
+      float dx, dy;
+      const bool known = displace(R, p, rx, ry, inv_z, J[x], &dx, &dy);
       out[x] = cv::Vec2f(dx, dy);
       best = std::max(best, dx * dx + dy * dy);
+      if (out_c) {
+        float mx, my;
+        out_c[x] = known && displace(Rm, pm, rx, ry, inv_z, J[x], &mx, &my)
+                       ? cv::Vec2f(4.0f * (mx - 0.5f * dx), 4.0f * (my - 0.5f * dy))
+                       : cv::Vec2f(0.0f, 0.0f);
+      }
     }
   }
   return std::sqrt(best);
@@ -316,9 +336,13 @@ bool Simulation::next(SimPacket* packet) {
       EventGenerator::logImage(r[i].intensity, opt_.events.log_eps, &b.L1);
       // d0: where what pixel x shows at t_ is at t1, minus x; d1: x minus where what it shows at
       // t1 was at t_ (the negated field of the render at t1 mapped back to t_).
-      displacementField(i, t_, t1, last_[i].depth, &b.d0);
-      displacementField(i, t1, t_, r[i].depth, &b.d1);
+      // With curved paths, c0 / c1 the curvature of the same paths (d1's negated with it: the
+      // path from t1 back to t_ seen as one from t_ to t1).
+      const bool curved = opt_.warp_curved_paths;
+      displacementField(i, t_, t1, last_[i].depth, &b.d0, curved ? &b.c0 : nullptr);
+      displacementField(i, t1, t_, r[i].depth, &b.d1, curved ? &b.c1 : nullptr);
       b.d1 *= -1.0;  // exact, in place
+      if (curved) b.c1 *= -1.0;
       const bool half = !r[i].intensity_half.empty() && !log_half_last_[i].empty();
       if (half)
         EventGenerator::logImage(r[i].intensity_half, opt_.events.log_eps, &b.H1);
@@ -327,7 +351,8 @@ bool Simulation::next(SimPacket* packet) {
       gen_[i]->stepWarped(log_last_[i], b.d0, b.L1, b.d1, r[i].intensity,
                           opt_.warpSamplePixelMotion(), maxWarpSamples(), t1 - td,
                           &packet->events[i], half ? &log_half_last_[i] : nullptr,
-                          half ? &b.H1 : nullptr);
+                          half ? &b.H1 : nullptr, curved ? &b.c0 : nullptr,
+                          curved ? &b.c1 : nullptr);
       std::swap(log_last_[i], b.L1);
       std::swap(log_half_last_[i], b.H1);
     } else {

@@ -69,6 +69,13 @@ struct SimulationOptions {
   /// kMotionCompensated: warp the renders' half-pixel images (RendererOptions::
   /// half_pixel_intensity; needs an even supersampling, else the output images are warped).
   bool warp_half_pixel = true;
+  /// kMotionCompensated: warp along each surface's curved image path (a parabola through its
+  /// positions at both renders and at mid-interval) instead of the straight chord between the
+  /// renders (EventGenerator::stepWarped's c0 / c1; false: the path before 2026-12-25 (night)).
+  /// The chord's error grows with the square of the interval, so it mattered most at the render
+  /// floor: office / vector seed 1, 0.1 s from t0 + 0.5 s, median timestamp error 0.267 / 0.291
+  /// -> 0.196 / 0.216 ms (simulator/README.md, "Curved warp paths").
+  bool warp_curved_paths = true;
   double t_start = 0.0;    ///< s, IMU clock; must lie in the trajectory's range
   double duration = 10.0;  ///< s
   EventGeneratorOptions events;
@@ -151,8 +158,11 @@ class Simulation {
                      double log_rate) const;
   /// Image displacement [px] of the surface seen at each pixel of camera i's render at tau_from
   /// (depth) to where it projects at tau_to (CV_32FC2; 0 where unknown). Returns the largest norm.
+  /// With `c`, also the curvature of that surface's path: c = 4 (m - d / 2), m its displacement
+  /// to (tau_from + tau_to) / 2, so that x + s d + s (1 - s) c passes through all three positions
+  /// (s the fraction of the way to tau_to; 0 where m is unknown). d is the same either way.
   float displacementField(int i, double tau_from, double tau_to, const cv::Mat& depth,
-                          cv::Mat* d) const;
+                          cv::Mat* d, cv::Mat* c = nullptr) const;
 
   /// Normalised undistorted coordinates (x, y) of every kFlowStride-th pixel of each camera, for
   /// the motion-field bound; NaN where undistortion fails.
@@ -171,7 +181,7 @@ class Simulation {
   /// Per camera, kMotionCompensated: the interval's log images and displacement fields, reused
   /// from interval to interval (Simulation::next).
   struct WarpBuffers {
-    cv::Mat L1, H1, d0, d1;
+    cv::Mat L1, H1, d0, d1, c0, c1;
   };
   std::array<WarpBuffers, 2> warp_buffers_;
 

@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <map>
+#include <tuple>
 #include <cmath>
 #include <cstdio>
 
@@ -251,7 +253,8 @@ TEST(EventGenerator, HalfPixelImagesKeepFineTextureBetweenSparseRenders) {
 // warp_sample_bounds evaluates a warped sample only where a bound from its lookups' pixel ranges
 // says it may leave the threshold band. It must change nothing: the same events bit for bit, the
 // same pixel state and the same random draws (threshold noise) as sampling every one, with and
-// without half-pixel images, on textured images with per-pixel displacements of up to ~6 px.
+// without half-pixel images, with straight and curved paths, on textured images with per-pixel
+// displacements of up to ~6 px and curvatures of up to ~2 px.
 TEST(EventGenerator, WarpSampleBoundsGiveTheSameEventsAsEverySample) {
   const int w = 96, h = 72, renders = 6;
   cv::RNG rng(7);
@@ -279,8 +282,18 @@ TEST(EventGenerator, WarpSampleBoundsGiveTheSameEventsAsEverySample) {
         d[r].at<cv::Vec2f>(y, x) = cv::Vec2f(s * 5.0f * (y - h / 2) / h, -s * 6.0f * x / w);
       }
   }
+  std::vector<cv::Mat> c(renders + 1);
+  for (int r = 0; r <= renders; ++r) {
+    c[r].create(h, w, CV_32FC2);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
+        c[r].at<cv::Vec2f>(y, x) =
+            cv::Vec2f(static_cast<float>(1.5 * std::sin(x / 10.0 + r)),
+                      static_cast<float>(-1.2 * std::cos(y / 9.0 - r) + rng.uniform(-0.1, 0.1)));
+  }
   const double dt = 4e-3;
-  for (const bool half : {false, true}) {
+  for (const int mode : {0, 1, 2, 3}) {
+    const bool half = mode % 2 == 1, curved = mode >= 2;
     auto run = [&](bool bounds, EventGenerator::WarpStats* stats, cv::Mat* ref_out,
                    cv::Mat* log_out) {
       EventGeneratorOptions opt;
@@ -300,8 +313,10 @@ TEST(EventGenerator, WarpSampleBoundsGiveTheSameEventsAsEverySample) {
         cv::Mat L1, H1;
         EventGenerator::logImage(I, opt.log_eps, &L1);
         EventGenerator::logImage(texture(2 * w - 1, 2 * h - 1, r * dt), opt.log_eps, &H1);
+        // c0 belongs to the path from render r - 1, c1 to the one back from render r.
         gen.stepWarped(L0, d[r - 1], L1, d[r], I, 0.5, 64, r * dt, &all, half ? &H0 : nullptr,
-                       half ? &H1 : nullptr);
+                       half ? &H1 : nullptr, curved ? &c[r - 1] : nullptr,
+                       curved ? &c[r] : nullptr);
         L0 = L1;
         H0 = H1;
       }
@@ -314,7 +329,8 @@ TEST(EventGenerator, WarpSampleBoundsGiveTheSameEventsAsEverySample) {
     cv::Mat ref_every, ref_bounded, log_every, log_bounded;
     const core::EventArray a = run(false, &every, &ref_every, &log_every);
     const core::EventArray b = run(true, &bounded, &ref_bounded, &log_bounded);
-    SCOPED_TRACE(half ? "half-pixel images" : "output images");
+    SCOPED_TRACE(std::string(half ? "half-pixel images" : "output images") +
+                 (curved ? ", curved paths" : ", straight paths"));
     ASSERT_GT(a.size(), 5000u);
     ASSERT_EQ(a.size(), b.size());
     for (size_t i = 0; i < a.size(); ++i) {
@@ -330,11 +346,105 @@ TEST(EventGenerator, WarpSampleBoundsGiveTheSameEventsAsEverySample) {
     EXPECT_EQ(every.evaluated, every.samples);
     EXPECT_GT(bounded.samples, 100000u);
     EXPECT_LT(bounded.evaluated, bounded.samples / 2);
-    std::printf("%s: %zu events, %llu samples, %llu evaluated with bounds\n",
-                half ? "half pixels" : "output images", a.size(),
+    std::printf("%s, %s: %zu events, %llu samples, %llu evaluated with bounds\n",
+                half ? "half pixels" : "output images", curved ? "curved" : "straight", a.size(),
                 static_cast<unsigned long long>(bounded.samples),
                 static_cast<unsigned long long>(bounded.evaluated));
   }
+}
+
+// Curvature fields of zero are the straight paths bit for bit (the sign of a zero aside, the
+// positions are the same floats), and a real curvature moves the events: a texture whose image
+// path is a parabola (a turn within the interval) is followed by the curved warp, not the chord.
+TEST(EventGenerator, CurvedWarpPathsFollowAParabolaAndZeroCurvatureIsTheChord) {
+  const int w = 64, h = 40, renders = 4, sub = 400;
+  // A vertical sinusoid moving right by 6 px per render interval and bowing down by up to
+  // 1.5 px in the middle of each interval: y(s) = 6 s (1 - s) ... as image motion of a pattern
+  // that varies in x and y.
+  const double dt = 5e-3, vx = 6.0, bow = 1.5;
+  auto shift = [&](double t) {
+    const double k = std::floor(t / dt), s = t / dt - k;
+    return cv::Vec2d(vx * (k + s), bow * 4.0 * s * (1.0 - s));
+  };
+  auto image = [&](double t, int cols, int rows, double step) {
+    const cv::Vec2d o = shift(t);
+    cv::Mat I(rows, cols, CV_32FC1);
+    for (int y = 0; y < rows; ++y)
+      for (int x = 0; x < cols; ++x) {
+        const double u = x * step - o[0], v = y * step - o[1];
+        I.at<float>(y, x) =
+            static_cast<float>(0.45 + 0.3 * std::sin(2 * M_PI * u / 13.0) *
+                                          std::cos(2 * M_PI * v / 7.0));
+      }
+    return I;
+  };
+  EventGeneratorOptions opt;
+  opt.C_pos = opt.C_neg = 0.15;
+  // Every surface point at pixel x: d0 = d1 = (vx, 0). As Simulation computes them: c0 =
+  // 4 (m - d / 2) with m = (vx / 2, bow) the mid-interval displacement from the earlier render;
+  // from the later one D = (-vx, 0) and m = (-vx / 2, bow), and d1, c1 are that path's d and c
+  // negated: c1 = (0, -4 bow).
+  const cv::Mat d(h, w, CV_32FC2, cv::Scalar(vx, 0.0));
+  const cv::Mat c0(h, w, CV_32FC2, cv::Scalar(0.0, 4.0 * bow));
+  const cv::Mat c1(h, w, CV_32FC2, cv::Scalar(0.0, -4.0 * bow));
+  const cv::Mat zero(h, w, CV_32FC2, cv::Scalar(0.0, 0.0));
+  auto run = [&](int mode) {  // 0 dense, 1 straight, 2 zero curvature, 3 curved
+    EventGenerator gen(w, h, opt);
+    gen.reset(image(0.0, w, h, 1.0), 0.0);
+    core::EventArray all;
+    if (mode == 0) {
+      for (int j = 1; j <= renders * sub; ++j)
+        gen.step(image(j * dt / sub, w, h, 1.0), j * dt / sub, &all);
+      return all;
+    }
+    cv::Mat L0, H0;
+    EventGenerator::logImage(image(0.0, w, h, 1.0), opt.log_eps, &L0);
+    EventGenerator::logImage(image(0.0, 2 * w - 1, 2 * h - 1, 0.5), opt.log_eps, &H0);
+    for (int r = 1; r <= renders; ++r) {
+      const cv::Mat I = image(r * dt, w, h, 1.0);
+      cv::Mat L1, H1;
+      EventGenerator::logImage(I, opt.log_eps, &L1);
+      EventGenerator::logImage(image(r * dt, 2 * w - 1, 2 * h - 1, 0.5), opt.log_eps, &H1);
+      const cv::Mat* k0 = mode == 3 ? &c0 : mode == 2 ? &zero : nullptr;
+      const cv::Mat* k1 = mode == 3 ? &c1 : mode == 2 ? &zero : nullptr;
+      gen.stepWarped(L0, d, L1, d, I, 0.1, 128, r * dt, &all, &H0, &H1, k0, k1);
+      L0 = L1;
+      H0 = H1;
+    }
+    return all;
+  };
+  const core::EventArray dense = run(0), straight = run(1), zeros = run(2), curved = run(3);
+  ASSERT_EQ(straight.size(), zeros.size());
+  for (size_t i = 0; i < straight.size(); ++i) {
+    ASSERT_EQ(straight.t[i], zeros.t[i]) << i;
+    ASSERT_EQ(straight.x[i], zeros.x[i]) << i;
+    ASSERT_EQ(straight.y[i], zeros.y[i]) << i;
+    ASSERT_EQ(straight.p[i], zeros.p[i]) << i;
+  }
+  // Timestamp error of matched events (the n-th event of a pixel and polarity in both runs).
+  auto medianDt = [&](const core::EventArray& e) {
+    std::map<std::tuple<int, int, int>, std::vector<double>> ta, tb;
+    for (size_t i = 0; i < e.size(); ++i) ta[{e.x[i], e.y[i], e.p[i]}].push_back(e.t[i]);
+    for (size_t i = 0; i < dense.size(); ++i)
+      tb[{dense.x[i], dense.y[i], dense.p[i]}].push_back(dense.t[i]);
+    std::vector<double> dts;
+    for (const auto& [key, t] : ta) {
+      const auto it = tb.find(key);
+      if (it == tb.end()) continue;
+      for (size_t n = 0; n < std::min(t.size(), it->second.size()); ++n)
+        dts.push_back(std::abs(t[n] - it->second[n]));
+    }
+    std::nth_element(dts.begin(), dts.begin() + dts.size() / 2, dts.end());
+    return dts[dts.size() / 2];
+  };
+  const double dt_straight = medianDt(straight), dt_curved = medianDt(curved);
+  std::printf("dense %zu, straight %zu (median dt %.4f ms), curved %zu (median dt %.4f ms)\n",
+              dense.size(), straight.size(), 1e3 * dt_straight, curved.size(), 1e3 * dt_curved);
+  EXPECT_GT(dense.size(), 5000u);
+  EXPECT_NEAR(static_cast<double>(curved.size()) / dense.size(), 1.0, 0.03);
+  EXPECT_LT(static_cast<double>(straight.size()) / dense.size(), 0.9);  // the chord misses
+  EXPECT_LT(dt_curved, 5e-5);
+  EXPECT_LT(dt_curved, 0.1 * dt_straight);
 }
 
 TEST(EventGenerator, LogImageMatchesStdLog) {

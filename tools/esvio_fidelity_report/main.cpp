@@ -92,6 +92,13 @@ int main(int argc, char** argv) {
                      "; warp 0.25 with half-pixel images, else the linear value); a list as "
                      "--render-px")
       ->delimiter(',');
+  std::vector<std::string> paths{"curved"};
+  CLI::Option* paths_opt =
+      app.add_option("--paths", paths,
+                     "fast run, warp: curved (each surface's image path, the default) or straight "
+                     "(the chord between renders, the warp before 2026-12-25 (night)); a list as "
+                     "--render-px")
+          ->delimiter(',');
   double min_rate = 0.0;  // 0: the mode's default
   app.add_option("--min-rate", min_rate,
                  "fast run: renders per second at least (default: linear " +
@@ -155,18 +162,25 @@ int main(int argc, char** argv) {
     // Every fast run's options, checked before the reference (the run that costs) is made.
     if (opt.interpolation == sim::Interpolation::kLinear && render_px_opt->count() > 0)
       throw std::invalid_argument("--render-px: only with --interpolation warp");
+    if (opt.interpolation == sim::Interpolation::kLinear && paths_opt->count() > 0)
+      throw std::invalid_argument("--paths: only with --interpolation warp");
+    for (const std::string& p : paths)
+      if (p != "curved" && p != "straight")
+        throw std::invalid_argument("--paths: '" + p + "' is not curved or straight");
     std::vector<sim::SimulationOptions> fast_runs;
-    for (const double rp : render_px)
-      for (const double sp : sample_px) {
-        sim::SimulationOptions o = opt;
-        o.mc_render_pixel_motion = rp;
-        if (sp != 0.0)
-          (o.interpolation == sim::Interpolation::kLinear ? o.sampling.max_pixel_motion
-                                                          : o.mc_sample_pixel_motion) = sp;
-        if (const std::string e = o.validate(); !e.empty())
-          throw std::invalid_argument("--render-px / --sample-px: " + e);
-        fast_runs.push_back(o);
-      }
+    for (const std::string& p : paths)
+      for (const double rp : render_px)
+        for (const double sp : sample_px) {
+          sim::SimulationOptions o = opt;
+          o.mc_render_pixel_motion = rp;
+          o.warp_curved_paths = p == "curved";
+          if (sp != 0.0)
+            (o.interpolation == sim::Interpolation::kLinear ? o.sampling.max_pixel_motion
+                                                            : o.mc_sample_pixel_motion) = sp;
+          if (const std::string e = o.validate(); !e.empty())
+            throw std::invalid_argument("--render-px / --sample-px: " + e);
+          fast_runs.push_back(o);
+        }
     const sim::RunRecord ref = sim::runAndRecord(sim::denseReference(opt), scene, traj);
     printRow("reference", ref, nullptr, opt.rig, duration);
     frontend::truth::TrackQuality q_ref;
@@ -176,9 +190,12 @@ int main(int argc, char** argv) {
     }
     for (const sim::SimulationOptions& o : fast_runs) {
       if (fast_runs.size() > 1)
-        std::printf("render px %g, sample px %g:\n", o.warpRenderPixelMotion(),
+        std::printf("render px %g, sample px %g%s:\n", o.warpRenderPixelMotion(),
                     o.interpolation == sim::Interpolation::kLinear ? o.sampling.max_pixel_motion
-                                                                   : o.warpSamplePixelMotion());
+                                                                   : o.warpSamplePixelMotion(),
+                    o.interpolation == sim::Interpolation::kLinear ? ""
+                    : o.warp_curved_paths                          ? ", curved paths"
+                                                                   : ", straight paths");
       const sim::RunRecord fast = sim::runAndRecord(o, scene, traj);
       printRow(interpolation.c_str(), fast, &ref, o.rig, duration);
       if (track)

@@ -137,6 +137,11 @@ int main(int argc, char** argv) {
       app.add_option("--warp-sample-px", warp_sample_px,
                      "with --interpolation warp: a pixel's own image motion between two of its "
                      "warped samples [px] (default 0.25, or 0.5 at an odd --supersampling)");
+  bool warp_straight_paths = false;
+  CLI::Option* straight_opt = app.add_flag(
+      "--warp-straight-paths", warp_straight_paths,
+      "with --interpolation warp: warp along the straight chord between two renders, not along "
+      "each surface's curved image path (the warp before 2026-12-25 (night))");
   app.add_option("--gt-features", gt_feature_rate,
                  "also write ground-truth feature tracks at this rate [Hz] (gt_features.csv)");
   app.add_option("--gt-pixel-noise", gt_pixel_noise, "pixel noise of those tracks [px]");
@@ -184,7 +189,7 @@ int main(int argc, char** argv) {
                                   interpolation + "'");
     const bool warp = opt.interpolation == sim::Interpolation::kMotionCompensated;
     // The warp's spacings mean nothing to the linear mode: refused, not ignored.
-    for (const CLI::Option* o : {warp_render_opt, warp_sample_opt})
+    for (const CLI::Option* o : {warp_render_opt, warp_sample_opt, straight_opt})
       if (!warp && o->count() > 0)
         throw std::invalid_argument(o->get_name() +
                                     ": only with --interpolation warp (the linear mode renders "
@@ -193,6 +198,7 @@ int main(int argc, char** argv) {
       (warp ? opt.mc_min_rate_hz : opt.sampling.min_rate_hz) = min_render_rate;
     opt.mc_render_pixel_motion = warp_render_px;
     opt.mc_sample_pixel_motion = warp_sample_px;
+    opt.warp_curved_paths = !warp_straight_paths;
     // What was used, for meta.yaml (0 = automatic resolved).
     min_render_rate = warp ? opt.warpMinRateHz() : opt.sampling.min_rate_hz;
     warp_render_px = opt.warpRenderPixelMotion();
@@ -277,6 +283,7 @@ int main(int argc, char** argv) {
     if (interpolation == "warp") {
       meta["render.warp_render_px"] = warp_render_px;
       meta["render.warp_sample_px"] = warp_sample_px;
+      meta["render.warp_curved_paths"] = opt.warp_curved_paths;
     }
     meta["stats.renders"] = static_cast<int64_t>(renders);
     meta["stats.imu_samples"] = static_cast<int64_t>(writer.imuCount());
