@@ -188,7 +188,10 @@ const SimCase kSimCases[] = {{"office", "vector", 0.1},
 // at least 100 renders per second and textures filtered for half an output pixel (the defaults
 // until later on 2026-12-25; then 50 Hz and 0.75 px: simulator/README.md, "A render floor of
 // 50 Hz"); 9: mode 2 with renders 12 px apart (esvio_sim --warp-render-px 12: a cost / accuracy
-// choice, not the default). Modes 2-5 and 7-9 draw front to back.
+// choice, not the default); 10: mode 2 warping along straight paths (the chord between renders,
+// the default until 2026-12-25 (night); modes 3, 7 and 8, earlier defaults, keep them too); 11:
+// mode 2 with renders 16 px apart.
+// Modes 2-5 and 7-10 draw front to back.
 void simulateCase(benchmark::State& state, int mode) {
   const SimCase& c = kSimCases[state.range(0)];
   const render::Scene scene =
@@ -211,6 +214,8 @@ void simulateCase(benchmark::State& state, int mode) {
   if (mode == 7) opt.mc_sample_pixel_motion = 0.5;  // and baselineOptions' texture rule
   if (mode == 7 || mode == 8) opt.mc_min_rate_hz = 100.0;
   if (mode == 9) opt.mc_render_pixel_motion = 12.0;
+  if (mode == 11) opt.mc_render_pixel_motion = 16.0;
+  if (mode == 3 || mode == 7 || mode == 8 || mode == 10) opt.warp_curved_paths = false;
   if (mode == 2 || mode >= 5)
     opt.render.textures = render::RendererOptions{}.textures;  // baselineOptions: sRGB8
   if (mode == 5) opt.events.warp_sample_bounds = false;
@@ -262,7 +267,9 @@ void simulateCase(benchmark::State& state, int mode) {
                          " warp drawing in the scene's order, 2 threads",
                          " warp, 0.5 px samples, 100 Hz floor (start of 2026-12-25), 2 threads",
                          " warp, 100 Hz floor, 0.5 px texture footprint (before), 2 threads",
-                         " warp, renders 12 px apart, 2 threads"};
+                         " warp, renders 12 px apart, 2 threads",
+                         " warp along straight paths (before), 2 threads",
+                         " warp, renders 16 px apart, 2 threads"};
   state.SetLabel(std::string(c.scene) + " " + c.rig + names[mode]);
 }
 }  // namespace
@@ -277,6 +284,8 @@ static void BM_SimulateWarpSceneOrder(benchmark::State& state) { simulateCase(st
 static void BM_SimulateWarpSparseSamples(benchmark::State& state) { simulateCase(state, 7); }
 static void BM_SimulateWarpFloor100Hz(benchmark::State& state) { simulateCase(state, 8); }
 static void BM_SimulateWarp12px(benchmark::State& state) { simulateCase(state, 9); }
+static void BM_SimulateWarpStraightPaths(benchmark::State& state) { simulateCase(state, 10); }
+static void BM_SimulateWarp16px(benchmark::State& state) { simulateCase(state, 11); }
 BENCHMARK(BM_SimulateBaseline)
     ->DenseRange(0, 1)
     ->Unit(benchmark::kSecond)
@@ -323,6 +332,16 @@ BENCHMARK(BM_SimulateWarpFloor100Hz)
     ->Iterations(1)
     ->UseRealTime();
 BENCHMARK(BM_SimulateWarp12px)
+    ->DenseRange(0, 3)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime();
+BENCHMARK(BM_SimulateWarpStraightPaths)
+    ->DenseRange(0, 3)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime();
+BENCHMARK(BM_SimulateWarp16px)
     ->DenseRange(0, 3)
     ->Unit(benchmark::kSecond)
     ->Iterations(1)

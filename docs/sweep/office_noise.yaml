@@ -19,9 +19,11 @@ variants:
     label: "no map points, 11 clones (esvio_run defaults)"
     base: no_map_points
     config: {msckf.max_clones: 11}
-# The warp's render spacing and floor these results were made with (esvio_sim's defaults until
-# 2026-12-24; then, at an even supersampling, 8 px and 100 Hz; since later on 2026-12-25, 50 Hz).
-simulation: {interpolation: warp, supersampling: 1, warp_render_px: 4, min_render_rate: 200}
+# The warp these results were made with: its render spacing and floor (esvio_sim's defaults until
+# 2026-12-24; then, at an even supersampling, 8 px and 100 Hz; since later on 2026-12-25, 50 Hz)
+# and straight paths (curved ones are the default since 2026-12-25 (night)).
+simulation: {interpolation: warp, supersampling: 1, warp_render_px: 4, min_render_rate: 200,
+             warp_paths: straight}
 run:
   init: auto
   # The 5-clone window of desk_noise.yaml under every variant (esvio_run's default is 11).

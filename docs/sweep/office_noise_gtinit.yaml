@@ -11,9 +11,11 @@ rigs: [vector]
 noise: [clean, default, noisy, extreme]
 seeds: [1, 2, 3]
 variants: [full, no_management, no_map_points]
-# The warp's render spacing and floor these results were made with (esvio_sim's defaults until
-# 2026-12-24; then, at an even supersampling, 8 px and 100 Hz; since later on 2026-12-25, 50 Hz).
-simulation: {interpolation: warp, supersampling: 1, warp_render_px: 4, min_render_rate: 200}
+# The warp these results were made with: its render spacing and floor (esvio_sim's defaults until
+# 2026-12-24; then, at an even supersampling, 8 px and 100 Hz; since later on 2026-12-25, 50 Hz)
+# and straight paths (curved ones are the default since 2026-12-25 (night)).
+simulation: {interpolation: warp, supersampling: 1, warp_render_px: 4, min_render_rate: 200,
+             warp_paths: straight}
 run:
   init: groundtruth
   config: {msckf.max_clones: 5}

@@ -13,8 +13,9 @@
 // Interpolation between renders (SimulationOptions::interpolation):
 //  kLinear             today's ESIM path: each pixel's log intensity is linear in time between two
 //                      renders, so renders must be sampling.max_pixel_motion (0.5 px) apart.
-//  kMotionCompensated  renders are mc_render_pixel_motion (default 8 px with half-pixel images,
-//                      else 4 px) apart; in between, each
+//  kMotionCompensated  renders are mc_render_pixel_motion (default 12 px with half-pixel images
+//                      and curved paths, 8 px with straight ones, else 4 px) apart; in between,
+//                      each
 //                      pixel's log intensity is predicted by warping both renders along the motion
 //                      field (depth of each render + the known trajectory), sampled every
 //                      mc_sample_pixel_motion of that pixel's own image motion and linear in
@@ -51,9 +52,11 @@ struct SimulationOptions {
   Interpolation interpolation = Interpolation::kLinear;
   /// kMotionCompensated: largest image motion [px] between two renders (the adaptive sampler's
   /// pixel-motion bound for renders).
-  /// 0 = automatic: 8 px when the half-pixel images are warped (usesHalfPixels()), else 4 px
-  /// (simulator/README.md: with them the events of renders 8 px apart are closer to the dense
-  /// reference than those of renders 4 px apart without).
+  /// 0 = automatic: 12 px when the half-pixel images are warped (usesHalfPixels()) along curved
+  /// paths (warp_curved_paths), 8 px along straight ones, else 4 px (simulator/README.md: with
+  /// half-pixel images the events of renders 8 px apart are closer to the dense reference than
+  /// those of renders 4 px apart without; curved paths 12 px apart are as close as straight ones
+  /// 8 px apart, "Curved warp paths").
   double mc_render_pixel_motion = 0.0;
   /// kMotionCompensated: renders per second at least (sampling.min_rate_hz is the linear mode's).
   /// 0 = automatic: 50 Hz with half-pixel images (100 Hz until later on 2026-12-25, when the
@@ -74,7 +77,8 @@ struct SimulationOptions {
   /// renders (EventGenerator::stepWarped's c0 / c1; false: the path before 2026-12-25 (night)).
   /// The chord's error grows with the square of the interval, so it mattered most at the render
   /// floor: office / vector seed 1, 0.1 s from t0 + 0.5 s, median timestamp error 0.267 / 0.291
-  /// -> 0.196 / 0.216 ms (simulator/README.md, "Curved warp paths").
+  /// -> 0.196 / 0.217 ms; and it lets renders be 12 px apart at the straight warp's 8 px
+  /// fidelity (simulator/README.md, "Curved warp paths").
   bool warp_curved_paths = true;
   double t_start = 0.0;    ///< s, IMU clock; must lie in the trajectory's range
   double duration = 10.0;  ///< s
@@ -99,7 +103,8 @@ struct SimulationOptions {
   }
   /// mc_render_pixel_motion, mc_min_rate_hz and mc_sample_pixel_motion with 0 resolved.
   double warpRenderPixelMotion() const {
-    return mc_render_pixel_motion > 0.0 ? mc_render_pixel_motion : usesHalfPixels() ? 8.0 : 4.0;
+    if (mc_render_pixel_motion > 0.0) return mc_render_pixel_motion;
+    return usesHalfPixels() ? (warp_curved_paths ? 12.0 : 8.0) : 4.0;
   }
   double warpMinRateHz() const {
     return mc_min_rate_hz > 0.0 ? mc_min_rate_hz : usesHalfPixels() ? 50.0 : 200.0;
@@ -168,7 +173,7 @@ class Simulation {
   /// the motion-field bound; NaN where undistortion fails.
   static constexpr int kFlowStride = 4;
   /// Cap on warped samples per pixel and render interval: at least 64, and twice the samples of
-  /// a pixel moving the renders' full spacing (8 px at 0.25 px: 64), so that a pixel may move
+  /// a pixel moving the renders' full spacing (12 px at 0.25 px: 96), so that a pixel may move
   /// twice as far as the sampler predicted before its samples thin out.
   static constexpr int kMinMaxWarpSamples = 64;
   int maxWarpSamples() const;

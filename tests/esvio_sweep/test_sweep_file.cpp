@@ -229,4 +229,16 @@ TEST(SweepJobs, OneJobPerCombinationAndOneDatasetPerVariantGroup) {
   EXPECT_EQ(argAfter(w.datasets.at(0), "--warp-sample-px"), "0.25");
   EXPECT_NE(f.error(sweepText("simulation: {warp_sample_px: 0}\n")).find("simulation.warp_sample_px"),
             std::string::npos);
+  // Straight paths reach it as --warp-straight-paths; curved ones (the default) add nothing.
+  auto hasArg = [](const auto& d, const std::string& a) {
+    return std::find(d.args.begin(), d.args.end(), a) != d.args.end();
+  };
+  EXPECT_FALSE(hasArg(w.datasets.at(0), "--warp-straight-paths"));
+  const SweepPlan s = expandSweep(f.parse(sweepText("simulation: {warp_paths: straight}\n")));
+  EXPECT_TRUE(hasArg(s.datasets.at(0), "--warp-straight-paths"));
+  EXPECT_NE(f.error(sweepText("simulation: {warp_paths: bent}\n")).find("simulation.warp_paths"),
+            std::string::npos);
+  EXPECT_NE(f.error(sweepText("simulation: {interpolation: linear, warp_paths: straight}\n"))
+                .find("only with simulation.interpolation: warp"),
+            std::string::npos);
 }

@@ -131,8 +131,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   CLI::Option* warp_render_opt =
       app.add_option("--warp-render-px", warp_render_px,
-                     "with --interpolation warp: px between renders (default 8, or 4 at an odd "
-                     "--supersampling, where there are no half-pixel images to warp)");
+                     "with --interpolation warp: px between renders (default 12; 8 with "
+                     "--warp-straight-paths; 4 at an odd --supersampling, where there are no "
+                     "half-pixel images to warp)");
   CLI::Option* warp_sample_opt =
       app.add_option("--warp-sample-px", warp_sample_px,
                      "with --interpolation warp: a pixel's own image motion between two of its "
@@ -141,7 +142,8 @@ int main(int argc, char** argv) {
   CLI::Option* straight_opt = app.add_flag(
       "--warp-straight-paths", warp_straight_paths,
       "with --interpolation warp: warp along the straight chord between two renders, not along "
-      "each surface's curved image path (the warp before 2026-12-25 (night))");
+      "each surface's curved image path, and renders 8 px apart by default (the warp before "
+      "2026-12-25 (night))");
   app.add_option("--gt-features", gt_feature_rate,
                  "also write ground-truth feature tracks at this rate [Hz] (gt_features.csv)");
   app.add_option("--gt-pixel-noise", gt_pixel_noise, "pixel noise of those tracks [px]");

@@ -86,6 +86,7 @@ int addDataset(SweepPlan* plan, const Sequence& seq, int noise, uint64_t seed) {
     n.args.insert(n.args.end(), {"--warp-render-px", io::formatDouble(sim.warp_render_px)});
   if (sim.warp_sample_px > 0)
     n.args.insert(n.args.end(), {"--warp-sample-px", io::formatDouble(sim.warp_sample_px)});
+  if (sim.warp_paths == "straight") n.args.push_back("--warp-straight-paths");
   if (sim.gt_rate > 0)
     n.args.insert(n.args.end(), {"--gt-features", io::formatDouble(sim.gt_rate)});
   n.args.insert(n.args.end(), {"--quiet", "--out", "{out}"});

@@ -453,7 +453,7 @@ SweepSpec parseSweepText(const std::string& text, const std::string& file,
       const auto m = rd.map(
           top.at("simulation"), "simulation",
           {"interpolation", "supersampling", "max_render_rate", "min_render_rate",
-           "warp_render_px", "warp_sample_px", "gt_rate"});
+           "warp_render_px", "warp_sample_px", "warp_paths", "gt_rate"});
       SimulationSettings& sim = s.simulation;
       if (m.count("interpolation")) {
         sim.interpolation = rd.scalar(m.at("interpolation"), "simulation.interpolation");
@@ -478,8 +478,13 @@ SweepSpec parseSweepText(const std::string& text, const std::string& file,
             rd.fail("simulation." + key, key == "gt_rate" ? "must be >= 0" : "must be > 0",
                     m.at(key));
         }
-      // esvio_sim refuses the warp's spacings with the linear mode; say so here, before any run.
-      for (const std::string key : {"warp_render_px", "warp_sample_px"})
+      if (m.count("warp_paths")) {
+        sim.warp_paths = rd.scalar(m.at("warp_paths"), "simulation.warp_paths");
+        if (sim.warp_paths != "curved" && sim.warp_paths != "straight")
+          rd.fail("simulation.warp_paths", "expected curved or straight", m.at("warp_paths"));
+      }
+      // esvio_sim refuses the warp's options with the linear mode; say so here, before any run.
+      for (const std::string key : {"warp_render_px", "warp_sample_px", "warp_paths"})
         if (m.count(key) && sim.interpolation != "warp")
           rd.fail("simulation." + key, "only with simulation.interpolation: warp", m.at(key));
     }

@@ -35,6 +35,7 @@
 //     min_render_rate: 200           # Hz (default esvio_sim's for the interpolation)
 //     warp_render_px: 8              # px between renders (default esvio_sim's; warp only)
 //     warp_sample_px: 0.25           # px between a pixel's warped samples (likewise)
+//     warp_paths: curved             # curved | straight (esvio_sim --warp-straight-paths)
 //   run:                             # esvio_run options of every job
 //     features: events               # events | gt (gt needs gt_rate > 0 in simulation)
 //     init: auto                     # auto | groundtruth
@@ -113,6 +114,9 @@ struct SimulationSettings {
   double min_render_rate = 0.0;
   double warp_render_px = 0.0;  ///< 0: esvio_sim's default (--warp-render-px)
   double warp_sample_px = 0.0;  ///< 0: esvio_sim's default (--warp-sample-px)
+  /// "curved" (esvio_sim's default) or "straight" (--warp-straight-paths, the warp before
+  /// 2026-12-25 (night)).
+  std::string warp_paths = "curved";
   double gt_rate = 0.0;  ///< > 0: --gt-features at this rate (for run.features gt)
 };
 
