@@ -28,8 +28,16 @@
 #include "simulator/sim/rig_presets.h"
 #include "simulator/sim/simulation.h"
 #include "simulator/sim/trajectory_source.h"
+#include "tools/common/cli.h"
 
 using namespace esvio;
+
+namespace {
+// The allocator settings every tool makes before it runs (tools/common/cli.h): esvio_sim's
+// image-sized buffers then stay in the heap instead of being mapped and page-faulted in afresh.
+// Before 2026-12-25 (night) this bench ran without them.
+[[maybe_unused]] const bool kToolHeap = (tools::keepLargeBuffersInTheHeap(), true);
+}  // namespace
 
 namespace {
 cv::Mat grating(int w, int h, double t) {
