@@ -348,11 +348,10 @@ bool Simulation::next(SimPacket* packet) {
         EventGenerator::logImage(r[i].intensity_half, opt_.events.log_eps, &b.H1);
       else
         b.H1.release();
-      gen_[i]->stepWarped(log_last_[i], b.d0, b.L1, b.d1, r[i].intensity,
-                          opt_.warpSamplePixelMotion(), maxWarpSamples(), t1 - td,
-                          &packet->events[i], half ? &log_half_last_[i] : nullptr,
-                          half ? &b.H1 : nullptr, curved ? &b.c0 : nullptr,
-                          curved ? &b.c1 : nullptr);
+      gen_[i]->stepWarped(
+          log_last_[i], b.d0, b.L1, b.d1, r[i].intensity, opt_.warpSamplePixelMotion(),
+          maxWarpSamples(), t1 - td, &packet->events[i], half ? &log_half_last_[i] : nullptr,
+          half ? &b.H1 : nullptr, curved ? &b.c0 : nullptr, curved ? &b.c1 : nullptr);
       std::swap(log_last_[i], b.L1);
       std::swap(log_half_last_[i], b.H1);
     } else {

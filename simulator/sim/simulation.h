@@ -166,8 +166,8 @@ class Simulation {
   /// With `c`, also the curvature of that surface's path: c = 4 (m - d / 2), m its displacement
   /// to (tau_from + tau_to) / 2, so that x + s d + s (1 - s) c passes through all three positions
   /// (s the fraction of the way to tau_to; 0 where m is unknown). d is the same either way.
-  float displacementField(int i, double tau_from, double tau_to, const cv::Mat& depth,
-                          cv::Mat* d, cv::Mat* c = nullptr) const;
+  float displacementField(int i, double tau_from, double tau_to, const cv::Mat& depth, cv::Mat* d,
+                          cv::Mat* c = nullptr) const;
 
   /// Normalised undistorted coordinates (x, y) of every kFlowStride-th pixel of each camera, for
   /// the motion-field bound; NaN where undistortion fails.

@@ -1,10 +1,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <map>
-#include <tuple>
 #include <cmath>
 #include <cstdio>
+#include <map>
+#include <tuple>
 
 #include "simulator/events/adaptive_sampler.h"
 #include "simulator/events/event_generator.h"
@@ -372,9 +372,8 @@ TEST(EventGenerator, CurvedWarpPathsFollowAParabolaAndZeroCurvatureIsTheChord) {
     for (int y = 0; y < rows; ++y)
       for (int x = 0; x < cols; ++x) {
         const double u = x * step - o[0], v = y * step - o[1];
-        I.at<float>(y, x) =
-            static_cast<float>(0.45 + 0.3 * std::sin(2 * M_PI * u / 13.0) *
-                                          std::cos(2 * M_PI * v / 7.0));
+        I.at<float>(y, x) = static_cast<float>(0.45 + 0.3 * std::sin(2 * M_PI * u / 13.0) *
+                                                          std::cos(2 * M_PI * v / 7.0));
       }
     return I;
   };

@@ -81,10 +81,11 @@ int main(int argc, char** argv) {
   app.add_option("--interpolation", interpolation, "fast run: warp or linear")
       ->capture_default_str();
   CLI::Option* render_px_opt =
-      app.add_option("--render-px", render_px,
-                     "fast run, warp: image motion between renders [px] (default 12 with half-pixel "
-                     "images and curved paths, 8 with straight ones, else 4); a comma-separated "
-                     "list runs each against the same reference")
+      app.add_option(
+             "--render-px", render_px,
+             "fast run, warp: image motion between renders [px] (default 12 with half-pixel "
+             "images and curved paths, 8 with straight ones, else 4); a comma-separated "
+             "list runs each against the same reference")
           ->delimiter(',');
   app.add_option("--sample-px", sample_px,
                  "fast run: image motion between log-intensity samples [px] (linear: renders; "

@@ -450,10 +450,9 @@ SweepSpec parseSweepText(const std::string& text, const std::string& file,
     }
 
     if (top.count("simulation")) {
-      const auto m = rd.map(
-          top.at("simulation"), "simulation",
-          {"interpolation", "supersampling", "max_render_rate", "min_render_rate",
-           "warp_render_px", "warp_sample_px", "warp_paths", "gt_rate"});
+      const auto m = rd.map(top.at("simulation"), "simulation",
+                            {"interpolation", "supersampling", "max_render_rate", "min_render_rate",
+                             "warp_render_px", "warp_sample_px", "warp_paths", "gt_rate"});
       SimulationSettings& sim = s.simulation;
       if (m.count("interpolation")) {
         sim.interpolation = rd.scalar(m.at("interpolation"), "simulation.interpolation");
