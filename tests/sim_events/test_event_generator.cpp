@@ -25,6 +25,16 @@ cv::Mat gratings(int w, int h, double t) {
     }
   return I;
 }
+
+// Whether two streams hold the same events bit for bit (the first difference is reported).
+::testing::AssertionResult sameEvents(const core::EventArray& a, const core::EventArray& b) {
+  if (a.size() != b.size())
+    return ::testing::AssertionFailure() << a.size() << " against " << b.size() << " events";
+  for (size_t i = 0; i < a.size(); ++i)
+    if (a.t[i] != b.t[i] || a.x[i] != b.x[i] || a.y[i] != b.y[i] || a.p[i] != b.p[i])
+      return ::testing::AssertionFailure() << "event " << i << " differs";
+  return ::testing::AssertionSuccess();
+}
 }  // namespace
 
 TEST(EventGenerator, IntegratedEventsReproduceLogIntensityWithinOneThreshold) {
@@ -332,13 +342,7 @@ TEST(EventGenerator, WarpSampleBoundsGiveTheSameEventsAsEverySample) {
     SCOPED_TRACE(std::string(half ? "half-pixel images" : "output images") +
                  (curved ? ", curved paths" : ", straight paths"));
     ASSERT_GT(a.size(), 5000u);
-    ASSERT_EQ(a.size(), b.size());
-    for (size_t i = 0; i < a.size(); ++i) {
-      ASSERT_EQ(a.t[i], b.t[i]) << i;
-      ASSERT_EQ(a.x[i], b.x[i]) << i;
-      ASSERT_EQ(a.y[i], b.y[i]) << i;
-      ASSERT_EQ(a.p[i], b.p[i]) << i;
-    }
+    ASSERT_TRUE(sameEvents(a, b));
     EXPECT_EQ(cv::norm(ref_every, ref_bounded, cv::NORM_INF), 0.0);
     EXPECT_EQ(cv::norm(log_every, log_bounded, cv::NORM_INF), 0.0);
     // The bound must do its job: every sample is counted, far fewer are evaluated.
@@ -413,13 +417,7 @@ TEST(EventGenerator, CurvedWarpPathsFollowAParabolaAndZeroCurvatureIsTheChord) {
     return all;
   };
   const core::EventArray dense = run(0), straight = run(1), zeros = run(2), curved = run(3);
-  ASSERT_EQ(straight.size(), zeros.size());
-  for (size_t i = 0; i < straight.size(); ++i) {
-    ASSERT_EQ(straight.t[i], zeros.t[i]) << i;
-    ASSERT_EQ(straight.x[i], zeros.x[i]) << i;
-    ASSERT_EQ(straight.y[i], zeros.y[i]) << i;
-    ASSERT_EQ(straight.p[i], zeros.p[i]) << i;
-  }
+  ASSERT_TRUE(sameEvents(straight, zeros));
   // Timestamp error of matched events (the n-th event of a pixel and polarity in both runs).
   auto medianDt = [&](const core::EventArray& e) {
     std::map<std::tuple<int, int, int>, std::vector<double>> ta, tb;
