@@ -8,7 +8,8 @@
 //  BM_SimulateBaseline / BM_SimulateLinear2Threads / BM_SimulateWarp /
 //  BM_SimulateWarpBeforeHalfPixels / BM_SimulateWarpSrgbTextures /
 //  BM_SimulateWarpEverySample / BM_SimulateWarpSceneOrder / BM_SimulateWarpSparseSamples /
-//  BM_SimulateWarpFloor100Hz / BM_SimulateWarp12px :
+//  BM_SimulateWarpFloor100Hz / BM_SimulateWarpCurved8px / BM_SimulateWarpStraightPaths /
+//  BM_SimulateWarp16px :
 //                          the whole stream (stereo
 //                          render + events + noise + IMU), office / vector (VGA) and desk / rpg
 //                          (240 x 180), today's path, its two-thread form, the motion-compensated
@@ -182,8 +183,8 @@ const SimCase kSimCases[] = {{"office", "vector", 0.1},
 
 // mode 0: today's path (linear, 0.5 px, supersampling 2, one thread); 1: the same with the
 // second thread (identical events); 2: motion-compensated interpolation with its defaults (renders
-// 8 px apart, at least 50 Hz, warped samples 0.25 px apart, half-pixel images, fine resampling
-// of distorted cameras),
+// 12 px apart along curved paths, at least 50 Hz, warped samples 0.25 px apart, half-pixel
+// images, fine resampling of distorted cameras),
 // supersampling 2 with the renderer's separate depth pass (its default), two threads; 3: the
 // motion-compensated path before half-pixel images (2026-12-23: at least 200 Hz, output images
 // warped, former resampling); 4: mode 2 with sRGB8 textures (RendererOptions::textures, the
@@ -195,8 +196,8 @@ const SimCase kSimCases[] = {{"office", "vector", 0.1},
 // and at least 100 renders per second: the defaults at the start of 2026-12-25; 8: mode 2 with
 // at least 100 renders per second and textures filtered for half an output pixel (the defaults
 // until later on 2026-12-25; then 50 Hz and 0.75 px: simulator/README.md, "A render floor of
-// 50 Hz"); 9: mode 2 with renders 12 px apart (esvio_sim --warp-render-px 12: a cost / accuracy
-// choice, not the default); 10: mode 2 warping along straight paths (the chord between renders,
+// 50 Hz"); 9: mode 2 with renders 8 px apart (the cost of the curved paths at the straight ones'
+// spacing; 12 px until 2026-12-25 (night), when that became the default); 10: mode 2 warping along straight paths (the chord between renders,
 // the default until 2026-12-25 (night); modes 3, 7 and 8, earlier defaults, keep them too); 11:
 // mode 2 with renders 16 px apart.
 // Modes 2-5 and 7-10 draw front to back.
@@ -216,12 +217,12 @@ void simulateCase(benchmark::State& state, int mode) {
     opt.render.separate_depth_pass = true;
     opt.render.fine_resampling = current;
     opt.warp_half_pixel = current;
-    opt.mc_render_pixel_motion = current ? 0.0 : 4.0;  // 0: the default (8 px with half pixels)
+    opt.mc_render_pixel_motion = current ? 0.0 : 4.0;  // 0: the default (12 px, curved paths)
     opt.mc_min_rate_hz = current ? 0.0 : 200.0;
   }
   if (mode == 7) opt.mc_sample_pixel_motion = 0.5;  // and baselineOptions' texture rule
   if (mode == 7 || mode == 8) opt.mc_min_rate_hz = 100.0;
-  if (mode == 9) opt.mc_render_pixel_motion = 12.0;
+  if (mode == 9) opt.mc_render_pixel_motion = 8.0;
   if (mode == 11) opt.mc_render_pixel_motion = 16.0;
   if (mode == 3 || mode == 7 || mode == 8 || mode == 10) opt.warp_curved_paths = false;
   if (mode == 2 || mode >= 5)
@@ -275,7 +276,7 @@ void simulateCase(benchmark::State& state, int mode) {
                          " warp drawing in the scene's order, 2 threads",
                          " warp, 0.5 px samples, 100 Hz floor (start of 2026-12-25), 2 threads",
                          " warp, 100 Hz floor, 0.5 px texture footprint (before), 2 threads",
-                         " warp, renders 12 px apart, 2 threads",
+                         " warp, renders 8 px apart (curved paths), 2 threads",
                          " warp along straight paths (before), 2 threads",
                          " warp, renders 16 px apart, 2 threads"};
   state.SetLabel(std::string(c.scene) + " " + c.rig + names[mode]);
@@ -291,7 +292,7 @@ static void BM_SimulateWarpEverySample(benchmark::State& state) { simulateCase(s
 static void BM_SimulateWarpSceneOrder(benchmark::State& state) { simulateCase(state, 6); }
 static void BM_SimulateWarpSparseSamples(benchmark::State& state) { simulateCase(state, 7); }
 static void BM_SimulateWarpFloor100Hz(benchmark::State& state) { simulateCase(state, 8); }
-static void BM_SimulateWarp12px(benchmark::State& state) { simulateCase(state, 9); }
+static void BM_SimulateWarpCurved8px(benchmark::State& state) { simulateCase(state, 9); }
 static void BM_SimulateWarpStraightPaths(benchmark::State& state) { simulateCase(state, 10); }
 static void BM_SimulateWarp16px(benchmark::State& state) { simulateCase(state, 11); }
 BENCHMARK(BM_SimulateBaseline)
@@ -339,7 +340,7 @@ BENCHMARK(BM_SimulateWarpFloor100Hz)
     ->Unit(benchmark::kSecond)
     ->Iterations(1)
     ->UseRealTime();
-BENCHMARK(BM_SimulateWarp12px)
+BENCHMARK(BM_SimulateWarpCurved8px)
     ->DenseRange(0, 3)
     ->Unit(benchmark::kSecond)
     ->Iterations(1)

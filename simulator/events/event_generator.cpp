@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace esvio::sim {
@@ -347,7 +348,8 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
   }
   const bool curved = C0m != nullptr || C1m != nullptr;
   if (curved) {
-    if (!C0m || !C1m) throw std::invalid_argument("EventGenerator::stepWarped: c0 without c1");
+    if (!C0m || !C1m)
+      throw std::invalid_argument("EventGenerator::stepWarped: c0 and c1 go together");
     check(*C0m, CV_32FC2, "c0");
     check(*C1m, CV_32FC2, "c1");
   }
@@ -370,20 +372,26 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
   pending_.clear();
 
   // Exact shortcut. Every warped sample of pixel x is a convex blend of two lookups, each clamped
-  // to the range of the 2 x 2 pixels around a point within |d| <= R - 1 of x, so it lies within
+  // to the range of the 2 x 2 pixels around a point within its reach (below) <= R - 1 of x, so
+  // it lies within
   // [min, max] of L0 and L1 over the (2R + 1)^2 window around x (and the low-pass output within
   // that range and the current L). A pixel whose window range sits strictly inside its
   // threshold band fires no event whatever the path: it takes L1 without being sampled (not with
   // the low-pass filter, whose state after n sub-steps depends on the path).
   // A pixel's reach: how far its lookups go from it, and the length its samples are spaced
   // along. Straight paths: max(|d0|, |d1|). Curved ones: |a d + a (1 - a) c| <= |d| + |c| / 4,
-  // and the path is at most |d| + |c| / 2 long; the reach takes the latter.
+  // and the path is at most |d| + |c| / 2 long; the reach takes the latter. Infinite where a
+  // component is not finite (std::max would drop a NaN): such a pixel takes one sample, L1, and
+  // no NaN position reaches a lookup's int cast.
   auto reach = [&](int i) -> float {
+    constexpr float kInf = std::numeric_limits<float>::infinity();
     const float s0 = d0[2 * i] * d0[2 * i] + d0[2 * i + 1] * d0[2 * i + 1];
     const float s1 = d1[2 * i] * d1[2 * i] + d1[2 * i + 1] * d1[2 * i + 1];
+    if (std::isnan(s0) || std::isnan(s1)) return kInf;
     if (!curved) return std::sqrt(std::max(s0, s1));
     const float k0 = std::sqrt(c0[2 * i] * c0[2 * i] + c0[2 * i + 1] * c0[2 * i + 1]);
     const float k1 = std::sqrt(c1[2 * i] * c1[2 * i] + c1[2 * i + 1] * c1[2 * i + 1]);
+    if (std::isnan(k0) || std::isnan(k1)) return kInf;
     return std::max(std::sqrt(s0) + 0.5f * k0, std::sqrt(s1) + 0.5f * k1);
   };
   float r_f = 0.0f;
@@ -455,7 +463,7 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
   const float* blo1 = bounds ? block_lo_[1].ptr<float>() : nullptr;
   const float* bhi1 = bounds ? block_hi_[1].ptr<float>() : nullptr;
   // Per pixel: the bounds of its samples (at most max_samples, + 3 for the last group of four).
-  // A pixel takes at most min(max_samples, ceil(r_f / sample_px)) samples (its |d| <= r_f).
+  // A pixel takes at most min(max_samples, ceil(r_f / sample_px)) samples (its reach <= r_f).
   const size_t n_cap = static_cast<size_t>(
       std::isfinite(r_f) ? std::min(static_cast<double>(max_samples),
                                     std::ceil(static_cast<double>(r_f * inv_step)) + 1.0)

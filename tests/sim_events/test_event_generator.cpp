@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <limits>
 #include <cstdio>
 #include <map>
 #include <tuple>
@@ -442,6 +444,49 @@ TEST(EventGenerator, CurvedWarpPathsFollowAParabolaAndZeroCurvatureIsTheChord) {
   EXPECT_LT(static_cast<double>(straight.size()) / dense.size(), 0.9);  // the chord misses
   EXPECT_LT(dt_curved, 5e-5);
   EXPECT_LT(dt_curved, 0.1 * dt_straight);
+}
+
+// A displacement or curvature that is not finite on one side only (std::max would drop the NaN)
+// must not reach a lookup: such a pixel takes the linear path to L1, as a still pixel does.
+TEST(EventGenerator, NonFiniteWarpFieldsGiveTheLinearPath) {
+  const int w = 40, h = 30;
+  EventGeneratorOptions opt;
+  const cv::Mat I0 = gratings(w, h, 0.0), I1 = gratings(w, h, 0.15);
+  cv::Mat L0, L1, H0, H1;
+  EventGenerator::logImage(I0, opt.log_eps, &L0);
+  EventGenerator::logImage(I1, opt.log_eps, &L1);
+  cv::resize(L0, H0, cv::Size(2 * w - 1, 2 * h - 1), 0, 0, cv::INTER_LINEAR);
+  cv::resize(L1, H1, cv::Size(2 * w - 1, 2 * h - 1), 0, 0, cv::INTER_LINEAR);
+  cv::Mat d(h, w, CV_32FC2, cv::Scalar(3.0, -2.0)), c(h, w, CV_32FC2, cv::Scalar(0.5, 0.5));
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  auto run = [&](const cv::Mat& d0, const cv::Mat& d1, const cv::Mat& c0, const cv::Mat& c1) {
+    EventGenerator gen(w, h, opt);
+    gen.reset(I0, 0.0);
+    core::EventArray out;
+    gen.stepWarped(L0, d0, L1, d1, I1, 0.25, 64, 0.01, &out, &H0, &H1, &c0, &c1);
+    return out;
+  };
+  // Two pixels that fire on the linear path (everything at rest), far apart.
+  const cv::Mat zero(h, w, CV_32FC2, cv::Scalar(0.0, 0.0));
+  const core::EventArray linear = run(zero, zero, zero, zero);
+  ASSERT_GT(linear.size(), 100u);
+  const cv::Point a(linear.x[0], linear.y[0]);
+  cv::Point b = a;
+  for (size_t i = 0; i < linear.size() && std::abs(b.x - a.x) + std::abs(b.y - a.y) < 10; ++i)
+    b = cv::Point(linear.x[i], linear.y[i]);
+  ASSERT_GE(std::abs(b.x - a.x) + std::abs(b.y - a.y), 10);
+  cv::Mat d_bad = d.clone(), c_bad = c.clone();
+  d_bad.at<cv::Vec2f>(a) = cv::Vec2f(nan, 1.0f);  // d1 only
+  c_bad.at<cv::Vec2f>(b) = cv::Vec2f(0.0f, nan);  // c1 only
+  // The reference: those two pixels at rest on both sides (one sample each, the linear path).
+  cv::Mat d_still = d.clone(), c_still = c.clone();
+  for (const cv::Point p : {a, b}) {
+    d_still.at<cv::Vec2f>(p) = cv::Vec2f(0.0f, 0.0f);
+    c_still.at<cv::Vec2f>(p) = cv::Vec2f(0.0f, 0.0f);
+  }
+  const core::EventArray bad = run(d, d_bad, c, c_bad);
+  const core::EventArray still = run(d_still, d_still, c_still, c_still);
+  EXPECT_TRUE(sameEvents(bad, still));
 }
 
 TEST(EventGenerator, LogImageMatchesStdLog) {
