@@ -9,7 +9,8 @@
 // counter for that day.
 namespace esvio::core {
 /// 2026-12-25.2: textures filtered for 0.75 px (supersampling >= 2), the warp's 50 Hz floor.
-/// 2026-12-25.3: the warp follows curved image paths (SimulationOptions::warp_curved_paths).
+/// 2026-12-25.3: the warp follows curved image paths (SimulationOptions::warp_curved_paths),
+/// with renders 12 px and samples 0.33 px apart by default.
 inline constexpr const char* kSimulatorOutputVersion = "2026-12-25.3";
 /// 2026-12-25.1: the version in force when the versions were introduced.
 inline constexpr const char* kEstimatorOutputVersion = "2026-12-25.1";

@@ -64,9 +64,11 @@ struct SimulationOptions {
   /// simulator/README.md, "A render floor of 50 Hz"), else 200 Hz.
   double mc_min_rate_hz = 0.0;
   /// kMotionCompensated: image motion [px] of a pixel between two of its warped samples
-  /// (EventGenerator::stepWarped's sample_px). 0 = automatic: 0.25 px with half-pixel images
-  /// (chosen on the desk / rpg seed 1: its median timestamp error 0.205 -> 0.169 ms; simulator/
-  /// README.md, "Images that converge in the supersampling"), else sampling.max_pixel_motion
+  /// (EventGenerator::stepWarped's sample_px). 0 = automatic: with half-pixel images 0.33 px
+  /// along curved paths (chosen on the desk / rpg seed 1: median timestamp error 0.142 -> 0.146
+  /// ms against 0.25 px, 0.182 at 0.5 px; simulator/README.md, "Curved warp paths") and 0.25 px
+  /// along straight ones (the default before 2026-12-25 (night): 0.205 -> 0.169 ms against
+  /// 0.5 px; "Images that converge in the supersampling"); else sampling.max_pixel_motion
   /// (0.5 px, the only spacing before 2026-12-25).
   double mc_sample_pixel_motion = 0.0;
   /// kMotionCompensated: warp the renders' half-pixel images (RendererOptions::
@@ -77,8 +79,8 @@ struct SimulationOptions {
   /// renders (EventGenerator::stepWarped's c0 / c1; false: the path before 2026-12-25 (night)).
   /// The chord's error grows with the square of the interval, so it mattered most at the render
   /// floor: office / vector seed 1, 0.1 s from t0 + 0.5 s, median timestamp error 0.267 / 0.291
-  /// -> 0.196 / 0.217 ms; and it lets renders be 12 px apart at the straight warp's 8 px
-  /// fidelity (simulator/README.md, "Curved warp paths").
+  /// -> 0.196 / 0.217 ms; and it lets renders be 12 px and samples 0.33 px apart at the
+  /// straight warp's fidelity with 8 px and 0.25 px (simulator/README.md, "Curved warp paths").
   bool warp_curved_paths = true;
   double t_start = 0.0;    ///< s, IMU clock; must lie in the trajectory's range
   double duration = 10.0;  ///< s
@@ -111,7 +113,7 @@ struct SimulationOptions {
   }
   double warpSamplePixelMotion() const {
     return mc_sample_pixel_motion > 0.0 ? mc_sample_pixel_motion
-           : usesHalfPixels()           ? 0.25
+           : usesHalfPixels()           ? (warp_curved_paths ? 0.33 : 0.25)
                                         : sampling.max_pixel_motion;
   }
 };
@@ -173,7 +175,7 @@ class Simulation {
   /// the motion-field bound; NaN where undistortion fails.
   static constexpr int kFlowStride = 4;
   /// Cap on warped samples per pixel and render interval: at least 64, and twice the samples of
-  /// a pixel moving the renders' full spacing (12 px at 0.25 px: 96), so that a pixel may move
+  /// a pixel moving the renders' full spacing (12 px at 0.33 px: 74), so that a pixel may move
   /// twice as far as the sampler predicted before its samples thin out.
   static constexpr int kMinMaxWarpSamples = 64;
   int maxWarpSamples() const;

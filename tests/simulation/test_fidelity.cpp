@@ -15,8 +15,8 @@ using namespace esvio;
 using namespace esvio::sim;
 
 // Two settings: renders 4 px apart and at least every 5 ms (the temporal model, held to the
-// issue's bounds), and the defaults (12 px along curved paths, at least every 20 ms: cheaper,
-// and on this small,
+// issue's bounds), and the defaults (12 px along curved paths, samples 0.33 px apart, at least
+// every 20 ms: cheaper, and on this small,
 // slowly moving rig the 20 ms floor is what sets the render times, so the looser bounds the issue
 // allows for a small rig).
 TEST(SimFidelity, MotionCompensatedEventsMatchDenseReference) {
@@ -31,10 +31,11 @@ TEST(SimFidelity, MotionCompensatedEventsMatchDenseReference) {
     double render_px, min_rate_hz, median, p90;
   };
   // Measured (2026-12-25 (night), curved paths, camera 0 / 1, both runs with the default
-  // 0.75 px texture footprint and warped samples 0.25 px apart): 4 px / 200 Hz: -0.2 / -0.4 %,
-  // 0.999 / 0.998, 0.097 / 0.102 ms, 0.35 / 0.36 ms, 12 renders; defaults (a 50 Hz floor):
-  // -1.9 / -2.0 %, 0.991 / 0.990, 0.317 / 0.296 ms, 1.33 / 1.10 ms, 3 renders; the reference 71.
-  // (Straight paths, later on 2026-12-25: 0.10 / 0.10 and 0.33 / 0.31 ms.) This rig moves
+  // 0.75 px texture footprint and warped samples 0.33 px apart): 4 px / 200 Hz: -0.2 / -0.4 %,
+  // 0.999 / 0.998, 0.096 / 0.102 ms, 0.37 / 0.38 ms, 12 renders; defaults (a 50 Hz floor):
+  // -2.0 / -2.1 %, 0.990 / 0.990, 0.367 / 0.339 ms, 1.39 / 1.21 ms, 3 renders; the reference 71.
+  // (Samples 0.25 px apart: 0.317 / 0.296 ms for the defaults; straight paths, later on
+  // 2026-12-25: 0.10 / 0.10 and 0.33 / 0.31 ms.) This rig moves
   // slowly in pixels, so the floor sets its render times and its error (on the bundled scenes the
   // defaults meet the issue's bounds: simulator/README.md). (Earlier on 2026-12-25, 0.5 px
   // footprint and a 100 Hz floor: defaults -1.2 %, 0.995, 0.25 ms, 0.96 ms, 6 renders;

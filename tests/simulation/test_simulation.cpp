@@ -154,10 +154,11 @@ TEST(Simulation, ThreadCountDoesNotChangeTheStream) {
   }
 }
 
-// The warped samples' spacing (SimulationOptions::mc_sample_pixel_motion): 0 means 0.25 px with
-// half-pixel images (an even supersampling) and sampling.max_pixel_motion without, bit for bit
-// the same as that value given explicitly; another spacing changes the stream; a negative one is
-// refused.
+// The warped samples' spacing (SimulationOptions::mc_sample_pixel_motion): 0 means 0.33 px with
+// half-pixel images (an even supersampling) along curved paths, 0.25 px along straight ones, and
+// sampling.max_pixel_motion without half-pixel images, bit for bit the same as that value given
+// explicitly; another spacing changes the stream; a negative one is refused. The renders'
+// spacing follows the paths likewise (12 / 8 px).
 TEST(Simulation, WarpSampleSpacingDefaultsAndChangesTheStream) {
   const auto dir = test::scratchDir();
   const fs::path scene = fixture::writeRoomScene(dir);
@@ -168,9 +169,15 @@ TEST(Simulation, WarpSampleSpacingDefaultsAndChangesTheStream) {
   EXPECT_EQ(opt.warpSamplePixelMotion(), opt.sampling.max_pixel_motion);
   opt.render.supersampling = 2;
   ASSERT_TRUE(opt.usesHalfPixels());
+  ASSERT_TRUE(opt.warp_curved_paths);
+  EXPECT_EQ(opt.warpSamplePixelMotion(), 0.33);
+  EXPECT_EQ(opt.warpRenderPixelMotion(), 12.0);
+  opt.warp_curved_paths = false;
   EXPECT_EQ(opt.warpSamplePixelMotion(), 0.25);
+  EXPECT_EQ(opt.warpRenderPixelMotion(), 8.0);
+  opt.warp_curved_paths = true;
   const SimRun automatic = simulate(scene, opt, 2);
-  opt.mc_sample_pixel_motion = 0.25;
+  opt.mc_sample_pixel_motion = 0.33;
   const SimRun same = simulate(scene, opt, 2);
   opt.mc_sample_pixel_motion = 0.1;
   const SimRun dense = simulate(scene, opt, 2);

@@ -91,7 +91,8 @@ int main(int argc, char** argv) {
                  "fast run: image motion between log-intensity samples [px] (linear: renders; "
                  "default linear " +
                      io::formatDouble(defaults.sampling.max_pixel_motion) +
-                     "; warp 0.25 with half-pixel images, else the linear value); a list as "
+                     "; warp with half-pixel images 0.33 along curved paths, 0.25 along straight ones; "
+                     "else the linear value); a list as "
                      "--render-px")
       ->delimiter(',');
   std::vector<std::string> paths{"curved"};

@@ -137,13 +137,14 @@ int main(int argc, char** argv) {
   CLI::Option* warp_sample_opt =
       app.add_option("--warp-sample-px", warp_sample_px,
                      "with --interpolation warp: a pixel's own image motion between two of its "
-                     "warped samples [px] (default 0.25, or 0.5 at an odd --supersampling)");
+                     "warped samples [px] (default 0.33; 0.25 with --warp-straight-paths; 0.5 at an "
+                     "odd --supersampling)");
   bool warp_straight_paths = false;
   CLI::Option* straight_opt = app.add_flag(
       "--warp-straight-paths", warp_straight_paths,
       "with --interpolation warp: warp along the straight chord between two renders, not along "
-      "each surface's curved image path, and renders 8 px apart by default (the warp before "
-      "2026-12-25 (night))");
+      "each surface's curved image path, with renders 8 px and samples 0.25 px apart by default "
+      "(the warp before 2026-12-25 (night))");
   app.add_option("--gt-features", gt_feature_rate,
                  "also write ground-truth feature tracks at this rate [Hz] (gt_features.csv)");
   app.add_option("--gt-pixel-noise", gt_pixel_noise, "pixel noise of those tracks [px]");
