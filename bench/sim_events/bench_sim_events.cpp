@@ -197,10 +197,10 @@ const SimCase kSimCases[] = {{"office", "vector", 0.1},
 // at least 100 renders per second and textures filtered for half an output pixel (the defaults
 // until later on 2026-12-25; then 50 Hz and 0.75 px: simulator/README.md, "A render floor of
 // 50 Hz"); 9: mode 2 with renders 8 px apart (the cost of the curved paths at the straight ones'
-// spacing; 12 px until 2026-12-25 (night), when that became the default); 10: mode 2 warping along straight paths (the chord between renders,
-// the default until 2026-12-25 (night); modes 3, 7 and 8, earlier defaults, keep them too); 11:
-// mode 2 with renders 16 px apart.
-// Modes 2-5 and 7-10 draw front to back.
+// spacing; 12 px until 2026-12-25 (night), when that became the default); 10: mode 2 warping along
+// straight paths (the chord between renders, the default until 2026-12-25 (night); modes 3, 7 and
+// 8, earlier defaults, keep them too); 11: mode 2 with renders 16 px apart. Modes 2-5 and 7-10 draw
+// front to back.
 void simulateCase(benchmark::State& state, int mode) {
   const SimCase& c = kSimCases[state.range(0)];
   const render::Scene scene =

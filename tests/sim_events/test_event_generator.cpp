@@ -2,10 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <opencv2/imgproc.hpp>
-#include <limits>
 #include <cstdio>
+#include <limits>
 #include <map>
+#include <opencv2/imgproc.hpp>
 #include <tuple>
 
 #include "simulator/events/adaptive_sampler.h"

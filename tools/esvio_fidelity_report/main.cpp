@@ -87,13 +87,14 @@ int main(int argc, char** argv) {
              "images and curved paths, 8 with straight ones, else 4); a comma-separated "
              "list runs each against the same reference")
           ->delimiter(',');
-  app.add_option("--sample-px", sample_px,
-                 "fast run: image motion between log-intensity samples [px] (linear: renders; "
-                 "default linear " +
-                     io::formatDouble(defaults.sampling.max_pixel_motion) +
-                     "; warp with half-pixel images 0.33 along curved paths, 0.25 along straight ones; "
-                     "else the linear value); a list as "
-                     "--render-px")
+  app.add_option(
+         "--sample-px", sample_px,
+         "fast run: image motion between log-intensity samples [px] (linear: renders; "
+         "default linear " +
+             io::formatDouble(defaults.sampling.max_pixel_motion) +
+             "; warp with half-pixel images 0.33 along curved paths, 0.25 along straight ones; "
+             "else the linear value); a list as "
+             "--render-px")
       ->delimiter(',');
   std::vector<std::string> paths{"curved"};
   CLI::Option* paths_opt =

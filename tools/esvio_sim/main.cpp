@@ -134,11 +134,11 @@ int main(int argc, char** argv) {
                      "with --interpolation warp: px between renders (default 12; 8 with "
                      "--warp-straight-paths; 4 at an odd --supersampling, where there are no "
                      "half-pixel images to warp)");
-  CLI::Option* warp_sample_opt =
-      app.add_option("--warp-sample-px", warp_sample_px,
-                     "with --interpolation warp: a pixel's own image motion between two of its "
-                     "warped samples [px] (default 0.33; 0.25 with --warp-straight-paths; 0.5 at an "
-                     "odd --supersampling)");
+  CLI::Option* warp_sample_opt = app.add_option(
+      "--warp-sample-px", warp_sample_px,
+      "with --interpolation warp: a pixel's own image motion between two of its "
+      "warped samples [px] (default 0.33; 0.25 with --warp-straight-paths; 0.5 at an "
+      "odd --supersampling)");
   bool warp_straight_paths = false;
   CLI::Option* straight_opt = app.add_flag(
       "--warp-straight-paths", warp_straight_paths,
