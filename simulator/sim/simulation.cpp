@@ -236,8 +236,10 @@ float Simulation::displacementField(int i, double tau_from, double tau_to, const
   const core::Pose T_rel = cameraPose(i, tau_to).inverse() * cameraPose(i, tau_from);
   const Eigen::Matrix3f R = T_rel.R().cast<float>();
   const Eigen::Vector3f p = T_rel.p.cast<float>();
+  // The mid-interval pose only for the curvature (identity otherwise, unused).
   const core::Pose T_mid =
-      cameraPose(i, 0.5 * (tau_from + tau_to)).inverse() * cameraPose(i, tau_from);
+      c ? cameraPose(i, 0.5 * (tau_from + tau_to)).inverse() * cameraPose(i, tau_from)
+        : core::Pose();
   const Eigen::Matrix3f Rm = T_mid.R().cast<float>();
   const Eigen::Vector3f pm = T_mid.p.cast<float>();
   const int w = depth.cols, h = depth.rows;
