@@ -136,6 +136,10 @@ static void BM_StepWarped(benchmark::State& state) {
     sim::EventGenerator::logImage(Ih[k], opt.log_eps, &H[k]);
   }
   const cv::Mat d(h, w, CV_32FC2, cv::Scalar(dx, dy));  // d0 = d1 for a translation
+  // Arg 2: the same along curved paths (c0 = c1, a bend of 0.28 px at mid-interval), as the
+  // simulator's default warp passes them.
+  const bool curved = state.range(0) == 2;
+  const cv::Mat c(h, w, CV_32FC2, cv::Scalar(1.0f, -0.5f));
   size_t events = 0;
   uint64_t samples = 0, evaluated = 0;
   for (auto _ : state) {
@@ -144,7 +148,8 @@ static void BM_StepWarped(benchmark::State& state) {
     gen.reset(I[0], 0.0);
     core::EventArray out;
     state.ResumeTiming();
-    gen.stepWarped(L[0], d, L[1], d, I[1], 0.25, 64, 0.01, &out, &H[0], &H[1]);
+    gen.stepWarped(L[0], d, L[1], d, I[1], 0.25, 64, 0.01, &out, &H[0], &H[1],
+                   curved ? &c : nullptr, curved ? &c : nullptr);
     events += out.size();
     samples += gen.warpStats().samples;
     evaluated += gen.warpStats().evaluated;
@@ -154,9 +159,11 @@ static void BM_StepWarped(benchmark::State& state) {
   state.counters["events/s"] = benchmark::Counter(double(events), benchmark::Counter::kIsRate);
   // The share of the warped samples that were looked up (the others' bounds lay in the band).
   state.counters["evaluated"] = samples > 0 ? double(evaluated) / double(samples) : 0.0;
-  state.SetLabel(state.range(0) != 0 ? "exact sample bounds" : "every sample (baseline)");
+  const char* labels[] = {"every sample (baseline)", "exact sample bounds",
+                          "exact sample bounds, curved paths"};
+  state.SetLabel(labels[state.range(0)]);
 }
-BENCHMARK(BM_StepWarped)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StepWarped)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 // The whole stream of one scene / rig / handheld motion with the "default" noise, today's code
 // path (sim::baselineOptions: linear interpolation, renders every 0.5 px, supersampling 2) against

@@ -1,5 +1,6 @@
 #include "simulator/events/event_generator.h"
 
+#include "simulator/events/band_scan.h"
 #include "simulator/events/time_sort.h"
 
 #include <opencv2/imgproc.hpp>
@@ -193,13 +194,13 @@ inline float bicubic(const float* img, int w, int h, float x, float y) {
   return std::clamp(sum, lo, hi);
 }
 
-// The 2 x 2 ranges bicubic() clamps its values to: lo(j, i) / hi(j, i) = min / max of the pixels
-// (i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1), the ones beyond the last column or row replaced
-// by it, as bicubic() clamps its taps.
-void blockRanges(const cv::Mat& img, cv::Mat* lo, cv::Mat* hi, std::vector<float>* rows) {
+// The 2 x 2 ranges bicubic() clamps its values to, interleaved (CV_32FC2: lo, hi): lo(j, i) /
+// hi(j, i) = min / max of the pixels (i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1), the ones
+// beyond the last column or row replaced by it, as bicubic() clamps its taps. Interleaved because
+// warpBounds reads both of a position with one 8-byte load.
+void blockRanges(const cv::Mat& img, cv::Mat* lohi, std::vector<float>* rows) {
   const int w = img.cols, h = img.rows;
-  lo->create(h, w, CV_32FC1);
-  hi->create(h, w, CV_32FC1);
+  lohi->create(h, w, CV_32FC2);
   rows->resize(2 * static_cast<size_t>(w));
   float* rmin = rows->data();
   float* rmax = rmin + w;
@@ -210,26 +211,24 @@ void blockRanges(const cv::Mat& img, cv::Mat* lo, cv::Mat* hi, std::vector<float
       rmin[i] = std::min(r1[i], r2[i]);
       rmax[i] = std::max(r1[i], r2[i]);
     }
-    float* l = lo->ptr<float>(j);
-    float* u = hi->ptr<float>(j);
+    float* o = lohi->ptr<float>(j);
     for (int i = 0; i + 1 < w; ++i) {
-      l[i] = std::min(rmin[i], rmin[i + 1]);
-      u[i] = std::max(rmax[i], rmax[i + 1]);
+      o[2 * i] = std::min(rmin[i], rmin[i + 1]);
+      o[2 * i + 1] = std::max(rmax[i], rmax[i + 1]);
     }
-    l[w - 1] = rmin[w - 1];
-    u[w - 1] = rmax[w - 1];
+    o[2 * (w - 1)] = rmin[w - 1];
+    o[2 * (w - 1) + 1] = rmax[w - 1];
   }
 }
 
 // The range bicubic() clamps its value to at (x, y), from blockRanges(): the same clamping of the
 // position, so bicubic(x, y) lies in [lo, hi] bit for bit (the min / max of the same four values).
-inline void bicubicRange(const float* lo_img, const float* hi_img, int w, int h, float x, float y,
-                         float* lo, float* hi) {
+inline void bicubicRange(const float* lohi, int w, int h, float x, float y, float* lo, float* hi) {
   x = std::clamp(x, 0.0f, static_cast<float>(w - 1));
   y = std::clamp(y, 0.0f, static_cast<float>(h - 1));
   const size_t at = static_cast<size_t>(static_cast<int>(y)) * w + static_cast<int>(x);
-  *lo = lo_img[at];
-  *hi = hi_img[at];
+  *lo = lohi[2 * at];
+  *hi = lohi[2 * at + 1];
 }
 }  // namespace
 
@@ -255,8 +254,7 @@ inline WarpPositions warpPositions(int x, int y, float a, float d0x, float d0y, 
 // sample lies in [lo[k], hi[k]] bit for bit. With SSE2 four samples at a time: the same IEEE
 // operations per lane (no fused multiply-add: event_generator.cpp is compiled without
 // contraction), the flat index y * w + x formed in float, exact below 2^24 (else scalar).
-void warpBounds(const float* lo0, const float* hi0, const float* lo1, const float* hi1, int w,
-                int h, bool half, int x, int y, float d0x, float d0y, float d1x, float d1y,
+void warpBounds(const float* lohi0, const float* lohi1, int w, int h, bool half, int x, int y, float d0x, float d0y, float d1x, float d1y,
                 float c0x, float c0y, float c1x, float c1y, int n, float* lo, float* hi) {
   int k = 1;
 #if defined(__SSE2__)
@@ -278,6 +276,14 @@ void warpBounds(const float* lo0, const float* hi0, const float* lo1, const floa
       const __m128 yi = _mm_cvtepi32_ps(_mm_cvttps_epi32(py));
       return _mm_cvtps_epi32(_mm_add_ps(_mm_mul_ps(yi, fw), xi));
     };
+    // The (lo, hi) pairs at four flat indices: one 8-byte load each, then de-interleaved.
+    auto gather = [](const float* lohi, const int32_t* at, __m128* lo, __m128* hi) {
+      auto pair = [&](int k) { return reinterpret_cast<const __m64*>(lohi + 2 * at[k]); };
+      const __m128 a = _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(), pair(0)), pair(1));
+      const __m128 b = _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(), pair(2)), pair(3));
+      *lo = _mm_shuffle_ps(a, b, _MM_SHUFFLE(2, 0, 2, 0));
+      *hi = _mm_shuffle_ps(a, b, _MM_SHUFFLE(3, 1, 3, 1));
+    };
     for (; k + 3 < n; k += 4) {
       const __m128 kk = _mm_set_ps(static_cast<float>(k + 3), static_cast<float>(k + 2),
                                    static_cast<float>(k + 1), static_cast<float>(k));
@@ -296,10 +302,9 @@ void warpBounds(const float* lo0, const float* hi0, const float* lo1, const floa
       alignas(16) int32_t i0[4], i1[4];
       _mm_store_si128(reinterpret_cast<__m128i*>(i0), index(p0x, p0y));
       _mm_store_si128(reinterpret_cast<__m128i*>(i1), index(p1x, p1y));
-      const __m128 l0 = _mm_set_ps(lo0[i0[3]], lo0[i0[2]], lo0[i0[1]], lo0[i0[0]]);
-      const __m128 u0 = _mm_set_ps(hi0[i0[3]], hi0[i0[2]], hi0[i0[1]], hi0[i0[0]]);
-      const __m128 l1 = _mm_set_ps(lo1[i1[3]], lo1[i1[2]], lo1[i1[1]], lo1[i1[0]]);
-      const __m128 u1 = _mm_set_ps(hi1[i1[3]], hi1[i1[2]], hi1[i1[1]], hi1[i1[0]]);
+      __m128 l0, u0, l1, u1;
+      gather(lohi0, i0, &l0, &u0);
+      gather(lohi1, i1, &l1, &u1);
       _mm_storeu_ps(lo + k, _mm_add_ps(_mm_mul_ps(oma, l0), _mm_mul_ps(a, l1)));
       _mm_storeu_ps(hi + k, _mm_add_ps(_mm_mul_ps(oma, u0), _mm_mul_ps(a, u1)));
     }
@@ -310,16 +315,17 @@ void warpBounds(const float* lo0, const float* hi0, const float* lo1, const floa
     const WarpPositions q = warpPositions(x, y, a, d0x, d0y, d1x, d1y, c0x, c0y, c1x, c1y);
     float l0, u0, l1, u1;
     if (half) {
-      bicubicRange(lo0, hi0, w, h, 2 * q.x0, 2 * q.y0, &l0, &u0);
-      bicubicRange(lo1, hi1, w, h, 2 * q.x1, 2 * q.y1, &l1, &u1);
+      bicubicRange(lohi0, w, h, 2 * q.x0, 2 * q.y0, &l0, &u0);
+      bicubicRange(lohi1, w, h, 2 * q.x1, 2 * q.y1, &l1, &u1);
     } else {
-      bicubicRange(lo0, hi0, w, h, q.x0, q.y0, &l0, &u0);
-      bicubicRange(lo1, hi1, w, h, q.x1, q.y1, &l1, &u1);
+      bicubicRange(lohi0, w, h, q.x0, q.y0, &l0, &u0);
+      bicubicRange(lohi1, w, h, q.x1, q.y1, &l1, &u1);
     }
     lo[k] = (1 - a) * l0 + a * l1;
     hi[k] = (1 - a) * u0 + a * u1;
   }
 }
+
 }  // namespace
 
 void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv::Mat& L1m,
@@ -394,9 +400,14 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
     if (std::isnan(k0) || std::isnan(k1)) return kInf;
     return std::max(std::sqrt(s0) + 0.5f * k0, std::sqrt(s1) + 0.5f * k1);
   };
+  // Curved reaches are kept for the pixel loop (four square roots a pixel, made once).
   float r_f = 0.0f;
   if (curved) {
-    for (int i = 0; i < width_ * height_; ++i) r_f = std::max(r_f, reach(i));
+    reach_buffer_.resize(static_cast<size_t>(width_) * height_);
+    for (int i = 0; i < width_ * height_; ++i) {
+      reach_buffer_[i] = reach(i);
+      r_f = std::max(r_f, reach_buffer_[i]);
+    }
   } else {
     float d_max = 0.0f;
     for (int i = 0; i < width_ * height_; ++i)
@@ -412,8 +423,8 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
   // half-pixel images for the per-pixel windows.
   const bool bounds = !lowpass && opt_.warp_sample_bounds;
   if (bounds || (can_skip && half)) {
-    blockRanges(half ? *H0m : L0m, &block_lo_[0], &block_hi_[0], &block_rows_);
-    blockRanges(half ? *H1m : L1m, &block_lo_[1], &block_hi_[1], &block_rows_);
+    blockRanges(half ? *H0m : L0m, &block_range_[0], &block_rows_);
+    blockRanges(half ? *H1m : L1m, &block_range_[1], &block_rows_);
   }
   // With half-pixel images a lookup within R - 1 px of x reads half pixels within 2 R - 1 of
   // (2x, 2y); those lie in the 3 x 3 half-pixel blocks around (2x', 2y') of the pixels x'
@@ -423,15 +434,16 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
   // four entries of blockRanges' images (before 2026-12-24 (night): a 3 x 3 erode / dilate of the
   // half-pixel image).
   auto blockRange = [&](int which, bool max) -> const cv::Mat& {
-    const cv::Mat& B = max ? block_hi_[which] : block_lo_[which];
+    const cv::Mat& B = block_range_[which];
     cv::Mat& out = pixel_range_[2 * which + (max ? 1 : 0)];
     out.create(height_, width_, CV_32FC1);
+    const int channel = max ? 1 : 0;
     for (int y = 0; y < height_; ++y) {
-      const float* r0 = B.ptr<float>(std::max(2 * y - 1, 0));
-      const float* r1 = B.ptr<float>(2 * y);
+      const float* r0 = B.ptr<float>(std::max(2 * y - 1, 0)) + channel;
+      const float* r1 = B.ptr<float>(2 * y) + channel;
       float* o = out.ptr<float>(y);
       for (int x = 0; x < width_; ++x) {
-        const int c0 = std::max(2 * x - 1, 0), c1 = 2 * x;
+        const int c0 = 2 * std::max(2 * x - 1, 0), c1 = 4 * x;
         o[x] = max ? std::max(std::max(r0[c0], r0[c1]), std::max(r1[c0], r1[c1]))
                    : std::min(std::min(r0[c0], r0[c1]), std::min(r1[c0], r1[c1]));
       }
@@ -458,10 +470,8 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
   const double* cp = cur_pos_.ptr<double>();
   const double* cn = cur_neg_.ptr<double>();
 
-  const float* blo0 = bounds ? block_lo_[0].ptr<float>() : nullptr;
-  const float* bhi0 = bounds ? block_hi_[0].ptr<float>() : nullptr;
-  const float* blo1 = bounds ? block_lo_[1].ptr<float>() : nullptr;
-  const float* bhi1 = bounds ? block_hi_[1].ptr<float>() : nullptr;
+  const float* block0 = bounds ? block_range_[0].ptr<float>() : nullptr;
+  const float* block1 = bounds ? block_range_[1].ptr<float>() : nullptr;
   // Per pixel: the bounds of its samples (at most max_samples, + 3 for the last group of four).
   // A pixel takes at most min(max_samples, ceil(r_f / sample_px)) samples (its reach <= r_f).
   const size_t n_cap = static_cast<size_t>(
@@ -477,7 +487,7 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
       const float d0x = d0[2 * i], d0y = d0[2 * i + 1], d1x = d1[2 * i], d1y = d1[2 * i + 1];
       const float c0x = curved ? c0[2 * i] : 0.0f, c0y = curved ? c0[2 * i + 1] : 0.0f,
                   c1x = curved ? c1[2 * i] : 0.0f, c1y = curved ? c1[2 * i + 1] : 0.0f;
-      const float len = reach(i);
+      const float len = curved ? reach_buffer_[i] : reach(i);
       // Clamped as a float first: a huge or non-finite displacement must not reach the int cast.
       const float n_f =
           std::isfinite(len) ? std::min(std::ceil(len * inv_step), float(max_samples)) : 1.0f;
@@ -528,13 +538,17 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
       bool prev_known = true;
       samples += static_cast<uint64_t>(n - 1);
       // The bounds of samples 1 .. n - 1 do not depend on the band: made first, four at a time.
-      warpBounds(blo0, bhi0, blo1, bhi1, half ? hw : width_, half ? hh : height_, half, x, y, d0x,
+      warpBounds(block0, block1, half ? hw : width_, half ? hh : height_, half, x, y, d0x,
                  d0y, d1x, d1y, c0x, c0y, c1x, c1y, n, bound_lo, bound_hi);
+      // The band changes only where crossings() fires.
+      double up = ref[i] + cp[i], down = ref[i] - cn[i];
       for (int k = 1; k <= n; ++k) {
-        const double up = ref[i] + cp[i], down = ref[i] - cn[i];
-        if (k < n && bound_hi[k] < up && bound_lo[k] > down) {
-          prev_known = false;
-          continue;
+        if (k < n) {
+          const int next = firstOutsideBand(bound_lo, bound_hi, k, n, up, down);
+          if (next > k) {
+            prev_known = false;
+            k = next;
+          }
         }
         const double Lk = sample(k);
         if (k < n) ++evaluated;
@@ -548,6 +562,8 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
           ++evaluated;
         }
         crossings(i, Lprev, Lk, t0 + dt * (k - 1) / n, dt / n);
+        up = ref[i] + cp[i];
+        down = ref[i] - cn[i];
         Lprev = Lk;
         prev_known = true;
       }

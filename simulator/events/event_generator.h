@@ -134,11 +134,12 @@ class EventGenerator {
   double t_ = 0.0;
   bool initialized_ = false;
   WarpStats warp_stats_;
-  cv::Mat block_lo_[2], block_hi_[2];  ///< stepWarped's 2 x 2 lookup ranges, reused buffers
+  cv::Mat block_range_[2];  ///< stepWarped's 2 x 2 lookup ranges (lo, hi), reused buffers
   cv::Mat pixel_range_[4];             ///< stepWarped's per-pixel 3 x 3 half-pixel ranges, reused
   cv::Mat window_range_[4];            ///< stepWarped's window ranges (lo0, hi0, lo1, hi1), reused
   std::vector<float> block_rows_;
   std::vector<float> bound_buffer_;  ///< stepWarped's per-pixel sample bounds, reused
+  std::vector<float> reach_buffer_;  ///< stepWarped's per-pixel reach along curved paths, reused
 
   struct Pending {
     double t;
