@@ -8,6 +8,14 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+// An AVX2 path for warpBounds, chosen at run time (GCC / Clang on x86-64).
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define ESVIO_WARP_AVX2 1
+#include <immintrin.h>
+#else
+#define ESVIO_WARP_AVX2 0
+#endif
+#include <atomic>
 
 #include <algorithm>
 #include <cmath>
@@ -15,6 +23,29 @@
 #include <stdexcept>
 
 namespace esvio::sim {
+
+namespace detail {
+namespace {
+std::atomic<bool>& avx2Switch() {
+#if ESVIO_WARP_AVX2
+  static std::atomic<bool> on{__builtin_cpu_supports("avx2") != 0};
+#else
+  static std::atomic<bool> on{false};
+#endif
+  return on;
+}
+}  // namespace
+bool warpAvx2() { return avx2Switch().load(std::memory_order_relaxed); }
+bool setWarpAvx2(bool on) {
+#if ESVIO_WARP_AVX2
+  if (on && !__builtin_cpu_supports("avx2")) return false;
+#else
+  if (on) return false;
+#endif
+  avx2Switch().store(on);
+  return true;
+}
+}  // namespace detail
 
 std::string EventGeneratorOptions::validate() const {
   auto finite = [](double v) { return std::isfinite(v); };
@@ -248,6 +279,74 @@ inline WarpPositions warpPositions(int x, int y, float a, float d0x, float d0y, 
           y + (oma * d1y + b * c1y)};
 }
 
+#if ESVIO_WARP_AVX2
+// warpBounds' lanes eight at a time where the CPU has AVX2 (chosen at run time): the same IEEE
+// operations per lane as the SSE2 lanes (the file is compiled without contraction and this
+// function's target has no FMA), the (lo, hi) pairs fetched by 64-bit gathers. Returns the first
+// sample left to do.
+__attribute__((target("avx2"))) int warpBoundsAvx2(const float* lohi0, const float* lohi1, int w,
+                                                   int h, float scale_f, int x, int y, float d0x,
+                                                   float d0y, float d1x, float d1y, float c0x,
+                                                   float c0y, float c1x, float c1y, int n,
+                                                   float* lo, float* hi) {
+  const __m256 fn = _mm256_set1_ps(static_cast<float>(n)), one = _mm256_set1_ps(1.0f),
+               scale = _mm256_set1_ps(scale_f), zero = _mm256_setzero_ps(),
+               wmax = _mm256_set1_ps(static_cast<float>(w - 1)),
+               hmax = _mm256_set1_ps(static_cast<float>(h - 1)),
+               fw = _mm256_set1_ps(static_cast<float>(w));
+  const __m256 fx = _mm256_set1_ps(static_cast<float>(x)),
+               fy = _mm256_set1_ps(static_cast<float>(y));
+  const __m256 v0x = _mm256_set1_ps(d0x), v0y = _mm256_set1_ps(d0y), v1x = _mm256_set1_ps(d1x),
+               v1y = _mm256_set1_ps(d1y);
+  const __m256 k0x = _mm256_set1_ps(c0x), k0y = _mm256_set1_ps(c0y), k1x = _mm256_set1_ps(c1x),
+               k1y = _mm256_set1_ps(c1y);
+  const __m256 lane = _mm256_set_ps(7, 6, 5, 4, 3, 2, 1, 0);
+  int k = 1;
+  for (; k + 7 < n; k += 8) {
+    // k + j as a float is (float)(k + j) exactly: integers far below 2^24.
+    const __m256 kk = _mm256_add_ps(_mm256_set1_ps(static_cast<float>(k)), lane);
+    const __m256 a = _mm256_div_ps(kk, fn), oma = _mm256_sub_ps(one, a),
+                 b = _mm256_mul_ps(a, oma);
+    __m256 p0x = _mm256_sub_ps(fx, _mm256_add_ps(_mm256_mul_ps(a, v0x), _mm256_mul_ps(b, k0x)));
+    __m256 p0y = _mm256_sub_ps(fy, _mm256_add_ps(_mm256_mul_ps(a, v0y), _mm256_mul_ps(b, k0y)));
+    __m256 p1x =
+        _mm256_add_ps(fx, _mm256_add_ps(_mm256_mul_ps(oma, v1x), _mm256_mul_ps(b, k1x)));
+    __m256 p1y =
+        _mm256_add_ps(fy, _mm256_add_ps(_mm256_mul_ps(oma, v1y), _mm256_mul_ps(b, k1y)));
+    p0x = _mm256_mul_ps(scale, p0x);
+    p0y = _mm256_mul_ps(scale, p0y);
+    p1x = _mm256_mul_ps(scale, p1x);
+    p1y = _mm256_mul_ps(scale, p1y);
+    // The flat indices (clamped, truncated, y * w + x in float) and the (lo, hi) pairs there,
+    // by 64-bit gathers: [lo0 hi0 lo1 hi1 | lo2 hi2 lo3 hi3] and [lo4 .. hi7] de-interleaved
+    // to lo0 .. lo7 and hi0 .. hi7. Written out: lambdas would not inherit the target.
+    __m256 l[2], u[2];
+    const __m256 px[2] = {p0x, p1x}, py[2] = {p0y, p1y};
+    const float* lohi[2] = {lohi0, lohi1};
+    for (int s = 0; s < 2; ++s) {
+      const __m256 cx = _mm256_min_ps(_mm256_max_ps(px[s], zero), wmax);
+      const __m256 cy = _mm256_min_ps(_mm256_max_ps(py[s], zero), hmax);
+      const __m256 xi = _mm256_cvtepi32_ps(_mm256_cvttps_epi32(cx));
+      const __m256 yi = _mm256_cvtepi32_ps(_mm256_cvttps_epi32(cy));
+      const __m256i at = _mm256_cvtps_epi32(_mm256_add_ps(_mm256_mul_ps(yi, fw), xi));
+      const long long* base = reinterpret_cast<const long long*>(lohi[s]);
+      const __m256 A =
+          _mm256_castsi256_ps(_mm256_i32gather_epi64(base, _mm256_castsi256_si128(at), 8));
+      const __m256 B =
+          _mm256_castsi256_ps(_mm256_i32gather_epi64(base, _mm256_extracti128_si256(at, 1), 8));
+      l[s] = _mm256_castpd_ps(_mm256_permute4x64_pd(
+          _mm256_castps_pd(_mm256_shuffle_ps(A, B, _MM_SHUFFLE(2, 0, 2, 0))), 0xD8));
+      u[s] = _mm256_castpd_ps(_mm256_permute4x64_pd(
+          _mm256_castps_pd(_mm256_shuffle_ps(A, B, _MM_SHUFFLE(3, 1, 3, 1))), 0xD8));
+    }
+    const __m256 l0 = l[0], u0 = u[0], l1 = l[1], u1 = u[1];
+    _mm256_storeu_ps(lo + k, _mm256_add_ps(_mm256_mul_ps(oma, l0), _mm256_mul_ps(a, l1)));
+    _mm256_storeu_ps(hi + k, _mm256_add_ps(_mm256_mul_ps(oma, u0), _mm256_mul_ps(a, u1)));
+  }
+  return k;
+}
+#endif
+
 // The bounds of a pixel's warped samples k = 1 .. n - 1 (lo[k], hi[k]): (1 - a) r0 + a r1 with
 // a = k / n and r0, r1 the 2 x 2 ranges (blockRanges) of its two lookups, the positions, their
 // clamping and the blend computed as bicubicRange() and the scalar expression do, so that each
@@ -257,6 +356,11 @@ inline WarpPositions warpPositions(int x, int y, float a, float d0x, float d0y, 
 void warpBounds(const float* lohi0, const float* lohi1, int w, int h, bool half, int x, int y, float d0x, float d0y, float d1x, float d1y,
                 float c0x, float c0y, float c1x, float c1y, int n, float* lo, float* hi) {
   int k = 1;
+#if ESVIO_WARP_AVX2
+  if (n > 8 && static_cast<double>(w) * h < 16777216.0 && detail::warpAvx2())
+    k = warpBoundsAvx2(lohi0, lohi1, w, h, half ? 2.0f : 1.0f, x, y, d0x, d0y, d1x, d1y, c0x, c0y,
+                       c1x, c1y, n, lo, hi);
+#endif
 #if defined(__SSE2__)
   if (static_cast<double>(w) * h < 16777216.0) {
     const __m128 fn = _mm_set1_ps(static_cast<float>(n)), one = _mm_set1_ps(1.0f),

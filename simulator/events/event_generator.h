@@ -160,4 +160,13 @@ namespace esvio::sim {
 /// "extreme" 8 % / 4 %, 2 ms, 100 Hz; "dvxplorer" as "default"; "prophesee_gen3" as "default"
 /// with a 20 us refractory period. Thresholds stay at C = 0.2. False for an unknown name.
 bool eventGeneratorPreset(const std::string& name, EventGeneratorOptions* out);
+namespace detail {
+/// Whether stepWarped's sample bounds take the AVX2 path (default: when the CPU has AVX2). Both
+/// paths give the same bounds bit for bit, and bounds only decide which samples are evaluated,
+/// so the events never depend on it; the switch is for tests and benchmarks. setWarpAvx2(true)
+/// returns false (and changes nothing) on a CPU or build without it.
+bool warpAvx2();
+bool setWarpAvx2(bool on);
+}  // namespace detail
+
 }  // namespace esvio::sim

@@ -337,10 +337,19 @@ TEST(EventGenerator, WarpSampleBoundsGiveTheSameEventsAsEverySample) {
       *log_out = gen.logIntensity().clone();
       return all;
     };
-    EventGenerator::WarpStats every{}, bounded{};
-    cv::Mat ref_every, ref_bounded, log_every, log_bounded;
+    EventGenerator::WarpStats every{}, bounded{}, bounded_sse{};
+    cv::Mat ref_every, ref_bounded, log_every, log_bounded, ref_sse, log_sse;
     const core::EventArray a = run(false, &every, &ref_every, &log_every);
     const core::EventArray b = run(true, &bounded, &ref_bounded, &log_bounded);
+    // The bounds' AVX2 path (where the CPU has it) against the SSE2 one: the same bounds, so the
+    // same samples evaluated, not only the same events. Without AVX2 both runs take SSE2.
+    const bool avx2 = sim::detail::warpAvx2();
+    ASSERT_TRUE(sim::detail::setWarpAvx2(false));
+    const core::EventArray b_sse = run(true, &bounded_sse, &ref_sse, &log_sse);
+    ASSERT_EQ(sim::detail::setWarpAvx2(avx2), true);
+    ASSERT_TRUE(sameEvents(b, b_sse));
+    EXPECT_EQ(bounded.evaluated, bounded_sse.evaluated);
+    EXPECT_EQ(bounded.samples, bounded_sse.samples);
     SCOPED_TRACE(std::string(half ? "half-pixel images" : "output images") +
                  (curved ? ", curved paths" : ", straight paths"));
     ASSERT_GT(a.size(), 5000u);
@@ -352,10 +361,11 @@ TEST(EventGenerator, WarpSampleBoundsGiveTheSameEventsAsEverySample) {
     EXPECT_EQ(every.evaluated, every.samples);
     EXPECT_GT(bounded.samples, 100000u);
     EXPECT_LT(bounded.evaluated, bounded.samples / 2);
-    std::printf("%s, %s: %zu events, %llu samples, %llu evaluated with bounds\n",
+    std::printf("%s, %s: %zu events, %llu samples, %llu evaluated with bounds (%s)\n",
                 half ? "half pixels" : "output images", curved ? "curved" : "straight", a.size(),
                 static_cast<unsigned long long>(bounded.samples),
-                static_cast<unsigned long long>(bounded.evaluated));
+                static_cast<unsigned long long>(bounded.evaluated),
+                avx2 ? "AVX2 against SSE2" : "SSE2 only");
   }
 }
 
