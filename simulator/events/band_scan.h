@@ -29,14 +29,12 @@ inline int firstOutsideBand(const float* lo, const float* hi, int k, int n, doub
     // GCC 12 with AVX-512VL once turned such a choice into a mask of the bool's byte (warpBounds
     // in event_generator.cpp).
     const __m128 up_eq = _mm_castsi128_ps(_mm_set1_epi32(static_cast<double>(u) < up ? -1 : 0));
-    const __m128 down_eq =
-        _mm_castsi128_ps(_mm_set1_epi32(static_cast<double>(d) > down ? -1 : 0));
+    const __m128 down_eq = _mm_castsi128_ps(_mm_set1_epi32(static_cast<double>(d) > down ? -1 : 0));
     const __m128 U = _mm_set1_ps(u), D = _mm_set1_ps(d);
     for (; k + 3 < n; k += 4) {
       const __m128 h = _mm_loadu_ps(hi + k), l = _mm_loadu_ps(lo + k);
       const __m128 below = _mm_or_ps(_mm_cmplt_ps(h, U), _mm_and_ps(_mm_cmpeq_ps(h, U), up_eq));
-      const __m128 above =
-          _mm_or_ps(_mm_cmpgt_ps(l, D), _mm_and_ps(_mm_cmpeq_ps(l, D), down_eq));
+      const __m128 above = _mm_or_ps(_mm_cmpgt_ps(l, D), _mm_and_ps(_mm_cmpeq_ps(l, D), down_eq));
       const int inside = _mm_movemask_ps(_mm_and_ps(below, above));
       if (inside != 0xF) return k + __builtin_ctz(~inside & 0xF);
     }

@@ -305,14 +305,11 @@ __attribute__((target("avx2"))) int warpBoundsAvx2(const float* lohi0, const flo
   for (; k + 7 < n; k += 8) {
     // k + j as a float is (float)(k + j) exactly: integers far below 2^24.
     const __m256 kk = _mm256_add_ps(_mm256_set1_ps(static_cast<float>(k)), lane);
-    const __m256 a = _mm256_div_ps(kk, fn), oma = _mm256_sub_ps(one, a),
-                 b = _mm256_mul_ps(a, oma);
+    const __m256 a = _mm256_div_ps(kk, fn), oma = _mm256_sub_ps(one, a), b = _mm256_mul_ps(a, oma);
     __m256 p0x = _mm256_sub_ps(fx, _mm256_add_ps(_mm256_mul_ps(a, v0x), _mm256_mul_ps(b, k0x)));
     __m256 p0y = _mm256_sub_ps(fy, _mm256_add_ps(_mm256_mul_ps(a, v0y), _mm256_mul_ps(b, k0y)));
-    __m256 p1x =
-        _mm256_add_ps(fx, _mm256_add_ps(_mm256_mul_ps(oma, v1x), _mm256_mul_ps(b, k1x)));
-    __m256 p1y =
-        _mm256_add_ps(fy, _mm256_add_ps(_mm256_mul_ps(oma, v1y), _mm256_mul_ps(b, k1y)));
+    __m256 p1x = _mm256_add_ps(fx, _mm256_add_ps(_mm256_mul_ps(oma, v1x), _mm256_mul_ps(b, k1x)));
+    __m256 p1y = _mm256_add_ps(fy, _mm256_add_ps(_mm256_mul_ps(oma, v1y), _mm256_mul_ps(b, k1y)));
     p0x = _mm256_mul_ps(scale, p0x);
     p0y = _mm256_mul_ps(scale, p0y);
     p1x = _mm256_mul_ps(scale, p1x);
@@ -353,8 +350,9 @@ __attribute__((target("avx2"))) int warpBoundsAvx2(const float* lohi0, const flo
 // sample lies in [lo[k], hi[k]] bit for bit. With SSE2 four samples at a time: the same IEEE
 // operations per lane (no fused multiply-add: event_generator.cpp is compiled without
 // contraction), the flat index y * w + x formed in float, exact below 2^24 (else scalar).
-void warpBounds(const float* lohi0, const float* lohi1, int w, int h, bool half, int x, int y, float d0x, float d0y, float d1x, float d1y,
-                float c0x, float c0y, float c1x, float c1y, int n, float* lo, float* hi) {
+void warpBounds(const float* lohi0, const float* lohi1, int w, int h, bool half, int x, int y,
+                float d0x, float d0y, float d1x, float d1y, float c0x, float c0y, float c1x,
+                float c1y, int n, float* lo, float* hi) {
   int k = 1;
 #if ESVIO_WARP_AVX2
   if (n > 8 && static_cast<double>(w) * h < 16777216.0 && detail::warpAvx2())
@@ -642,8 +640,8 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
       bool prev_known = true;
       samples += static_cast<uint64_t>(n - 1);
       // The bounds of samples 1 .. n - 1 do not depend on the band: made first, four at a time.
-      warpBounds(block0, block1, half ? hw : width_, half ? hh : height_, half, x, y, d0x,
-                 d0y, d1x, d1y, c0x, c0y, c1x, c1y, n, bound_lo, bound_hi);
+      warpBounds(block0, block1, half ? hw : width_, half ? hh : height_, half, x, y, d0x, d0y, d1x,
+                 d1y, c0x, c0y, c1x, c1y, n, bound_lo, bound_hi);
       // The band changes only where crossings() fires.
       double up = ref[i] + cp[i], down = ref[i] - cn[i];
       for (int k = 1; k <= n; ++k) {

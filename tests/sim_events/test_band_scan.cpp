@@ -36,11 +36,16 @@ TEST(BandScan, DecidesAsTheDoubleComparisonsNextToTheEdges) {
     const float uf = static_cast<float>(up), df = static_cast<float>(down);
     auto near = [&](float f) -> float {
       switch (pick(rng)) {
-        case 0: return std::nextafter(f, -kInf);
-        case 1: return std::nextafter(f, kInf);
-        case 2: return f;
-        case 3: return trial % 50 == 0 ? kNaN : f;
-        default: return f - 0.05f;  // well inside for hi, or below for lo
+        case 0:
+          return std::nextafter(f, -kInf);
+        case 1:
+          return std::nextafter(f, kInf);
+        case 2:
+          return f;
+        case 3:
+          return trial % 50 == 0 ? kNaN : f;
+        default:
+          return f - 0.05f;  // well inside for hi, or below for lo
       }
     };
     const int n = len(rng);
@@ -64,7 +69,7 @@ TEST(BandScan, InfiniteEdgesAndEmptyRanges) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   const std::vector<float> lo(12, -1.0f), hi(12, 1.0f);
   EXPECT_EQ(firstOutsideBand(lo.data(), hi.data(), 0, 8, kInf, -kInf), 8);
-  EXPECT_EQ(firstOutsideBand(lo.data(), hi.data(), 0, 8, 1.0, -kInf), 0);  // 1 < 1 is false
+  EXPECT_EQ(firstOutsideBand(lo.data(), hi.data(), 0, 8, 1.0, -kInf), 0);     // 1 < 1 is false
   EXPECT_EQ(firstOutsideBand(lo.data(), hi.data(), 0, 8, 1e300, -1e300), 8);  // beyond float
   EXPECT_EQ(firstOutsideBand(lo.data(), hi.data(), 5, 5, 2.0, -2.0), 5);
   std::vector<float> h2 = hi;
