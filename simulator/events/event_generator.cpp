@@ -282,8 +282,8 @@ inline WarpPositions warpPositions(int x, int y, float a, float d0x, float d0y, 
 #if ESVIO_WARP_AVX2
 // warpBounds' lanes eight at a time where the CPU has AVX2 (chosen at run time): the same IEEE
 // operations per lane as the SSE2 lanes (the file is compiled without contraction and this
-// function's target has no FMA), the (lo, hi) pairs fetched by 64-bit gathers. Returns the first
-// sample left to do.
+// function's target has no FMA), the (lo, hi) pairs fetched by 64-bit gathers. Returns the
+// sample after the last group (n or up to 7 past it).
 __attribute__((target("avx2"))) int warpBoundsAvx2(const float* lohi0, const float* lohi1, int w,
                                                    int h, float scale_f, int x, int y, float d0x,
                                                    float d0y, float d1x, float d1y, float c0x,
@@ -302,7 +302,9 @@ __attribute__((target("avx2"))) int warpBoundsAvx2(const float* lohi0, const flo
                k1y = _mm256_set1_ps(c1y);
   const __m256 lane = _mm256_set_ps(7, 6, 5, 4, 3, 2, 1, 0);
   int k = 1;
-  for (; k + 7 < n; k += 8) {
+  // Lanes past n - 1 (a > 1) are computed and stored too: their positions are clamped like any
+  // (a NaN one to 0 by max_ps), the caller's buffer has room for them, and no one reads them.
+  for (; k < n; k += 8) {
     // k + j as a float is (float)(k + j) exactly: integers far below 2^24.
     const __m256 kk = _mm256_add_ps(_mm256_set1_ps(static_cast<float>(k)), lane);
     const __m256 a = _mm256_div_ps(kk, fn), oma = _mm256_sub_ps(one, a), b = _mm256_mul_ps(a, oma);
@@ -347,7 +349,8 @@ __attribute__((target("avx2"))) int warpBoundsAvx2(const float* lohi0, const flo
 // The bounds of a pixel's warped samples k = 1 .. n - 1 (lo[k], hi[k]): (1 - a) r0 + a r1 with
 // a = k / n and r0, r1 the 2 x 2 ranges (blockRanges) of its two lookups, the positions, their
 // clamping and the blend computed as bicubicRange() and the scalar expression do, so that each
-// sample lies in [lo[k], hi[k]] bit for bit. With SSE2 four samples at a time: the same IEEE
+// sample lies in [lo[k], hi[k]] bit for bit. With SSE2 four samples at a time (eight with AVX2
+// from six samples on: warpBoundsAvx2): the same IEEE
 // operations per lane (no fused multiply-add: event_generator.cpp is compiled without
 // contraction), the flat index y * w + x formed in float, exact below 2^24 (else scalar).
 void warpBounds(const float* lohi0, const float* lohi1, int w, int h, bool half, int x, int y,
@@ -355,7 +358,7 @@ void warpBounds(const float* lohi0, const float* lohi1, int w, int h, bool half,
                 float c1y, int n, float* lo, float* hi) {
   int k = 1;
 #if ESVIO_WARP_AVX2
-  if (n > 8 && static_cast<double>(w) * h < 16777216.0 && detail::warpAvx2())
+  if (n > 5 && static_cast<double>(w) * h < 16777216.0 && detail::warpAvx2())
     k = warpBoundsAvx2(lohi0, lohi1, w, h, half ? 2.0f : 1.0f, x, y, d0x, d0y, d1x, d1y, c0x, c0y,
                        c1x, c1y, n, lo, hi);
 #endif
@@ -386,7 +389,7 @@ void warpBounds(const float* lohi0, const float* lohi1, int w, int h, bool half,
       *lo = _mm_shuffle_ps(a, b, _MM_SHUFFLE(2, 0, 2, 0));
       *hi = _mm_shuffle_ps(a, b, _MM_SHUFFLE(3, 1, 3, 1));
     };
-    for (; k + 3 < n; k += 4) {
+    for (; k < n; k += 4) {  // the last group's lanes past n - 1 as in warpBoundsAvx2
       const __m128 kk = _mm_set_ps(static_cast<float>(k + 3), static_cast<float>(k + 2),
                                    static_cast<float>(k + 1), static_cast<float>(k));
       const __m128 a = _mm_div_ps(kk, fn), oma = _mm_sub_ps(one, a), b = _mm_mul_ps(a, oma);
@@ -574,15 +577,15 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
 
   const float* block0 = bounds ? block_range_[0].ptr<float>() : nullptr;
   const float* block1 = bounds ? block_range_[1].ptr<float>() : nullptr;
-  // Per pixel: the bounds of its samples (at most max_samples, + 3 for the last group of four).
+  // Per pixel: the bounds of its samples (at most max_samples, + 7 for the last group of eight).
   // A pixel takes at most min(max_samples, ceil(r_f / sample_px)) samples (its reach <= r_f).
   const size_t n_cap = static_cast<size_t>(
       std::isfinite(r_f) ? std::min(static_cast<double>(max_samples),
                                     std::ceil(static_cast<double>(r_f * inv_step)) + 1.0)
                          : static_cast<double>(max_samples));
-  if (bounds) bound_buffer_.resize(2 * (n_cap + 4));
+  if (bounds) bound_buffer_.resize(2 * (n_cap + 8));
   float* bound_lo = bounds ? bound_buffer_.data() : nullptr;
-  float* bound_hi = bounds ? bound_lo + (n_cap + 4) : nullptr;
+  float* bound_hi = bounds ? bound_lo + (n_cap + 8) : nullptr;
   uint64_t samples = 0, evaluated = 0;
   for (int y = 0, i = 0; y < height_; ++y) {
     for (int x = 0; x < width_; ++x, ++i) {
