@@ -1,6 +1,9 @@
 #include "simulator/sim/simulation.h"
 
 #include <Eigen/LU>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include <algorithm>
 #include <cmath>
 #include <exception>
@@ -262,13 +265,85 @@ float Simulation::displacementField(int i, double tau_from, double tau_to, const
     return false;
   };
   float best = 0.0f;
+#if defined(__SSE2__)
+  // Four pixels at a time: displace()'s float operations in its order per lane, its branches as
+  // masks (a masked lane is +0, as displace() writes), so the fields are the scalar loop's bit
+  // for bit; the largest squared length is exact in any order.
+  struct Lanes {
+    __m128 R[9], p[3];
+  };
+  auto lanes = [](const Eigen::Matrix3f& R, const Eigen::Vector3f& p) {
+    Lanes l;
+    for (int r = 0; r < 3; ++r) {
+      for (int k = 0; k < 3; ++k) l.R[3 * r + k] = _mm_set1_ps(R(r, k));
+      l.p[r] = _mm_set1_ps(p(r));
+    }
+    return l;
+  };
+  const Lanes A = lanes(R, p), M = lanes(Rm, pm);
+  const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f), qz_min = _mm_set1_ps(1e-3f),
+               inf = _mm_set1_ps(std::numeric_limits<float>::infinity()),
+               abs_mask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff)), four = _mm_set1_ps(4.0f),
+               half = _mm_set1_ps(0.5f);
+  __m128 best4 = zero;
+  // Returns the mask of known lanes; *dx, *dy zero elsewhere.
+  auto displace4 = [&](const Lanes& L, __m128 rx, __m128 ry, __m128 inv_z, const __m128* J,
+                       __m128* dx, __m128* dy) {
+    auto row = [&](int r) {
+      return _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(L.R[3 * r], rx),
+                                              _mm_mul_ps(L.R[3 * r + 1], ry)),
+                                   L.R[3 * r + 2]),
+                        _mm_mul_ps(L.p[r], inv_z));
+    };
+    const __m128 qx = row(0), qy = row(1), qz = row(2);
+    const __m128 ux = _mm_sub_ps(_mm_div_ps(qx, qz), rx), uy = _mm_sub_ps(_mm_div_ps(qy, qz), ry);
+    const __m128 vx = _mm_add_ps(_mm_mul_ps(J[0], ux), _mm_mul_ps(J[1], uy));
+    const __m128 vy = _mm_add_ps(_mm_mul_ps(J[2], ux), _mm_mul_ps(J[3], uy));
+    const __m128 known =
+        _mm_and_ps(_mm_cmpgt_ps(qz, qz_min),
+                   _mm_and_ps(_mm_cmplt_ps(_mm_and_ps(vx, abs_mask), inf),
+                              _mm_cmplt_ps(_mm_and_ps(vy, abs_mask), inf)));
+    *dx = _mm_and_ps(known, vx);
+    *dy = _mm_and_ps(known, vy);
+    return known;
+  };
+#endif
   for (int y = 0; y < h; ++y) {
     const float* z = depth.ptr<float>(y);
     const cv::Vec2f* xn = xn_[i].ptr<cv::Vec2f>(y);
     const cv::Vec4f* J = J_[i].ptr<cv::Vec4f>(y);
     cv::Vec2f* out = d->ptr<cv::Vec2f>(y);
     cv::Vec2f* out_c = c ? c->ptr<cv::Vec2f>(y) : nullptr;
-    for (int x = 0; x < w; ++x) {
+    int x = 0;
+#if defined(__SSE2__)
+    for (; x + 3 < w; x += 4) {
+      const __m128 zz = _mm_loadu_ps(z + x);
+      const __m128 inv_z = _mm_and_ps(_mm_cmpgt_ps(zz, zero), _mm_div_ps(one, zz));
+      const float* r = &xn[x][0];
+      const __m128 r01 = _mm_loadu_ps(r), r23 = _mm_loadu_ps(r + 4);
+      const __m128 rx = _mm_shuffle_ps(r01, r23, _MM_SHUFFLE(2, 0, 2, 0));
+      const __m128 ry = _mm_shuffle_ps(r01, r23, _MM_SHUFFLE(3, 1, 3, 1));
+      __m128 Jl[4] = {_mm_loadu_ps(&J[x][0]), _mm_loadu_ps(&J[x + 1][0]),
+                      _mm_loadu_ps(&J[x + 2][0]), _mm_loadu_ps(&J[x + 3][0])};
+      _MM_TRANSPOSE4_PS(Jl[0], Jl[1], Jl[2], Jl[3]);
+      __m128 dx, dy;
+      const __m128 known = displace4(A, rx, ry, inv_z, Jl, &dx, &dy);
+      float* o = &out[x][0];
+      _mm_storeu_ps(o, _mm_unpacklo_ps(dx, dy));
+      _mm_storeu_ps(o + 4, _mm_unpackhi_ps(dx, dy));
+      best4 = _mm_max_ps(best4, _mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)));
+      if (out_c) {
+        __m128 mx, my;
+        const __m128 both = _mm_and_ps(known, displace4(M, rx, ry, inv_z, Jl, &mx, &my));
+        const __m128 cx = _mm_and_ps(both, _mm_mul_ps(four, _mm_sub_ps(mx, _mm_mul_ps(half, dx))));
+        const __m128 cy = _mm_and_ps(both, _mm_mul_ps(four, _mm_sub_ps(my, _mm_mul_ps(half, dy))));
+        float* oc = &out_c[x][0];
+        _mm_storeu_ps(oc, _mm_unpacklo_ps(cx, cy));
+        _mm_storeu_ps(oc + 4, _mm_unpackhi_ps(cx, cy));
+      }
+    }
+#endif
+    for (; x < w; ++x) {
       const float inv_z = z[x] > 0.0f ? 1.0f / z[x] : 0.0f;  // 1 / inf = 0
       const float rx = xn[x][0], ry = xn[x][1];
       float dx, dy;
@@ -283,6 +358,11 @@ float Simulation::displacementField(int i, double tau_from, double tau_to, const
       }
     }
   }
+#if defined(__SSE2__)
+  alignas(16) float b4[4];
+  _mm_store_ps(b4, best4);
+  for (const float b : b4) best = std::max(best, b);
+#endif
   return std::sqrt(best);
 }
 
