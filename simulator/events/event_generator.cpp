@@ -109,7 +109,8 @@ void EventGenerator::reset(const cv::Mat& intensity, double t) {
   initialized_ = true;
 }
 
-void EventGenerator::crossings(int i, double L0, double L1, double t0, double dt) {
+void EventGenerator::crossings(int i, double L0, double L1, double t0, double dt,
+                               std::vector<Pending>& pending) {
   if (L1 == L0) return;
   double& ref = L_ref_.ptr<double>()[i];
   // Cheap reject first: most pixels stay inside their threshold band.
@@ -124,7 +125,7 @@ void EventGenerator::crossings(int i, double L0, double L1, double t0, double dt
     if (up ? level > L1 : level < L1) break;
     const double te = t0 + (level - L0) * inv_slope;
     if (te - t_last_event_[i] >= opt_.refractory_period) {
-      pending_.push_back({te, static_cast<uint32_t>(i), static_cast<int8_t>(up ? 1 : -1)});
+      pending.push_back({te, static_cast<uint32_t>(i), static_cast<int8_t>(up ? 1 : -1)});
       t_last_event_[i] = te;
     }
     // The reference follows the crossing even inside the refractory period (the event is lost,
@@ -157,7 +158,7 @@ void EventGenerator::step(const cv::Mat& intensity, double t, core::EventArray* 
       L1 = L0 + (1.0 - std::exp(-2.0 * M_PI * fc * dt)) * (L1 - L0);
     }
     L[i] = L1;
-    crossings(i, L0, L1, t0, dt);
+    crossings(i, L0, L1, t0, dt, pending_);
   }
   emitPending(t, out);
   t_ = t;
@@ -264,6 +265,20 @@ inline void bicubicRange(const float* lohi, int w, int h, float x, float y, floa
 }  // namespace
 
 namespace {
+// Pixel i's reach (stepWarped): c0 = c1 = nullptr for straight paths.
+inline float pixelReach(const float* d0, const float* d1, const float* c0, const float* c1,
+                        int i) {
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  const float s0 = d0[2 * i] * d0[2 * i] + d0[2 * i + 1] * d0[2 * i + 1];
+  const float s1 = d1[2 * i] * d1[2 * i] + d1[2 * i + 1] * d1[2 * i + 1];
+  if (std::isnan(s0) || std::isnan(s1)) return kInf;
+  if (c0 == nullptr) return std::sqrt(std::max(s0, s1));
+  const float k0 = std::sqrt(c0[2 * i] * c0[2 * i] + c0[2 * i + 1] * c0[2 * i + 1]);
+  const float k1 = std::sqrt(c1[2 * i] * c1[2 * i] + c1[2 * i + 1] * c1[2 * i + 1]);
+  if (std::isnan(k0) || std::isnan(k1)) return kInf;
+  return std::max(std::sqrt(s0) + 0.5f * k0, std::sqrt(s1) + 0.5f * k1);
+}
+
 // Where pixel (x, y)'s sample at fraction a looks up L0 (x0, y0) and L1 (x1, y1): along the
 // surface's path through the interval, x - (a d0 + a (1 - a) c0) and x + ((1 - a) d1 +
 // a (1 - a) c1) (EventGenerator::stepWarped). With c0 = c1 = 0 (straight paths) these are
@@ -438,6 +453,16 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
                                 int max_samples, double t, core::EventArray* out,
                                 const cv::Mat* H0m, const cv::Mat* H1m, const cv::Mat* C0m,
                                 const cv::Mat* C1m) {
+  beginWarped(L0m, d0m, L1m, d1m, intensity1, sample_px, max_samples, t, 1, H0m, H1m, C0m, C1m);
+  warpBand(0);
+  endWarped(out);
+}
+
+void EventGenerator::beginWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv::Mat& L1m,
+                                 const cv::Mat& d1m, const cv::Mat& intensity1, double sample_px,
+                                 int max_samples, double t, int bands, const cv::Mat* H0m,
+                                 const cv::Mat* H1m, const cv::Mat* C0m, const cv::Mat* C1m) {
+  job_.active = false;
   checkImage(intensity1);
   if (!initialized_) throw std::logic_error("EventGenerator::stepWarped before reset");
   if (!(t > t_)) throw std::invalid_argument("EventGenerator: time must increase");
@@ -477,10 +502,8 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
   const float* d0 = d0m.ptr<float>();
   const float* d1 = d1m.ptr<float>();
   const float* I = intensity1.ptr<float>();
-  double* L = L_.ptr<double>();
   const bool lowpass = opt_.lowpass_cutoff_hz > 0.0;
   const float inv_step = static_cast<float>(1.0 / sample_px);
-  pending_.clear();
 
   // Exact shortcut. Every warped sample of pixel x is a convex blend of two lookups, each clamped
   // to the range of the 2 x 2 pixels around a point within its reach (below) <= R - 1 of x, so
@@ -494,17 +517,7 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
   // and the path is at most |d| + |c| / 2 long; the reach takes the latter. Infinite where a
   // component is not finite (std::max would drop a NaN): such a pixel takes one sample, L1, and
   // no NaN position reaches a lookup's int cast.
-  auto reach = [&](int i) -> float {
-    constexpr float kInf = std::numeric_limits<float>::infinity();
-    const float s0 = d0[2 * i] * d0[2 * i] + d0[2 * i + 1] * d0[2 * i + 1];
-    const float s1 = d1[2 * i] * d1[2 * i] + d1[2 * i + 1] * d1[2 * i + 1];
-    if (std::isnan(s0) || std::isnan(s1)) return kInf;
-    if (!curved) return std::sqrt(std::max(s0, s1));
-    const float k0 = std::sqrt(c0[2 * i] * c0[2 * i] + c0[2 * i + 1] * c0[2 * i + 1]);
-    const float k1 = std::sqrt(c1[2 * i] * c1[2 * i] + c1[2 * i + 1] * c1[2 * i + 1]);
-    if (std::isnan(k0) || std::isnan(k1)) return kInf;
-    return std::max(std::sqrt(s0) + 0.5f * k0, std::sqrt(s1) + 0.5f * k1);
-  };
+  auto reach = [&](int i) { return pixelReach(d0, d1, c0, c1, i); };
   // Curved reaches are kept for the pixel loop (four square roots a pixel, made once).
   float r_f = 0.0f;
   if (curved) {
@@ -571,10 +584,6 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
   const float* phi0 = hi0.ptr<float>();
   const float* plo1 = lo1.ptr<float>();
   const float* phi1 = hi1.ptr<float>();
-  const double* ref = L_ref_.ptr<double>();
-  const double* cp = cur_pos_.ptr<double>();
-  const double* cn = cur_neg_.ptr<double>();
-
   const float* block0 = bounds ? block_range_[0].ptr<float>() : nullptr;
   const float* block1 = bounds ? block_range_[1].ptr<float>() : nullptr;
   // Per pixel: the bounds of its samples (at most max_samples, + 7 for the last group of eight).
@@ -583,11 +592,50 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
       std::isfinite(r_f) ? std::min(static_cast<double>(max_samples),
                                     std::ceil(static_cast<double>(r_f * inv_step)) + 1.0)
                          : static_cast<double>(max_samples));
-  if (bounds) bound_buffer_.resize(2 * (n_cap + 8));
-  float* bound_lo = bounds ? bound_buffer_.data() : nullptr;
+  job_ = WarpJob{L0, L1, d0, d1, c0, c1, H0, H1, I, plo0, phi0, plo1, phi1, block0, block1,
+                 half, curved, lowpass, can_skip, bounds, hw, hh, max_samples, inv_step, t0, dt,
+                 t, n_cap, true};
+  // Rows are split only where pixels are independent within the step: per-event threshold
+  // noise draws from one generator in pixel order.
+  const int nb = rowsIndependent() ? std::clamp(bands, 1, height_) : 1;
+  bands_.resize(static_cast<size_t>(nb));
+  for (int b = 0; b < nb; ++b) {
+    WarpBand& band = bands_[b];
+    band.y0 = static_cast<int>(static_cast<int64_t>(height_) * b / nb);
+    band.y1 = static_cast<int>(static_cast<int64_t>(height_) * (b + 1) / nb);
+    band.pending.clear();
+    band.samples = band.evaluated = 0;
+    band.done = false;
+  }
+}
+
+int EventGenerator::warpBands() const { return job_.active ? static_cast<int>(bands_.size()) : 0; }
+
+void EventGenerator::warpBand(int b) {
+  if (!job_.active || b < 0 || b >= static_cast<int>(bands_.size()) || bands_[b].done)
+    throw std::logic_error("EventGenerator::warpBand: no such band pending");
+  WarpBand& band = bands_[b];
+  const WarpJob& j = job_;
+  const float *L0 = j.L0, *L1 = j.L1, *d0 = j.d0, *d1 = j.d1, *c0 = j.c0, *c1 = j.c1, *H0 = j.H0,
+              *H1 = j.H1, *I = j.I, *plo0 = j.plo0, *phi0 = j.phi0, *plo1 = j.plo1,
+              *phi1 = j.phi1, *block0 = j.block0, *block1 = j.block1;
+  const bool half = j.half, curved = j.curved, lowpass = j.lowpass, can_skip = j.can_skip,
+             bounds = j.bounds;
+  const int hw = j.hw, hh = j.hh, max_samples = j.max_samples;
+  const float inv_step = j.inv_step;
+  const double t0 = j.t0, dt = j.dt;
+  const size_t n_cap = j.n_cap;
+  double* L = L_.ptr<double>();
+  const double* ref = L_ref_.ptr<double>();
+  const double* cp = cur_pos_.ptr<double>();
+  const double* cn = cur_neg_.ptr<double>();
+  auto reach = [&](int i) { return pixelReach(d0, d1, c0, c1, i); };
+  std::vector<Pending>& pending = band.pending;
+  if (bounds) band.bounds.resize(2 * (n_cap + 8));
+  float* bound_lo = bounds ? band.bounds.data() : nullptr;
   float* bound_hi = bounds ? bound_lo + (n_cap + 8) : nullptr;
   uint64_t samples = 0, evaluated = 0;
-  for (int y = 0, i = 0; y < height_; ++y) {
+  for (int y = band.y0, i = band.y0 * width_; y < band.y1; ++y) {
     for (int x = 0; x < width_; ++x, ++i) {
       const float d0x = d0[2 * i], d0y = d0[2 * i + 1], d1x = d1[2 * i], d1y = d1[2 * i + 1];
       const float c0x = curved ? c0[2 * i] : 0.0f, c0y = curved ? c0[2 * i + 1] : 0.0f,
@@ -626,7 +674,7 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
         for (int k = 1; k <= n; ++k) {
           double Lk = sample(k);
           if (lowpass) Lk = Lprev + fc_decay * (Lk - Lprev);
-          crossings(i, Lprev, Lk, t0 + dt * (k - 1) / n, dt / n);
+          crossings(i, Lprev, Lk, t0 + dt * (k - 1) / n, dt / n, pending);
           Lprev = Lk;
         }
         L[i] = Lprev;
@@ -666,7 +714,7 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
           Lprev = sample(k - 1);
           ++evaluated;
         }
-        crossings(i, Lprev, Lk, t0 + dt * (k - 1) / n, dt / n);
+        crossings(i, Lprev, Lk, t0 + dt * (k - 1) / n, dt / n, pending);
         up = ref[i] + cp[i];
         down = ref[i] - cn[i];
         Lprev = Lk;
@@ -675,10 +723,25 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
       L[i] = Lprev;
     }
   }
-  warp_stats_.samples += samples;
-  warp_stats_.evaluated += evaluated;
-  emitPending(t, out);
-  t_ = t;
+  band.samples = samples;
+  band.evaluated = evaluated;
+  band.done = true;
+}
+
+void EventGenerator::endWarped(core::EventArray* out) {
+  if (!job_.active) throw std::logic_error("EventGenerator::endWarped without beginWarped");
+  for (const WarpBand& band : bands_)
+    if (!band.done) throw std::logic_error("EventGenerator::endWarped: a band was not run");
+  // The bands in row order: pending_ as one pass over the pixels in index order makes it.
+  pending_.clear();
+  for (WarpBand& band : bands_) {
+    pending_.insert(pending_.end(), band.pending.begin(), band.pending.end());
+    warp_stats_.samples += band.samples;
+    warp_stats_.evaluated += band.evaluated;
+  }
+  job_.active = false;
+  emitPending(job_.t, out);
+  t_ = job_.t;
 }
 
 }  // namespace esvio::sim

@@ -89,6 +89,26 @@ class EventGenerator {
                   core::EventArray* out, const cv::Mat* H0 = nullptr, const cv::Mat* H1 = nullptr,
                   const cv::Mat* c0 = nullptr, const cv::Mat* c1 = nullptr);
 
+  /// stepWarped in three parts, so that a caller can spread one step's rows over threads
+  /// (Simulation with threads = 2). beginWarped takes stepWarped's arguments but `out`, and
+  /// splits the rows into `bands` bands of (nearly) equal height, one band when
+  /// rowsIndependent() is false; the images passed must live until endWarped. warpBand(b) runs
+  /// band b: bands of one step may run concurrently with each other (they write disjoint pixels
+  /// and their own buffers), nothing else of this generator may. endWarped appends the step's
+  /// events to `out` as stepWarped does. Events, pixel state and statistics are stepWarped's bit
+  /// for bit, whatever the number of bands and the order they run in. warpBand / endWarped throw
+  /// std::logic_error when called out of turn.
+  void beginWarped(const cv::Mat& L0, const cv::Mat& d0, const cv::Mat& L1, const cv::Mat& d1,
+                   const cv::Mat& intensity1, double sample_px, int max_samples, double t,
+                   int bands, const cv::Mat* H0 = nullptr, const cv::Mat* H1 = nullptr,
+                   const cv::Mat* c0 = nullptr, const cv::Mat* c1 = nullptr);
+  int warpBands() const;  ///< bands of the step begun (0 when none is)
+  void warpBand(int b);
+  void endWarped(core::EventArray* out);
+  /// Pixels are independent within a step unless per-event threshold noise is on: its draws come
+  /// from one random generator in pixel order.
+  bool rowsIndependent() const { return opt_.threshold_noise <= 0.0; }
+
   /// L = log(log_eps + max(I, 0)) in single precision (cv::log: SIMD polynomial; measured error
   /// against std::log in double < 1e-6 log units on [0, 1], test LogImageMatchesStdLog), i.e.
   /// five orders of magnitude below any contrast threshold. Computed in place in *L (its buffer
@@ -118,8 +138,14 @@ class EventGenerator {
   void checkImage(const cv::Mat& intensity) const;
   /// Appends pending_ sorted by time (the step's interval is (t_, t_end]).
   void emitPending(double t_end, core::EventArray* out);
-  /// Events of pixel i while its log intensity goes linearly from L0 at t0 to L1 at t0 + dt.
-  void crossings(int i, double L0, double L1, double t0, double dt);
+  struct Pending {
+    double t;
+    uint32_t pixel;
+    int8_t p;
+  };
+  /// Events of pixel i while its log intensity goes linearly from L0 at t0 to L1 at t0 + dt,
+  /// appended to `pending`.
+  void crossings(int i, double L0, double L1, double t0, double dt, std::vector<Pending>& pending);
   double drawThreshold(double frozen);
 
   int width_, height_;
@@ -138,17 +164,32 @@ class EventGenerator {
   cv::Mat pixel_range_[4];             ///< stepWarped's per-pixel 3 x 3 half-pixel ranges, reused
   cv::Mat window_range_[4];            ///< stepWarped's window ranges (lo0, hi0, lo1, hi1), reused
   std::vector<float> block_rows_;
-  std::vector<float> bound_buffer_;  ///< stepWarped's per-pixel sample bounds, reused
   std::vector<float> reach_buffer_;  ///< stepWarped's per-pixel reach along curved paths, reused
 
-  struct Pending {
-    double t;
-    uint32_t pixel;
-    int8_t p;
-  };
   std::vector<Pending> pending_;  ///< reused buffer for one step's events
   std::vector<Pending> sort_scratch_;  ///< emitPending's scratch
   std::vector<uint32_t> sort_count_;
+
+  /// The step begun by beginWarped: its inputs and what the bands share (read-only to them).
+  struct WarpJob {
+    const float *L0, *L1, *d0, *d1, *c0, *c1, *H0, *H1, *I;
+    const float *plo0, *phi0, *plo1, *phi1, *block0, *block1;
+    bool half, curved, lowpass, can_skip, bounds;
+    int hw, hh, max_samples;
+    float inv_step;
+    double t0, dt, t;
+    size_t n_cap;
+    bool active;
+  };
+  struct WarpBand {
+    int y0 = 0, y1 = 0;
+    std::vector<Pending> pending;  ///< its events in pixel order
+    std::vector<float> bounds;     ///< its per-pixel sample bounds, reused
+    uint64_t samples = 0, evaluated = 0;
+    bool done = false;
+  };
+  WarpJob job_{};
+  std::vector<WarpBand> bands_;
 };
 
 }  // namespace esvio::sim

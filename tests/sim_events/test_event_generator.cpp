@@ -369,6 +369,89 @@ TEST(EventGenerator, WarpSampleBoundsGiveTheSameEventsAsEverySample) {
   }
 }
 
+// beginWarped / warpBand / endWarped are stepWarped split so that threads can share a step's
+// rows: the bands, run in any order, must give stepWarped's events, pixel state and statistics
+// bit for bit; with per-event threshold noise (draws in pixel order) there is one band.
+TEST(EventGenerator, WarpBandsInAnyOrderGiveStepWarpedsEvents) {
+  const int w = 80, h = 61, steps = 4;
+  auto texture = [&](int tw, int th, double t) {
+    cv::Mat I(th, tw, CV_32FC1);
+    for (int y = 0; y < th; ++y)
+      for (int x = 0; x < tw; ++x) {
+        const double u = x * double(w) / tw - 400.0 * t, v = y * double(h) / th;
+        const double edge = ((static_cast<int>(u + 100) / 7 + static_cast<int>(v) / 9) % 2) * 0.3;
+        I.at<float>(y, x) = static_cast<float>(0.3 + 0.15 * std::sin(0.4 * u + 0.3 * v) + edge);
+      }
+    return I;
+  };
+  const double dt = 5e-3;
+  const cv::Mat d(h, w, CV_32FC2, cv::Scalar(-2.0f, 0.5f));  // 400 px/s along x, 100 along y
+  const cv::Mat c(h, w, CV_32FC2, cv::Scalar(0.6f, -0.3f));
+  EventGeneratorOptions opt;
+  sim::eventGeneratorPreset("default", &opt);
+  auto run = [&](int bands, bool reverse, EventGenerator::WarpStats* stats, cv::Mat* ref) {
+    EventGenerator gen(w, h, opt);
+    gen.reset(texture(w, h, 0.0), 0.0);
+    core::EventArray all;
+    for (int r = 1; r <= steps; ++r) {
+      cv::Mat L0, L1, H0, H1;
+      EventGenerator::logImage(texture(w, h, (r - 1) * dt), opt.log_eps, &L0);
+      EventGenerator::logImage(texture(w, h, r * dt), opt.log_eps, &L1);
+      EventGenerator::logImage(texture(2 * w - 1, 2 * h - 1, (r - 1) * dt), opt.log_eps, &H0);
+      EventGenerator::logImage(texture(2 * w - 1, 2 * h - 1, r * dt), opt.log_eps, &H1);
+      const cv::Mat I = texture(w, h, r * dt);
+      if (bands == 0) {
+        gen.stepWarped(L0, d, L1, d, I, 0.33, 64, r * dt, &all, &H0, &H1, &c, &c);
+        continue;
+      }
+      gen.beginWarped(L0, d, L1, d, I, 0.33, 64, r * dt, bands, &H0, &H1, &c, &c);
+      EXPECT_EQ(gen.warpBands(), gen.rowsIndependent() ? bands : 1);
+      const int n = gen.warpBands();
+      for (int b = 0; b < n; ++b) gen.warpBand(reverse ? n - 1 - b : b);
+      EXPECT_THROW(gen.warpBand(0), std::logic_error);  // each band once
+      gen.endWarped(&all);
+      EXPECT_EQ(gen.warpBands(), 0);
+    }
+    *stats = gen.warpStats();
+    *ref = gen.reference().clone();
+    return all;
+  };
+  for (const double threshold_noise : {0.0, 0.02}) {
+    opt.threshold_noise = threshold_noise;
+    EventGenerator::WarpStats s_one{}, s_bands{};
+    cv::Mat ref_one, ref_bands;
+    const core::EventArray one = run(0, false, &s_one, &ref_one);
+    for (const int bands : {1, 7, 61}) {
+      const core::EventArray banded = run(bands, bands == 7, &s_bands, &ref_bands);
+      SCOPED_TRACE("threshold noise " + std::to_string(threshold_noise) + ", " +
+                   std::to_string(bands) + " bands");
+      ASSERT_GT(one.size(), 2000u);
+      ASSERT_TRUE(sameEvents(one, banded));
+      EXPECT_EQ(cv::norm(ref_one, ref_bands, cv::NORM_INF), 0.0);
+      EXPECT_EQ(s_one.samples, s_bands.samples);
+      EXPECT_EQ(s_one.evaluated, s_bands.evaluated);
+    }
+  }
+  // Out of turn: no step begun, or a band left out.
+  EventGenerator gen(w, h, opt);
+  gen.reset(texture(w, h, 0.0), 0.0);
+  EXPECT_THROW(gen.warpBand(0), std::logic_error);
+  core::EventArray out;
+  EXPECT_THROW(gen.endWarped(&out), std::logic_error);
+  opt.threshold_noise = 0.0;
+  EventGenerator gen2(w, h, opt);
+  gen2.reset(texture(w, h, 0.0), 0.0);
+  cv::Mat L0, L1;
+  EventGenerator::logImage(texture(w, h, 0.0), opt.log_eps, &L0);
+  EventGenerator::logImage(texture(w, h, dt), opt.log_eps, &L1);
+  gen2.beginWarped(L0, d, L1, d, texture(w, h, dt), 0.33, 64, dt, 3);
+  gen2.warpBand(0);
+  gen2.warpBand(2);
+  EXPECT_THROW(gen2.endWarped(&out), std::logic_error);
+  gen2.warpBand(1);
+  EXPECT_NO_THROW(gen2.endWarped(&out));
+}
+
 // Curvature fields of zero are the straight paths bit for bit (the sign of a zero aside, the
 // positions are the same floats), and a real curvature moves the events: a texture whose image
 // path is a parabola (a turn within the interval) is followed by the curved warp, not the chord.
