@@ -11,6 +11,7 @@
 #include <limits>
 #include <stdexcept>
 #include <thread>
+#include <atomic>
 
 namespace esvio::sim {
 
@@ -407,40 +408,54 @@ bool Simulation::next(SimPacket* packet) {
   // while camera 1 is rendered (the GL context stays on this thread); the output is the same
   // bit for bit whatever the thread count.
   std::array<double, 2> log_rate{0.0, 0.0};
+  const bool warp = opt_.interpolation == Interpolation::kMotionCompensated;
+  // With the warp a camera's events are three parts: warpBegin (images, fields, the step begun),
+  // its generator's row bands, warpEnd (the events, buffers swapped, noise). events() runs them
+  // in a row; with two threads the workers share the bands of both cameras (below).
+  auto warpBegin = [&](int i, int bands) {
+    packet->events[i].clear();
+    // The interval's images go to buffers kept per camera (warp_buffers_): at VGA they are
+    // megabytes each, and fresh ones every interval cost page faults (about 7 % of a run).
+    WarpBuffers& b = warp_buffers_[i];
+    EventGenerator::logImage(r[i].intensity, opt_.events.log_eps, &b.L1);
+    // d0: where what pixel x shows at t_ is at t1, minus x; d1: x minus where what it shows at
+    // t1 was at t_ (the negated field of the render at t1 mapped back to t_).
+    // With curved paths, c0 / c1 the curvature of the same paths (d1's negated with it: the
+    // path from t1 back to t_ seen as one from t_ to t1).
+    const bool curved = opt_.warp_curved_paths;
+    displacementField(i, t_, t1, last_[i].depth, &b.d0, curved ? &b.c0 : nullptr);
+    displacementField(i, t1, t_, r[i].depth, &b.d1, curved ? &b.c1 : nullptr);
+    b.d1 *= -1.0;  // exact, in place
+    if (curved) b.c1 *= -1.0;
+    const bool half = !r[i].intensity_half.empty() && !log_half_last_[i].empty();
+    if (half)
+      EventGenerator::logImage(r[i].intensity_half, opt_.events.log_eps, &b.H1);
+    else
+      b.H1.release();
+    gen_[i]->beginWarped(log_last_[i], b.d0, b.L1, b.d1, r[i].intensity,
+                         opt_.warpSamplePixelMotion(), maxWarpSamples(), t1 - td, bands,
+                         half ? &log_half_last_[i] : nullptr, half ? &b.H1 : nullptr,
+                         curved ? &b.c0 : nullptr, curved ? &b.c1 : nullptr);
+  };
+  auto warpEnd = [&](int i) {
+    WarpBuffers& b = warp_buffers_[i];
+    gen_[i]->endWarped(&packet->events[i]);
+    // L1 / H1 swap with log_last_ / log_half_last_, whose old images are not needed now.
+    std::swap(log_last_[i], b.L1);
+    std::swap(log_half_last_[i], b.H1);
+    noise_[i]->apply(t_ - td, t1 - td, r[i].intensity, &packet->events[i], &packet->labels[i]);
+  };
   auto events = [&](int i) {
     packet->events[i].clear();
-    if (opt_.interpolation == Interpolation::kMotionCompensated) {
-      // The interval's images go to buffers kept per camera (warp_buffers_): at VGA they are
-      // megabytes each, and fresh ones every interval cost page faults (about 7 % of a run).
-      // L1 / H1 then swap with log_last_ / log_half_last_, whose old images are not needed after
-      // this interval. Only this camera's worker touches them.
-      WarpBuffers& b = warp_buffers_[i];
-      EventGenerator::logImage(r[i].intensity, opt_.events.log_eps, &b.L1);
-      // d0: where what pixel x shows at t_ is at t1, minus x; d1: x minus where what it shows at
-      // t1 was at t_ (the negated field of the render at t1 mapped back to t_).
-      // With curved paths, c0 / c1 the curvature of the same paths (d1's negated with it: the
-      // path from t1 back to t_ seen as one from t_ to t1).
-      const bool curved = opt_.warp_curved_paths;
-      displacementField(i, t_, t1, last_[i].depth, &b.d0, curved ? &b.c0 : nullptr);
-      displacementField(i, t1, t_, r[i].depth, &b.d1, curved ? &b.c1 : nullptr);
-      b.d1 *= -1.0;  // exact, in place
-      if (curved) b.c1 *= -1.0;
-      const bool half = !r[i].intensity_half.empty() && !log_half_last_[i].empty();
-      if (half)
-        EventGenerator::logImage(r[i].intensity_half, opt_.events.log_eps, &b.H1);
-      else
-        b.H1.release();
-      gen_[i]->stepWarped(
-          log_last_[i], b.d0, b.L1, b.d1, r[i].intensity, opt_.warpSamplePixelMotion(),
-          maxWarpSamples(), t1 - td, &packet->events[i], half ? &log_half_last_[i] : nullptr,
-          half ? &b.H1 : nullptr, curved ? &b.c0 : nullptr, curved ? &b.c1 : nullptr);
-      std::swap(log_last_[i], b.L1);
-      std::swap(log_half_last_[i], b.H1);
-    } else {
-      const cv::Mat L_before = gen_[i]->logIntensity().clone();
-      gen_[i]->step(r[i].intensity, t1 - td, &packet->events[i]);
-      log_rate[i] = AdaptiveSampler::maxLogRate(L_before, gen_[i]->logIntensity(), t1 - t_);
+    if (warp) {
+      warpBegin(i, 1);
+      gen_[i]->warpBand(0);
+      warpEnd(i);
+      return;
     }
+    const cv::Mat L_before = gen_[i]->logIntensity().clone();
+    gen_[i]->step(r[i].intensity, t1 - td, &packet->events[i]);
+    log_rate[i] = AdaptiveSampler::maxLogRate(L_before, gen_[i]->logIntensity(), t1 - t_);
     noise_[i]->apply(t_ - td, t1 - td, r[i].intensity, &packet->events[i], &packet->labels[i]);
   };
   if (render_ahead) {
@@ -466,12 +481,43 @@ bool Simulation::next(SimPacket* packet) {
       drawn_ready[i].set_value(ready);
       signalled[i] = true;
     };
+    // The workers share the row bands of both cameras' steps (EventGenerator::warpBand): each
+    // begins its camera's step, runs its bands, then takes those of the other camera's step that
+    // are left; whoever ends a camera's last band ends that step (events, noise). The cameras'
+    // loads differ (one sees more texture or motion: 5.1 against 4.6 s of events per simulated
+    // second on the office / VGA bench), and without sharing the lighter one's core idled.
+    // Bands write disjoint pixels and a step ends after all its bands, so the stream is the same
+    // bit for bit (one band per step with per-event threshold noise: rowsIndependent()).
+    std::array<std::atomic<int>, 2> next_band{0, 0}, bands_done{0, 0};
+    std::array<std::atomic<int>, 2> begun{0, 0};  // 1: begun (bands_of set), 2: failed
+    std::array<int, 2> bands_of{0, 0};
+    auto runBands = [&](int c) {
+      for (;;) {
+        const int b = next_band[c].fetch_add(1);
+        if (b >= bands_of[c]) return;
+        gen_[c]->warpBand(b);
+        if (bands_done[c].fetch_add(1) + 1 == bands_of[c]) warpEnd(c);
+      }
+    };
     std::array<std::exception_ptr, 2> worker_error;
     std::array<std::thread, 2> worker;
     for (int i = 0; i < 2; ++i)
       worker[i] = std::thread([&, i] {
         try {
-          events(i);
+          try {
+            warpBegin(i, kWarpBands);
+            bands_of[i] = gen_[i]->warpBands();
+          } catch (...) {
+            begun[i].store(2);
+            begun[i].notify_all();
+            throw;
+          }
+          begun[i].store(1);
+          begun[i].notify_all();
+          runBands(i);
+          const int o = 1 - i;
+          begun[o].wait(0);
+          if (begun[o].load() == 1) runBands(o);
           if (drawn_wait[i].get()) ahead_[i] = renderer_->finish(std::move(drawn[i]));
         } catch (...) {
           worker_error[i] = std::current_exception();
@@ -499,6 +545,19 @@ bool Simulation::next(SimPacket* packet) {
       throw;
     }
     for (int i = 0; i < 2; ++i) signal(i, false);
+    // Its draws done, this thread takes bands too: the workers' events are the longer part at
+    // VGA (4.9 against 4.3 s per simulated second on the office bench), and the core it would
+    // leave idle until they end is the one llvmpipe drew on.
+    try {
+      for (int c = 0; c < 2; ++c) {
+        begun[c].wait(0);
+        if (begun[c].load() == 1) runBands(c);
+      }
+    } catch (...) {
+      for (std::thread& w : worker) w.join();
+      have_ahead_ = false;
+      throw;
+    }
     for (std::thread& w : worker) w.join();
     if (worker_error[0] || worker_error[1]) {
       // A worker may have left its view of the next interval unfinished: no render-ahead.

@@ -179,6 +179,10 @@ class Simulation {
   /// twice as far as the sampler predicted before its samples thin out.
   static constexpr int kMinMaxWarpSamples = 64;
   int maxWarpSamples() const;
+  /// Row bands per camera and interval that the two workers share (warp, threads = 2): enough
+  /// that the last one to finish leaves the other core idle briefly, few enough that their
+  /// bookkeeping is nothing (each band is a few thousand pixels even at 240 x 180).
+  static constexpr int kWarpBands = 8;
   std::array<cv::Mat, 2> grid_xy_;
   /// Full resolution (kMotionCompensated): normalised coordinates (CV_32FC2) and the Jacobian
   /// d(pixel)/d(normalised) (CV_32FC4, row-major 2x2) of every pixel; NaN where undistortion fails.

@@ -136,14 +136,18 @@ TEST(Simulation, SameSeedIsBitIdenticalOtherSeedDiffers) {
 }
 
 // One camera's events are made on a worker thread while the other is rendered (threads = 2, the
-// default); the stream must not depend on it, in either interpolation mode.
+// default); the stream must not depend on it, in either interpolation mode. With the warp and
+// no per-event threshold noise ("default" pixels) the threads share the cameras' row bands.
 TEST(Simulation, ThreadCountDoesNotChangeTheStream) {
   const auto dir = test::scratchDir();
   const fs::path scene = fixture::writeRoomScene(dir);
-  for (const Interpolation mode : {Interpolation::kMotionCompensated, Interpolation::kLinear}) {
+  for (const auto& [mode, pixels] : {std::pair{Interpolation::kMotionCompensated, "noisy"},
+                                     std::pair{Interpolation::kMotionCompensated, "default"},
+                                     std::pair{Interpolation::kLinear, "noisy"}}) {
+    SCOPED_TRACE(pixels);
     SimulationOptions opt = fixture::shortRunOptions(0.05, 3);
     noisePreset("noisy", &opt.noise);
-    eventGeneratorPreset("noisy", &opt.events);
+    eventGeneratorPreset(pixels, &opt.events);
     opt.interpolation = mode;
     opt.threads = 1;
     const SimRun a = simulate(scene, opt, 2);
