@@ -5,13 +5,13 @@
 #include <emmintrin.h>
 #endif
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <exception>
 #include <future>
 #include <limits>
 #include <stdexcept>
 #include <thread>
-#include <atomic>
 
 namespace esvio::sim {
 
