@@ -266,8 +266,7 @@ inline void bicubicRange(const float* lohi, int w, int h, float x, float y, floa
 
 namespace {
 // Pixel i's reach (stepWarped): c0 = c1 = nullptr for straight paths.
-inline float pixelReach(const float* d0, const float* d1, const float* c0, const float* c1,
-                        int i) {
+inline float pixelReach(const float* d0, const float* d1, const float* c0, const float* c1, int i) {
   constexpr float kInf = std::numeric_limits<float>::infinity();
   const float s0 = d0[2 * i] * d0[2 * i] + d0[2 * i + 1] * d0[2 * i + 1];
   const float s1 = d1[2 * i] * d1[2 * i] + d1[2 * i + 1] * d1[2 * i + 1];
@@ -592,9 +591,9 @@ void EventGenerator::beginWarped(const cv::Mat& L0m, const cv::Mat& d0m, const c
       std::isfinite(r_f) ? std::min(static_cast<double>(max_samples),
                                     std::ceil(static_cast<double>(r_f * inv_step)) + 1.0)
                          : static_cast<double>(max_samples));
-  job_ = WarpJob{L0, L1, d0, d1, c0, c1, H0, H1, I, plo0, phi0, plo1, phi1, block0, block1,
-                 half, curved, lowpass, can_skip, bounds, hw, hh, max_samples, inv_step, t0, dt,
-                 t, n_cap, true};
+  job_ = WarpJob{L0,   L1,   d0,          d1,       c0,     c1,   H0,     H1,      I,        plo0,
+                 phi0, plo1, phi1,        block0,   block1, half, curved, lowpass, can_skip, bounds,
+                 hw,   hh,   max_samples, inv_step, t0,     dt,   t,      n_cap,   true};
   // Rows are split only where pixels are independent within the step: per-event threshold
   // noise draws from one generator in pixel order.
   const int nb = rowsIndependent() ? std::clamp(bands, 1, height_) : 1;
@@ -617,8 +616,8 @@ void EventGenerator::warpBand(int b) {
   WarpBand& band = bands_[b];
   const WarpJob& j = job_;
   const float *L0 = j.L0, *L1 = j.L1, *d0 = j.d0, *d1 = j.d1, *c0 = j.c0, *c1 = j.c1, *H0 = j.H0,
-              *H1 = j.H1, *I = j.I, *plo0 = j.plo0, *phi0 = j.phi0, *plo1 = j.plo1,
-              *phi1 = j.phi1, *block0 = j.block0, *block1 = j.block1;
+              *H1 = j.H1, *I = j.I, *plo0 = j.plo0, *phi0 = j.phi0, *plo1 = j.plo1, *phi1 = j.phi1,
+              *block0 = j.block0, *block1 = j.block1;
   const bool half = j.half, curved = j.curved, lowpass = j.lowpass, can_skip = j.can_skip,
              bounds = j.bounds;
   const int hw = j.hw, hh = j.hh, max_samples = j.max_samples;
