@@ -591,9 +591,36 @@ void EventGenerator::beginWarped(const cv::Mat& L0m, const cv::Mat& d0m, const c
       std::isfinite(r_f) ? std::min(static_cast<double>(max_samples),
                                     std::ceil(static_cast<double>(r_f * inv_step)) + 1.0)
                          : static_cast<double>(max_samples));
-  job_ = WarpJob{L0,   L1,   d0,          d1,       c0,     c1,   H0,     H1,      I,        plo0,
-                 phi0, plo1, phi1,        block0,   block1, half, curved, lowpass, can_skip, bounds,
-                 hw,   hh,   max_samples, inv_step, t0,     dt,   t,      n_cap,   true};
+  job_ = WarpJob{};
+  job_.L0 = L0;
+  job_.L1 = L1;
+  job_.d0 = d0;
+  job_.d1 = d1;
+  job_.c0 = c0;
+  job_.c1 = c1;
+  job_.H0 = H0;
+  job_.H1 = H1;
+  job_.I = I;
+  job_.plo0 = plo0;
+  job_.phi0 = phi0;
+  job_.plo1 = plo1;
+  job_.phi1 = phi1;
+  job_.block0 = block0;
+  job_.block1 = block1;
+  job_.half = half;
+  job_.curved = curved;
+  job_.lowpass = lowpass;
+  job_.can_skip = can_skip;
+  job_.bounds = bounds;
+  job_.hw = hw;
+  job_.hh = hh;
+  job_.max_samples = max_samples;
+  job_.inv_step = inv_step;
+  job_.t0 = t0;
+  job_.dt = dt;
+  job_.t = t;
+  job_.n_cap = n_cap;
+  job_.active = true;
   // Rows are split only where pixels are independent within the step: per-event threshold
   // noise draws from one generator in pixel order.
   const int nb = rowsIndependent() ? std::clamp(bands, 1, height_) : 1;
