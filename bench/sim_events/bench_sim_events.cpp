@@ -190,9 +190,10 @@ const SimCase kSimCases[] = {{"office", "vector", 0.1},
 
 // mode 0: today's path (linear, 0.5 px, supersampling 2, one thread); 1: the same with the
 // second thread (identical events); 2: motion-compensated interpolation with its defaults (renders
-// 12 px apart along curved paths, at least 50 Hz, warped samples 0.25 px apart, half-pixel
+// 12 px apart along curved paths, at least 50 Hz, warped samples 0.33 px apart, half-pixel
 // images, fine resampling of distorted cameras),
-// supersampling 2 with the renderer's separate depth pass (its default), two threads; 3: the
+// supersampling 2 with the renderer's separate depth pass (its default), two threads (sharing
+// the cameras' row bands, with the drawing thread once its draws are done); 3: the
 // motion-compensated path before half-pixel images (2026-12-23: at least 200 Hz, output images
 // warped, former resampling); 4: mode 2 with sRGB8 textures (RendererOptions::textures, the
 // storage before 2026-12-24 (evening)); 5: mode 2 evaluating every warped sample

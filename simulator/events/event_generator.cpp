@@ -36,6 +36,11 @@ std::atomic<bool>& avx2Switch() {
 }
 }  // namespace
 bool warpAvx2() { return avx2Switch().load(std::memory_order_relaxed); }
+namespace {
+std::atomic<bool> window_skip{true};
+}
+bool warpWindowSkip() { return window_skip.load(std::memory_order_relaxed); }
+void setWarpWindowSkip(bool on) { window_skip.store(on); }
 bool setWarpAvx2(bool on) {
 #if ESVIO_WARP_AVX2
   if (on && !__builtin_cpu_supports("avx2")) return false;
@@ -533,9 +538,8 @@ void EventGenerator::beginWarped(const cv::Mat& L0m, const cv::Mat& d0m, const c
     r_f = std::sqrt(d_max);
   }
   // Beyond 63 px (a sampler prediction far off) the window would be costly: no skipping then.
-  const bool can_skip = !lowpass && std::isfinite(r_f) && r_f <= 63.0f;
+  const bool can_skip = !lowpass && std::isfinite(r_f) && r_f <= 63.0f && detail::warpWindowSkip();
   const int R = can_skip ? static_cast<int>(std::ceil(r_f)) + 1 : 1;
-  const cv::Mat window = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * R + 1, 2 * R + 1));
   // The 2 x 2 ranges of the lookups (blockRanges): for the per-sample bound below, and with
   // half-pixel images for the per-pixel windows.
   const bool bounds = !lowpass && opt_.warp_sample_bounds;
@@ -567,22 +571,42 @@ void EventGenerator::beginWarped(const cv::Mat& L0m, const cv::Mat& d0m, const c
     }
     return out;
   };
-  cv::Mat &lo0 = window_range_[0], &hi0 = window_range_[1], &lo1 = window_range_[2],
-          &hi1 = window_range_[3];
+  // The window ranges, per pixel radius. A pixel's own reach r bounds its lookups, so the window
+  // of radius ceil(r) + 1 around it suffices; one window of the largest radius R for all pixels
+  // (before 2026-12-25, late) passed over 24 % of the office's moving pixels, their own radii
+  // would pass over 46 %. So the ranges are made for radii 2, 4, 8, ... below R and R itself,
+  // each from the one before (a min over a window of radius a of mins over windows of radius b
+  // is the min over radius a + b, replicated borders included), and a pixel reads the smallest
+  // radius >= its own. Both renders' ranges are merged first (the skip needs only their union):
+  // two images to filter, not four.
+  int levels = 0;
   if (can_skip) {
-    cv::erode(half ? blockRange(0, false) : L0m, lo0, window, cv::Point(-1, -1), 1,
-              cv::BORDER_REPLICATE);
-    cv::dilate(half ? blockRange(0, true) : L0m, hi0, window, cv::Point(-1, -1), 1,
-               cv::BORDER_REPLICATE);
-    cv::erode(half ? blockRange(1, false) : L1m, lo1, window, cv::Point(-1, -1), 1,
-              cv::BORDER_REPLICATE);
-    cv::dilate(half ? blockRange(1, true) : L1m, hi1, window, cv::Point(-1, -1), 1,
-               cv::BORDER_REPLICATE);
+    cv::Mat &lo_src = window_src_[0], &hi_src = window_src_[1];
+    if (half) {
+      const cv::Mat& lo_a = blockRange(0, false);
+      const cv::Mat& hi_a = blockRange(0, true);
+      cv::min(lo_a, blockRange(1, false), lo_src);
+      cv::max(hi_a, blockRange(1, true), hi_src);
+    } else {
+      cv::min(L0m, L1m, lo_src);
+      cv::max(L0m, L1m, hi_src);
+    }
+    int radius = 0;
+    for (int r = 2;; r *= 2) {
+      const int next = std::min(r, R);
+      const int grow = next - radius;
+      const cv::Mat window =
+          cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * grow + 1, 2 * grow + 1));
+      cv::erode(levels == 0 ? lo_src : window_range_[2 * (levels - 1)], window_range_[2 * levels],
+                window, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+      cv::dilate(levels == 0 ? hi_src : window_range_[2 * (levels - 1) + 1],
+                 window_range_[2 * levels + 1], window, cv::Point(-1, -1), 1,
+                 cv::BORDER_REPLICATE);
+      level_radius_[levels++] = next;
+      radius = next;
+      if (next == R) break;
+    }
   }
-  const float* plo0 = lo0.ptr<float>();
-  const float* phi0 = hi0.ptr<float>();
-  const float* plo1 = lo1.ptr<float>();
-  const float* phi1 = hi1.ptr<float>();
   const float* block0 = bounds ? block_range_[0].ptr<float>() : nullptr;
   const float* block1 = bounds ? block_range_[1].ptr<float>() : nullptr;
   // Per pixel: the bounds of its samples (at most max_samples, + 7 for the last group of eight).
@@ -601,10 +625,13 @@ void EventGenerator::beginWarped(const cv::Mat& L0m, const cv::Mat& d0m, const c
   job_.H0 = H0;
   job_.H1 = H1;
   job_.I = I;
-  job_.plo0 = plo0;
-  job_.phi0 = phi0;
-  job_.plo1 = plo1;
-  job_.phi1 = phi1;
+  // level_of[r]: the smallest level whose radius is >= r (r <= R).
+  for (int l = 0, r = 0; l < levels; ++l)
+    for (; r <= level_radius_[l]; ++r) job_.level_of[r] = l;
+  for (int l = 0; l < levels; ++l) {
+    job_.range_lo[l] = window_range_[2 * l].ptr<float>();
+    job_.range_hi[l] = window_range_[2 * l + 1].ptr<float>();
+  }
   job_.block0 = block0;
   job_.block1 = block1;
   job_.half = half;
@@ -643,7 +670,7 @@ void EventGenerator::warpBand(int b) {
   WarpBand& band = bands_[b];
   const WarpJob& j = job_;
   const float *L0 = j.L0, *L1 = j.L1, *d0 = j.d0, *d1 = j.d1, *c0 = j.c0, *c1 = j.c1, *H0 = j.H0,
-              *H1 = j.H1, *I = j.I, *plo0 = j.plo0, *phi0 = j.phi0, *plo1 = j.plo1, *phi1 = j.phi1,
+              *H1 = j.H1, *I = j.I,
               *block0 = j.block0, *block1 = j.block1;
   const bool half = j.half, curved = j.curved, lowpass = j.lowpass, can_skip = j.can_skip,
              bounds = j.bounds;
@@ -672,8 +699,10 @@ void EventGenerator::warpBand(int b) {
           std::isfinite(len) ? std::min(std::ceil(len * inv_step), float(max_samples)) : 1.0f;
       int n = std::max(1, static_cast<int>(n_f));
       if (n > 1 && can_skip) {
-        const double lo = std::min({static_cast<double>(std::min(plo0[i], plo1[i])), L[i]});
-        const double hi = std::max({static_cast<double>(std::max(phi0[i], phi1[i])), L[i]});
+        // The radius this pixel needs: its reach (finite here, <= r_f) rounded up, plus one.
+        const int l = j.level_of[static_cast<int>(std::ceil(len)) + 1];
+        const double lo = std::min(static_cast<double>(j.range_lo[l][i]), L[i]);
+        const double hi = std::max(static_cast<double>(j.range_hi[l][i]), L[i]);
         if (hi < ref[i] + cp[i] && lo > ref[i] - cn[i]) n = 1;
       }
       // A pixel that moves less than sample_px gets one sample (L1 itself): the linear path.

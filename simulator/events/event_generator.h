@@ -162,7 +162,12 @@ class EventGenerator {
   WarpStats warp_stats_;
   cv::Mat block_range_[2];  ///< stepWarped's 2 x 2 lookup ranges (lo, hi), reused buffers
   cv::Mat pixel_range_[4];             ///< stepWarped's per-pixel 3 x 3 half-pixel ranges, reused
-  cv::Mat window_range_[4];            ///< stepWarped's window ranges (lo0, hi0, lo1, hi1), reused
+  /// stepWarped's window ranges, reused: both renders' ranges merged (lo, hi), and per level
+  /// (window radius level_radius_[l], at most kMaxWindowLevels) their lo and hi over the window.
+  static constexpr int kMaxWindowLevels = 8;
+  cv::Mat window_src_[2];
+  cv::Mat window_range_[2 * kMaxWindowLevels];
+  int level_radius_[kMaxWindowLevels] = {};
   std::vector<float> block_rows_;
   std::vector<float> reach_buffer_;  ///< stepWarped's per-pixel reach along curved paths, reused
 
@@ -173,7 +178,10 @@ class EventGenerator {
   /// The step begun by beginWarped: its inputs and what the bands share (read-only to them).
   struct WarpJob {
     const float *L0, *L1, *d0, *d1, *c0, *c1, *H0, *H1, *I;
-    const float *plo0, *phi0, *plo1, *phi1, *block0, *block1;
+    const float *block0, *block1;
+    const float* range_lo[kMaxWindowLevels];  ///< window ranges per level (beginWarped)
+    const float* range_hi[kMaxWindowLevels];
+    int level_of[66];  ///< the level to read for a radius 0 .. 65
     bool half, curved, lowpass, can_skip, bounds;
     int hw, hh, max_samples;
     float inv_step;
@@ -208,6 +216,10 @@ namespace detail {
 /// returns false (and changes nothing) on a CPU or build without it.
 bool warpAvx2();
 bool setWarpAvx2(bool on);
+/// Whether stepWarped passes over pixels whose window ranges lie inside their band (default on;
+/// exact, so off changes no event: for tests).
+bool warpWindowSkip();
+void setWarpWindowSkip(bool on);
 }  // namespace detail
 
 }  // namespace esvio::sim

@@ -369,6 +369,70 @@ TEST(EventGenerator, WarpSampleBoundsGiveTheSameEventsAsEverySample) {
   }
 }
 
+// A pixel whose lookups' ranges over the window its own reach allows lie inside its band takes
+// L1 unsampled (per-pixel window radii: 2, 4, 8, ... and the largest). Exact: the same events and
+// pixel state as sampling it, here with reaches from 0 to ~20 px across the image (every level),
+// with and without half-pixel images.
+TEST(EventGenerator, WarpWindowSkipChangesNoEvent) {
+  const int w = 120, h = 50;
+  auto texture = [&](int tw, int th, double t) {
+    cv::Mat I(th, tw, CV_32FC1);
+    for (int y = 0; y < th; ++y)
+      for (int x = 0; x < tw; ++x) {
+        const double u = x * double(w) / tw, v = y * double(h) / th;
+        const double shift = u * u / 600.0 * t / 5e-3;  // matches d below
+        const double s = u - shift;
+        // Smooth and faint (log changes below a threshold) but for a bright bar every 40 px.
+        const double edge = static_cast<int>(s + 200) % 40 < 4 ? 0.3 : 0.0;
+        I.at<float>(y, x) = static_cast<float>(0.4 + 0.02 * std::sin(0.2 * s + 0.25 * v) + edge);
+      }
+    return I;
+  };
+  const double dt = 5e-3;
+  cv::Mat d(h, w, CV_32FC2);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) d.at<cv::Vec2f>(y, x) = cv::Vec2f(x * x / 600.0f, 0.0f);
+  EventGeneratorOptions opt;
+  sim::eventGeneratorPreset("default", &opt);
+  for (const bool half : {false, true}) {
+    auto run = [&](bool skip, EventGenerator::WarpStats* stats, cv::Mat* ref, cv::Mat* log) {
+      sim::detail::setWarpWindowSkip(skip);
+      EventGenerator gen(w, h, opt);
+      gen.reset(texture(w, h, 0.0), 0.0);
+      core::EventArray all;
+      for (int r = 1; r <= 3; ++r) {
+        cv::Mat L0, L1, H0, H1;
+        EventGenerator::logImage(texture(w, h, (r - 1) * dt), opt.log_eps, &L0);
+        EventGenerator::logImage(texture(w, h, r * dt), opt.log_eps, &L1);
+        EventGenerator::logImage(texture(2 * w - 1, 2 * h - 1, (r - 1) * dt), opt.log_eps, &H0);
+        EventGenerator::logImage(texture(2 * w - 1, 2 * h - 1, r * dt), opt.log_eps, &H1);
+        gen.stepWarped(L0, d, L1, d, texture(w, h, r * dt), 0.33, 128, r * dt, &all,
+                       half ? &H0 : nullptr, half ? &H1 : nullptr);
+      }
+      sim::detail::setWarpWindowSkip(true);
+      *stats = gen.warpStats();
+      *ref = gen.reference().clone();
+      *log = gen.logIntensity().clone();
+      return all;
+    };
+    EventGenerator::WarpStats s_skip{}, s_all{};
+    cv::Mat ref_skip, ref_all, log_skip, log_all;
+    const core::EventArray with = run(true, &s_skip, &ref_skip, &log_skip);
+    const core::EventArray without = run(false, &s_all, &ref_all, &log_all);
+    SCOPED_TRACE(half ? "half-pixel images" : "output images");
+    ASSERT_GT(with.size(), 1000u);
+    ASSERT_TRUE(sameEvents(with, without));
+    EXPECT_EQ(cv::norm(ref_skip, ref_all, cv::NORM_INF), 0.0);
+    EXPECT_EQ(cv::norm(log_skip, log_all, cv::NORM_INF), 0.0);
+    // The skip must act: skipped pixels take no intermediate samples.
+    EXPECT_LT(s_skip.samples, s_all.samples * 9 / 10);
+    std::printf("%s: %zu events; samples %llu with the skip, %llu without\n",
+                half ? "half pixels" : "output images", with.size(),
+                static_cast<unsigned long long>(s_skip.samples),
+                static_cast<unsigned long long>(s_all.samples));
+  }
+}
+
 // beginWarped / warpBand / endWarped are stepWarped split so that threads can share a step's
 // rows: the bands, run in any order, must give stepWarped's events, pixel state and statistics
 // bit for bit; with per-event threshold noise (draws in pixel order) there is one band.
