@@ -600,8 +600,7 @@ void EventGenerator::beginWarped(const cv::Mat& L0m, const cv::Mat& d0m, const c
       cv::erode(levels == 0 ? lo_src : window_range_[2 * (levels - 1)], window_range_[2 * levels],
                 window, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
       cv::dilate(levels == 0 ? hi_src : window_range_[2 * (levels - 1) + 1],
-                 window_range_[2 * levels + 1], window, cv::Point(-1, -1), 1,
-                 cv::BORDER_REPLICATE);
+                 window_range_[2 * levels + 1], window, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
       level_radius_[levels++] = next;
       radius = next;
       if (next == R) break;
@@ -670,8 +669,7 @@ void EventGenerator::warpBand(int b) {
   WarpBand& band = bands_[b];
   const WarpJob& j = job_;
   const float *L0 = j.L0, *L1 = j.L1, *d0 = j.d0, *d1 = j.d1, *c0 = j.c0, *c1 = j.c1, *H0 = j.H0,
-              *H1 = j.H1, *I = j.I,
-              *block0 = j.block0, *block1 = j.block1;
+              *H1 = j.H1, *I = j.I, *block0 = j.block0, *block1 = j.block1;
   const bool half = j.half, curved = j.curved, lowpass = j.lowpass, can_skip = j.can_skip,
              bounds = j.bounds;
   const int hw = j.hw, hh = j.hh, max_samples = j.max_samples;
