@@ -104,6 +104,7 @@ double EventGenerator::drawThreshold(double frozen) {
 
 void EventGenerator::reset(const cv::Mat& intensity, double t) {
   checkImage(intensity);
+  ranges_of_ = pixel_ranges_of_ = nullptr;
   L_.create(height_, width_, CV_64FC1);
   const float* I = intensity.ptr<float>();
   double* L = L_.ptr<double>();
@@ -465,8 +466,13 @@ void EventGenerator::stepWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv
 void EventGenerator::beginWarped(const cv::Mat& L0m, const cv::Mat& d0m, const cv::Mat& L1m,
                                  const cv::Mat& d1m, const cv::Mat& intensity1, double sample_px,
                                  int max_samples, double t, int bands, const cv::Mat* H0m,
-                                 const cv::Mat* H1m, const cv::Mat* C0m, const cv::Mat* C1m) {
+                                 const cv::Mat* H1m, const cv::Mat* C0m, const cv::Mat* C1m,
+                                 bool l0_is_last_l1) {
   job_.active = false;
+  // The last step's ranges of its L1 / H1, if this step's L0 / H0 is that image (below).
+  const void* ranges_of = ranges_of_;
+  const void* pixel_ranges_of = pixel_ranges_of_;
+  ranges_of_ = pixel_ranges_of_ = nullptr;
   checkImage(intensity1);
   if (!initialized_) throw std::logic_error("EventGenerator::stepWarped before reset");
   if (!(t > t_)) throw std::invalid_argument("EventGenerator: time must increase");
@@ -543,9 +549,18 @@ void EventGenerator::beginWarped(const cv::Mat& L0m, const cv::Mat& d0m, const c
   // The 2 x 2 ranges of the lookups (blockRanges): for the per-sample bound below, and with
   // half-pixel images for the per-pixel windows.
   const bool bounds = !lowpass && opt_.warp_sample_bounds;
+  // What side 0 reads is what side 1 read at the last step when the caller says L0 / H0 is that
+  // step's L1 / H1 (the same image, unchanged; the pointers are checked too): its ranges are
+  // taken over, not made again.
+  const cv::Mat& src0 = half ? *H0m : L0m;
+  const cv::Mat& src1 = half ? *H1m : L1m;
+  const bool take_over = l0_is_last_l1 && src0.data != nullptr && ranges_of == src0.data;
   if (bounds || (can_skip && half)) {
-    blockRanges(half ? *H0m : L0m, &block_range_[0], &block_rows_);
-    blockRanges(half ? *H1m : L1m, &block_range_[1], &block_rows_);
+    if (take_over)
+      std::swap(block_range_[0], block_range_[1]);
+    else
+      blockRanges(src0, &block_range_[0], &block_rows_);
+    blockRanges(src1, &block_range_[1], &block_rows_);
   }
   // With half-pixel images a lookup within R - 1 px of x reads half pixels within 2 R - 1 of
   // (2x, 2y); those lie in the 3 x 3 half-pixel blocks around (2x', 2y') of the pixels x'
@@ -583,10 +598,15 @@ void EventGenerator::beginWarped(const cv::Mat& L0m, const cv::Mat& d0m, const c
   if (can_skip) {
     cv::Mat &lo_src = window_src_[0], &hi_src = window_src_[1];
     if (half) {
-      const cv::Mat& lo_a = blockRange(0, false);
-      const cv::Mat& hi_a = blockRange(0, true);
-      cv::min(lo_a, blockRange(1, false), lo_src);
-      cv::max(hi_a, blockRange(1, true), hi_src);
+      if (take_over && pixel_ranges_of == src0.data) {
+        std::swap(pixel_range_[0], pixel_range_[2]);
+        std::swap(pixel_range_[1], pixel_range_[3]);
+      } else {
+        blockRange(0, false);
+        blockRange(0, true);
+      }
+      cv::min(pixel_range_[0], blockRange(1, false), lo_src);
+      cv::max(pixel_range_[1], blockRange(1, true), hi_src);
     } else {
       cv::min(L0m, L1m, lo_src);
       cv::max(L0m, L1m, hi_src);
@@ -624,6 +644,9 @@ void EventGenerator::beginWarped(const cv::Mat& L0m, const cv::Mat& d0m, const c
   job_.H0 = H0;
   job_.H1 = H1;
   job_.I = I;
+  // This step's side-1 ranges, for the next step to take over.
+  if (bounds || (can_skip && half)) ranges_of_ = src1.data;
+  if (can_skip && half) pixel_ranges_of_ = src1.data;
   // level_of[r]: the smallest level whose radius is >= r (r <= R).
   for (int l = 0, r = 0; l < levels; ++l)
     for (; r <= level_radius_[l]; ++r) job_.level_of[r] = l;

@@ -92,7 +92,10 @@ class EventGenerator {
   /// stepWarped in three parts, so that a caller can spread one step's rows over threads
   /// (Simulation with threads = 2). beginWarped takes stepWarped's arguments but `out`, and
   /// splits the rows into `bands` bands of (nearly) equal height, one band when
-  /// rowsIndependent() is false; the images passed must live until endWarped. warpBand(b) runs
+  /// rowsIndependent() is false; the images passed must live until endWarped. `l0_is_last_l1`:
+  /// the caller promises that L0 (and H0) are the very images passed as L1 (H1) at the last step,
+  /// unchanged since; their pixel ranges are then taken over instead of made again (the same
+  /// values; also checked by address). warpBand(b) runs
   /// band b: bands of one step may run concurrently with each other (they write disjoint pixels
   /// and their own buffers), nothing else of this generator may. endWarped appends the step's
   /// events to `out` as stepWarped does. Events, pixel state and statistics are stepWarped's bit
@@ -101,7 +104,8 @@ class EventGenerator {
   void beginWarped(const cv::Mat& L0, const cv::Mat& d0, const cv::Mat& L1, const cv::Mat& d1,
                    const cv::Mat& intensity1, double sample_px, int max_samples, double t,
                    int bands, const cv::Mat* H0 = nullptr, const cv::Mat* H1 = nullptr,
-                   const cv::Mat* c0 = nullptr, const cv::Mat* c1 = nullptr);
+                   const cv::Mat* c0 = nullptr, const cv::Mat* c1 = nullptr,
+                   bool l0_is_last_l1 = false);
   int warpBands() const;  ///< bands of the step begun (0 when none is)
   void warpBand(int b);
   void endWarped(core::EventArray* out);
@@ -168,6 +172,10 @@ class EventGenerator {
   cv::Mat window_src_[2];
   cv::Mat window_range_[2 * kMaxWindowLevels];
   int level_radius_[kMaxWindowLevels] = {};
+  /// The image the side-1 ranges (block_range_[1]; pixel_range_[2, 3]) were made from at the last
+  /// step, for beginWarped's take-over; null when they were not made.
+  const void* ranges_of_ = nullptr;
+  const void* pixel_ranges_of_ = nullptr;
   std::vector<float> block_rows_;
   std::vector<float> reach_buffer_;  ///< stepWarped's per-pixel reach along curved paths, reused
 

@@ -435,7 +435,8 @@ bool Simulation::next(SimPacket* packet) {
     gen_[i]->beginWarped(log_last_[i], b.d0, b.L1, b.d1, r[i].intensity,
                          opt_.warpSamplePixelMotion(), maxWarpSamples(), t1 - td, bands,
                          half ? &log_half_last_[i] : nullptr, half ? &b.H1 : nullptr,
-                         curved ? &b.c0 : nullptr, curved ? &b.c1 : nullptr);
+                         curved ? &b.c0 : nullptr, curved ? &b.c1 : nullptr,
+                         /*l0_is_last_l1=*/true);
   };
   auto warpEnd = [&](int i) {
     WarpBuffers& b = warp_buffers_[i];

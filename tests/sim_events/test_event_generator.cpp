@@ -457,18 +457,27 @@ TEST(EventGenerator, WarpBandsInAnyOrderGiveStepWarpedsEvents) {
     EventGenerator gen(w, h, opt);
     gen.reset(texture(w, h, 0.0), 0.0);
     core::EventArray all;
+    // With bands, L0 / H0 are the last step's L1 / H1 themselves, and beginWarped is told so:
+    // it takes over their ranges (l0_is_last_l1) instead of making them again.
+    cv::Mat L0, L1, H0, H1;
+    EventGenerator::logImage(texture(w, h, 0.0), opt.log_eps, &L1);
+    EventGenerator::logImage(texture(2 * w - 1, 2 * h - 1, 0.0), opt.log_eps, &H1);
     for (int r = 1; r <= steps; ++r) {
-      cv::Mat L0, L1, H0, H1;
-      EventGenerator::logImage(texture(w, h, (r - 1) * dt), opt.log_eps, &L0);
+      std::swap(L0, L1);
+      std::swap(H0, H1);
+      if (bands == 0) {  // fresh images
+        L0 = L0.clone();
+        H0 = H0.clone();
+      }
       EventGenerator::logImage(texture(w, h, r * dt), opt.log_eps, &L1);
-      EventGenerator::logImage(texture(2 * w - 1, 2 * h - 1, (r - 1) * dt), opt.log_eps, &H0);
       EventGenerator::logImage(texture(2 * w - 1, 2 * h - 1, r * dt), opt.log_eps, &H1);
       const cv::Mat I = texture(w, h, r * dt);
       if (bands == 0) {
         gen.stepWarped(L0, d, L1, d, I, 0.33, 64, r * dt, &all, &H0, &H1, &c, &c);
         continue;
       }
-      gen.beginWarped(L0, d, L1, d, I, 0.33, 64, r * dt, bands, &H0, &H1, &c, &c);
+      gen.beginWarped(L0, d, L1, d, I, 0.33, 64, r * dt, bands, &H0, &H1, &c, &c,
+                      /*l0_is_last_l1=*/true);
       EXPECT_EQ(gen.warpBands(), gen.rowsIndependent() ? bands : 1);
       const int n = gen.warpBands();
       for (int b = 0; b < n; ++b) gen.warpBand(reverse ? n - 1 - b : b);
