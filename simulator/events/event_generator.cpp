@@ -212,6 +212,30 @@ inline float bicubic(const float* img, int w, int h, float x, float y) {
   float wx[4], wy[4];
   catmullRom(x - xi, wx);
   catmullRom(y - yi, wy);
+#if defined(__SSE2__)
+  // Away from the borders (no tap clamped): the four rows loaded whole and transposed, so each
+  // lane sums one row's taps in the scalar order below; the rows' weighted sums are then added
+  // one by one from 0, as below: the same value bit for bit.
+  if (xi >= 1 && xi + 2 < w && yi >= 1 && yi + 2 < h) {
+    const float* r0 = img + static_cast<size_t>(yi - 1) * w + (xi - 1);
+    __m128 c0 = _mm_loadu_ps(r0), c1 = _mm_loadu_ps(r0 + w), c2 = _mm_loadu_ps(r0 + 2 * w),
+           c3 = _mm_loadu_ps(r0 + 3 * w);
+    _MM_TRANSPOSE4_PS(c0, c1, c2, c3);  // c_k: tap k of rows 0 .. 3
+    const __m128 t = _mm_add_ps(
+        _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_set1_ps(wx[0]), c0), _mm_mul_ps(_mm_set1_ps(wx[1]), c1)),
+                   _mm_mul_ps(_mm_set1_ps(wx[2]), c2)),
+        _mm_mul_ps(_mm_set1_ps(wx[3]), c3));
+    alignas(16) float m[4];
+    _mm_store_ps(m, _mm_mul_ps(_mm_loadu_ps(wy), t));
+    float sum = 0.0f;
+    for (int j = 0; j < 4; ++j) sum += m[j];
+    const float* r1 = r0 + w + 1;
+    const float* r2 = r1 + w;
+    const float lo = std::min(std::min(r1[0], r1[1]), std::min(r2[0], r2[1]));
+    const float hi = std::max(std::max(r1[0], r1[1]), std::max(r2[0], r2[1]));
+    return std::clamp(sum, lo, hi);
+  }
+#endif
   int cx[4], cy[4];
   for (int k = 0; k < 4; ++k) {
     cx[k] = std::clamp(xi - 1 + k, 0, w - 1);
