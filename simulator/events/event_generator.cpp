@@ -221,10 +221,10 @@ inline float bicubic(const float* img, int w, int h, float x, float y) {
     __m128 c0 = _mm_loadu_ps(r0), c1 = _mm_loadu_ps(r0 + w), c2 = _mm_loadu_ps(r0 + 2 * w),
            c3 = _mm_loadu_ps(r0 + 3 * w);
     _MM_TRANSPOSE4_PS(c0, c1, c2, c3);  // c_k: tap k of rows 0 .. 3
-    const __m128 t = _mm_add_ps(
-        _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_set1_ps(wx[0]), c0), _mm_mul_ps(_mm_set1_ps(wx[1]), c1)),
-                   _mm_mul_ps(_mm_set1_ps(wx[2]), c2)),
-        _mm_mul_ps(_mm_set1_ps(wx[3]), c3));
+    const __m128 t = _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_set1_ps(wx[0]), c0),
+                                                      _mm_mul_ps(_mm_set1_ps(wx[1]), c1)),
+                                           _mm_mul_ps(_mm_set1_ps(wx[2]), c2)),
+                                _mm_mul_ps(_mm_set1_ps(wx[3]), c3));
     alignas(16) float m[4];
     _mm_store_ps(m, _mm_mul_ps(_mm_loadu_ps(wy), t));
     float sum = 0.0f;
