@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <mutex>
 #include <stdexcept>
 
 namespace esvio::sim {
@@ -139,19 +138,10 @@ void NoiseInjector::apply(double t0, double t1, const cv::Mat& intensity, core::
 
   // Shot noise: a Poisson process per pixel is a Poisson number of events over the sensor at
   // uniform pixels and times. The dark dependence is applied by thinning from the peak rate.
-  // libstdc++'s Poisson setup and draws call std::lgamma for means of 12 and more, and lgamma
-  // writes the global signgam (POSIX); the cameras' injectors run on two threads (Simulation),
-  // so they take one lock there: otherwise a data race on signgam (ThreadSanitizer). Nothing
-  // reads signgam, and the draws are the same whoever holds the lock.
-  static std::mutex lgamma_lock;
-  auto poisson = [&](double mean) {
-    const std::lock_guard<std::mutex> hold(lgamma_lock);
-    std::poisson_distribution<long> count(mean);
-    return count(rng_);
-  };
   if (opt_.shot_rate_hz > 0.0) {
     const double peak = opt_.shot_rate_hz * (1.0 + opt_.shot_dark_gain);
-    const long n = poisson(peak * n_pix * dt);
+    std::poisson_distribution<long> count(peak * n_pix * dt);
+    const long n = count(rng_);
     for (long k = 0; k < n; ++k) {
       const uint32_t px = any_pixel(rng_);
       const double t = time_in();
@@ -166,14 +156,14 @@ void NoiseInjector::apply(double t0, double t1, const cv::Mat& intensity, core::
     }
   }
   if (opt_.leak_rate_hz > 0.0) {
-    const long n = poisson(opt_.leak_rate_hz * n_pix * dt);
+    std::poisson_distribution<long> count(opt_.leak_rate_hz * n_pix * dt);
+    const long n = count(rng_);
     for (long k = 0; k < n; ++k) {
       const uint32_t px = any_pixel(rng_);
       addEvent(time_in(), px, 1, EventLabel::kLeak);
     }
   }
   if (opt_.hot_pixel_rate_hz > 0.0) {
-    const std::lock_guard<std::mutex> hold(lgamma_lock);
     std::poisson_distribution<long> count(opt_.hot_pixel_rate_hz * dt);
     for (uint32_t px : hot_pixels_) {
       const long n = count(rng_);
